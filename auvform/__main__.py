@@ -1,0 +1,3 @@
+from auvform.cli import main
+
+main()

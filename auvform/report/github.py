@@ -1,0 +1,35 @@
+"""GitHub Actions workflow commands: one ``::error`` line per file that is not certified."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from auvform.certify import CertifyResult
+
+__all__ = ["escape_data", "escape_property", "render_github"]
+
+
+def escape_data(s: str) -> str:
+    """Escape a message as GitHub requires (%, CR, LF)."""
+    return s.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def escape_property(s: str) -> str:
+    """Escape a property value (also ':' and ',')."""
+    return escape_data(s).replace(":", "%3A").replace(",", "%2C")
+
+
+def render_github(results: Sequence[CertifyResult]) -> str:
+    lines = []
+    for r in results:
+        if r.verdict == "certified":
+            continue
+        props = [f"file={escape_property(r.file)}"]
+        if r.line is not None:
+            props.append(f"line={r.line}")
+        props.append(f"title={escape_property('auvform ' + r.verdict)}")
+        msg = r.message
+        if r.verdict != "invalid" and r.key:
+            msg = f"{r.key}: {msg}"
+        lines.append(f"::error {','.join(props)}::{escape_data(msg)}")
+    return "\n".join(lines)

@@ -1,0 +1,64 @@
+"""JSON rendering of certify results (stdout only, nothing else mixed in)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from auvform.certify import VERDICTS, CertifyResult
+
+__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts"]
+
+
+def jsonable(x: Any) -> Any:
+    """Plain JSON values: numpy scalars to Python, non-finite floats to null."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        f = float(x)
+        return f if math.isfinite(f) else None
+    if isinstance(x, complex):
+        return [x.real, x.imag]
+    return x
+
+
+def result_to_dict(r: CertifyResult) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "file": r.file,
+        "name": r.name,
+        "verdict": r.verdict,
+        "message": r.message,
+        "line": r.line,
+        "key": r.key,
+        "checks": [
+            {"name": c.name, "holds": c.holds, "paper": c.paper, "summary": c.summary, **c.data}
+            for c in r.checks
+        ],
+        "witness": r.witness,
+    }
+    if r.rate is not None:
+        out["convergence"] = {
+            "rate": r.rate,
+            "samples_to_2_percent": r.settling_samples,
+            "seconds_to_2_percent": r.settling_seconds,
+        }
+    return jsonable(out)
+
+
+def summary_counts(results: Sequence[CertifyResult]) -> dict[str, int]:
+    return {v: sum(r.verdict == v for r in results) for v in VERDICTS}
+
+
+def results_to_json(results: Sequence[CertifyResult]) -> str:
+    doc = {"results": [result_to_dict(r) for r in results], "summary": summary_counts(results)}
+    return json.dumps(doc, indent=2, allow_nan=False)

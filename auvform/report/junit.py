@@ -1,0 +1,39 @@
+"""JUnit XML: one <testcase> per file; <failure> for rejected/inconclusive, <error> for invalid."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+
+from auvform.certify import CertifyResult
+
+__all__ = ["render_junit"]
+
+
+def render_junit(results: Sequence[CertifyResult]) -> str:
+    failures = sum(r.verdict in ("rejected", "inconclusive") for r in results)
+    errors = sum(r.verdict == "invalid" for r in results)
+    suite = ET.Element(
+        "testsuite",
+        name="auvform certify",
+        tests=str(len(results)),
+        failures=str(failures),
+        errors=str(errors),
+    )
+    for r in results:
+        case = ET.SubElement(suite, "testcase", classname="auvform.certify", name=r.file)
+        detail = "\n".join(
+            f"{c.name}{' (paper)' if c.paper else ''}: {'-' if c.holds is None else c.holds}: {c.summary}"
+            for c in r.checks
+        )
+        if r.verdict == "invalid":
+            el = ET.SubElement(case, "error", message=r.message, type="invalid")
+            el.text = r.message
+        elif r.verdict != "certified":
+            el = ET.SubElement(case, "failure", message=r.message, type=r.verdict)
+            el.text = detail
+        else:
+            out = ET.SubElement(case, "system-out")
+            out.text = r.message + "\n" + detail
+    ET.indent(suite)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suite, encoding="unicode")

@@ -1,0 +1,87 @@
+"""Human-readable rendering with rich: a table per file, the verdict first."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from auvform.certify import CertifyResult
+from auvform.topology import TopologyAnalysis
+
+__all__ = ["render_text", "render_topology"]
+
+_STYLE = {
+    "certified": "bold green",
+    "rejected": "bold red",
+    "inconclusive": "bold yellow",
+    "invalid": "bold magenta",
+}
+
+
+def _mark(holds: bool | None) -> Text:
+    if holds is None:
+        return Text("–", style="dim")
+    return Text("yes", style="green") if holds else Text("no", style="red")
+
+
+def render_text(results: Sequence[CertifyResult], console: Console) -> None:
+    for r in results:
+        title = Text.assemble(
+            (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (r.file, "bold")
+        )
+        if r.name:
+            title.append(f"  ({r.name})", style="dim")
+        console.print(title)
+        console.print(Text("  " + r.message))
+        if r.checks:
+            table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
+            table.add_column("  check", no_wrap=True)
+            table.add_column("holds", no_wrap=True)
+            table.add_column("detail")
+            for c in r.checks:
+                name = f"  {c.name}" + (" (paper)" if c.paper else "")
+                table.add_row(name, _mark(c.holds), c.summary)
+            console.print(table)
+        if r.rate is not None and r.settling_samples is not None:
+            secs = r.settling_seconds
+            console.print(
+                f"  convergence: rate {r.rate:.6f} per sample, error to 2 % in about "
+                f"{r.settling_samples:.0f} samples"
+                + (f" ({secs:.1f} s)" if secs is not None else "")
+            )
+        console.print()
+
+
+def render_topology(file: str, analyses: Sequence[TopologyAnalysis], console: Console) -> None:
+    console.print(Text(file, style="bold"))
+    for a in analyses:
+        table = Table(title=f"topology {a.name!r}", title_justify="left", box=None, show_header=False)
+        table.add_column("key", style="bold")
+        table.add_column("value")
+        table.add_row("followers", str(a.followers))
+        table.add_row("leader links", ", ".join(map(str, a.leader)) or "none")
+        table.add_row(
+            "edges (i ← j)", ", ".join(f"{i}←{j}" for i, j in a.edges) or "none"
+        )
+        table.add_row("follower graph", "undirected" if a.undirected else "directed")
+        table.add_row(
+            "reachability",
+            Text("every follower reaches the leader", style="green")
+            if a.reachable
+            else Text(
+                f"followers {', '.join(map(str, a.unreachable))} cannot reach the leader",
+                style="red",
+            ),
+        )
+        table.add_row(
+            "eig(B + L)",
+            ", ".join(
+                f"{z.real:.6g}" if abs(z.imag) < 1e-12 else f"{z.real:.6g}{z.imag:+.6g}j"
+                for z in a.eigenvalues
+            ),
+        )
+        console.print(table)
+        console.print()

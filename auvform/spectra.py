@@ -1,0 +1,218 @@
+"""Closed-loop matrices and their spectra, computed from the matrices themselves.
+
+* P of (10): the error system of controller (9) without delay.
+* S of (18): the paper's model of the delayed loop (not the true loop of (17)).
+* Φ_d: the exact lifted closed loop of controller (17) with delay d (design notes §3),
+  on the state z(k) = [E(k), F(k), E(k−1), F(k−1), …, E(k−d_max), F(k−d_max)].
+* The reduced lift: Φ_d restricted to its common invariant subspace
+  F(k−j) = (E(k−j+1) − E(k−j)) / T, j ≥ 1, of dimension n(d_max + 2) instead of 2n(d_max + 1).
+  On the quotient every Φ_d acts as the same nilpotent shift, so the reduced modes have the
+  same non-zero spectra and the same joint spectral radius as the full ones; certificates are
+  computed there because they are smaller.
+
+Example
+-------
+>>> import numpy as np
+>>> from auvform.spectra import closed_loop_matrix, spectral_radius
+>>> M = np.array([[3., -1, -1, -1], [-1, 3, -1, -1], [-1, -1, 3, -1], [-1, -1, -1, 3]]) + np.eye(4)
+>>> round(spectral_radius(closed_loop_matrix(M, 0.25, 0.92, 0.2)), 6)
+0.941995
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from auvform.topology import Topology
+
+__all__ = [
+    "closed_loop_matrix",
+    "lifted_delay_matrix",
+    "paper_delay_matrix",
+    "quadratic_root_moduli",
+    "reduced_basis",
+    "reduced_delay_matrix",
+    "schur_cohn_stable",
+    "settling_samples",
+    "spectral_radius",
+]
+
+
+def spectral_radius(X: np.ndarray) -> float:
+    """ρ(X) = max |eig(X)|."""
+    if X.size == 0:
+        return 0.0
+    return float(np.max(np.abs(np.linalg.eigvals(X))))
+
+
+def closed_loop_matrix(M: np.ndarray, alpha: float, beta: float, T: float) -> np.ndarray:
+    """P = [[I, T I], [−αT M, I − βT M]] of (10), for M = B + L."""
+    n = M.shape[0]
+    I = np.eye(n)
+    return np.block([[I, T * I], [-alpha * T * M, I - beta * T * M]])
+
+
+def paper_delay_matrix(M: np.ndarray, alpha: float, beta: float, T: float, d: int) -> np.ndarray:
+    """S = [[I, (d+1) T I], [−αT M, I − βT M]] of the paper's delayed model (18)."""
+    n = M.shape[0]
+    I = np.eye(n)
+    return np.block([[I, (d + 1) * T * I], [-alpha * T * M, I - beta * T * M]])
+
+
+def _delay_gains(
+    top: Topology, alpha: float, beta: float, T: float, d: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Blocks of the F update of (7) + (17) in error coordinates (design notes §3).
+
+    F(k+1) = F(k) + T[−α(B+D)E(k) − β(B+D)F(k) + αA E(k−d) + (βA + αdT(B+D)) F(k−d)].
+    Returns (−αT K, I − βT K, αT A, T(βA + αdT K)) with K = B + D.
+    """
+    K = top.B + top.D
+    A = top.adjacency
+    n = top.n
+    return (
+        -alpha * T * K,
+        np.eye(n) - beta * T * K,
+        alpha * T * A,
+        T * (beta * A + alpha * d * T * K),
+    )
+
+
+def lifted_delay_matrix(
+    top: Topology, alpha: float, beta: float, T: float, d: int, d_max: int | None = None
+) -> np.ndarray:
+    """Φ_d: the exact closed loop of controller (17) with delay d, lifted to length d_max + 1.
+
+    The leader moves at constant velocity (8), so the compensation term αdT(b_i0 + Σa_ij)v_i(k−d)
+    cancels the leader's displacement over the delay; what remains is linear in the errors.
+    """
+    d_max = d if d_max is None else d_max
+    if not 0 <= d <= d_max:
+        raise ValueError("need 0 <= d <= d_max")
+    n = top.n
+    N = 2 * n * (d_max + 1)
+    ke, kf, ae, af = _delay_gains(top, alpha, beta, T, d)
+    Phi = np.zeros((N, N))
+    I = np.eye(n)
+    Phi[:n, :n] = I
+    Phi[:n, n : 2 * n] = T * I
+    Phi[n : 2 * n, :n] = ke
+    Phi[n : 2 * n, n : 2 * n] = kf
+    c = 2 * n * d
+    Phi[n : 2 * n, c : c + n] += ae
+    Phi[n : 2 * n, c + n : c + 2 * n] += af
+    for j in range(d_max):  # shift register: block j+1 <- block j
+        Phi[2 * n * (j + 1) : 2 * n * (j + 2), 2 * n * j : 2 * n * (j + 1)] = np.eye(2 * n)
+    return Phi
+
+
+def reduced_delay_matrix(
+    top: Topology, alpha: float, beta: float, T: float, d: int, d_max: int
+) -> np.ndarray:
+    """Φ_d on the reduced state r(k) = [E(k), F(k), E(k−1), …, E(k−d_max)], size n(d_max + 2).
+
+    Uses F(k−j) = (E(k−j+1) − E(k−j)) / T for j ≥ 1, which holds along every trajectory after
+    d_max steps (E(k+1) = E(k) + T F(k)). Satisfies Φ_d V = V R_d with V = reduced_basis().
+    """
+    if not 0 <= d <= d_max:
+        raise ValueError("need 0 <= d <= d_max")
+    n = top.n
+    N = n * (d_max + 2)
+    ke, kf, ae, af = _delay_gains(top, alpha, beta, T, d)
+    R = np.zeros((N, N))
+    I = np.eye(n)
+
+    def blk(i: int) -> slice:  # block 0: E(k), 1: F(k), j + 1: E(k − j) for j >= 1
+        return slice(n * i, n * (i + 1))
+
+    R[blk(0), blk(0)] = I
+    R[blk(0), blk(1)] = T * I
+    R[blk(1), blk(0)] = ke
+    R[blk(1), blk(1)] = kf
+    if d == 0:
+        R[blk(1), blk(0)] += ae
+        R[blk(1), blk(1)] += af
+    else:
+        e_d = d + 1  # block of E(k − d)
+        e_prev = 0 if d == 1 else d  # block of E(k − d + 1)
+        R[blk(1), blk(e_d)] += ae - af / T
+        R[blk(1), blk(e_prev)] += af / T
+    if d_max >= 1:
+        R[blk(2), blk(0)] = I
+        for j in range(1, d_max):
+            R[blk(j + 2), blk(j + 1)] = I
+    return R
+
+
+def reduced_basis(n: int, T: float, d_max: int) -> np.ndarray:
+    """V with z = V r: embeds the reduced state into the full lifted state."""
+    Nf, Nr = 2 * n * (d_max + 1), n * (d_max + 2)
+    V = np.zeros((Nf, Nr))
+    I = np.eye(n)
+    V[:n, :n] = I  # E(k)
+    V[n : 2 * n, n : 2 * n] = I  # F(k)
+    for j in range(1, d_max + 1):
+        e_j = slice(n * (j + 1), n * (j + 2))
+        e_prev = slice(0, n) if j == 1 else slice(n * j, n * (j + 1))
+        row_e = slice(2 * n * j, 2 * n * j + n)
+        row_f = slice(2 * n * j + n, 2 * n * (j + 1))
+        V[row_e, e_j] = I
+        V[row_f, e_prev] += I / T
+        V[row_f, e_j] -= I / T
+    return V
+
+
+def quadratic_root_moduli(
+    lam: ArrayLike, alpha: ArrayLike, beta: ArrayLike, T: ArrayLike
+) -> np.ndarray:
+    """max |s| over the roots of Q_λ(s) = s² + (βTλ − 2)s + αT²λ − βTλ + 1, per eigenvalue λ.
+
+    The spectrum of P (10) is the union of these roots over the eigenvalues of B + L (proof of
+    Theorem 1), so ρ(P) = max over λ. Broadcasting as in `auvform.theorems`; the roots use the
+    cancellation-free form q = −(a1 + sign·√disc)/2, s = {q, a0/q}.
+    """
+    lam = np.asarray(lam, dtype=complex)
+    a = np.asarray(alpha, dtype=float)[..., None]
+    b = np.asarray(beta, dtype=float)[..., None]
+    t = np.asarray(T, dtype=float)[..., None]
+    btl = b * t * lam
+    a1 = btl - 2.0
+    a0 = a * t * t * lam - btl + 1.0
+    sq = np.sqrt(a1 * a1 - 4.0 * a0)
+    # choose the sign that avoids cancellation
+    flip = (a1.real * sq.real + a1.imag * sq.imag) < 0
+    sq = np.where(flip, -sq, sq)
+    q = -(a1 + sq) / 2.0
+    big = np.abs(q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        small = np.where(big > 0, np.abs(a0) / np.where(big > 0, big, 1.0), 0.0)
+    return np.maximum(big, small)
+
+
+def schur_cohn_stable(
+    lam: ArrayLike, alpha: ArrayLike, beta: ArrayLike, T: ArrayLike
+) -> np.ndarray:
+    """Schur–Cohn test of Q_λ, an independent criterion for both roots inside the unit circle.
+
+    For s² + a1 s + a0 (complex): stable ⇔ |a0| < 1 and |a1 − a0·conj(a1)| < 1 − |a0|².
+    """
+    lam = np.asarray(lam, dtype=complex)
+    a = np.asarray(alpha, dtype=float)[..., None]
+    b = np.asarray(beta, dtype=float)[..., None]
+    t = np.asarray(T, dtype=float)[..., None]
+    a1 = b * t * lam - 2.0
+    a0 = a * t * t * lam - b * t * lam + 1.0
+    m0 = np.abs(a0)
+    return (m0 < 1.0) & (np.abs(a1 - a0 * np.conj(a1)) < 1.0 - m0 * m0)
+
+
+def settling_samples(rate: float, fraction: float = 0.02) -> float:
+    """Samples k for rate**k to fall to ``fraction`` (2 %): ln(fraction) / ln(rate); inf if rate >= 1."""
+    if not rate < 1.0:
+        return math.inf
+    if rate <= 0.0:
+        return 1.0
+    return math.ceil(math.log(fraction) / math.log(rate))

@@ -1,0 +1,169 @@
+"""Communication topologies: B, A, D, L and M = B + L (paper §2.2), reachability, eigenvalues.
+
+Conventions (design notes §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
+``adjacency`` a_ij = 1 when follower i receives from follower j (row = receiver);
+D = diag(Σ_j a_ij) is the in-degree matrix; the ``laplacian`` is L = D − A.
+
+Example
+-------
+>>> import numpy as np
+>>> from auvform.topology import Topology, eigenvalues
+>>> ex2 = Topology.from_edges("degraded", 4, leader=[1], edges=[(1, 2), (2, 1), (3, 1), (4, 3)])
+>>> np.round(eigenvalues(ex2).real, 3).tolist()
+[0.382, 1.0, 1.0, 2.618]
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "Topology",
+    "TopologyAnalysis",
+    "analyze_topology",
+    "eigenvalues",
+    "unreachable_followers",
+]
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Topology:
+    """One communication topology: the leader links G_B and the follower graph G."""
+
+    name: str
+    leader_links: np.ndarray
+    adjacency: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "leader_links", _frozen(self.leader_links))
+        object.__setattr__(self, "adjacency", _frozen(self.adjacency))
+        n = self.leader_links.shape[0]
+        if self.adjacency.shape != (n, n):
+            raise ValueError("adjacency must be n x n with n = len(leader_links)")
+
+    @classmethod
+    def from_edges(
+        cls,
+        name: str,
+        n: int,
+        leader: Iterable[int],
+        edges: Iterable[Sequence[int]],
+    ) -> Topology:
+        """Build from 1-based follower ids: ``leader`` receive from AUV_0, edge (i, j): i ← j."""
+        b = np.zeros(n)
+        b[[i - 1 for i in leader]] = 1.0
+        a = np.zeros((n, n))
+        for i, j in edges:
+            a[i - 1, j - 1] = 1.0
+        return cls(name, b, a)
+
+    @property
+    def n(self) -> int:
+        """Number of followers."""
+        return int(self.leader_links.shape[0])
+
+    @property
+    def B(self) -> np.ndarray:
+        """B = diag(b_10, …, b_n0), the leader-link matrix."""
+        return np.diag(self.leader_links)
+
+    @property
+    def D(self) -> np.ndarray:
+        """In-degree matrix D = diag(Σ_j a_ij)."""
+        return np.diag(self.adjacency.sum(axis=1))
+
+    @property
+    def laplacian(self) -> np.ndarray:
+        """L = D − A."""
+        return self.D - self.adjacency
+
+    @property
+    def M(self) -> np.ndarray:
+        """M = B + L, the matrix whose eigenvalues enter Theorems 1 and 2."""
+        return self.B + self.laplacian
+
+    @property
+    def edges(self) -> list[tuple[int, int]]:
+        """Receive edges (i, j), 1-based: follower i receives from follower j."""
+        return [(int(i) + 1, int(j) + 1) for i, j in zip(*np.nonzero(self.adjacency))]
+
+    @property
+    def leader(self) -> list[int]:
+        """Followers (1-based) that receive the leader's state."""
+        return [int(i) + 1 for i in np.nonzero(self.leader_links)[0]]
+
+
+def unreachable_followers(topology: Topology) -> tuple[int, ...]:
+    """Followers (1-based) with no path of receive-edges back to the leader.
+
+    Breadth-first search from the followers with b_i0 = 1 along reversed receive edges:
+    if j is informed and a_ij = 1 then i is informed. M = B + L is nonsingular exactly
+    when this returns an empty tuple (design notes §1).
+    """
+    n = topology.n
+    informed = topology.leader_links > 0
+    queue = deque(int(i) for i in np.nonzero(informed)[0])
+    receivers = [np.nonzero(topology.adjacency[:, j])[0] for j in range(n)]
+    while queue:
+        j = queue.popleft()
+        for i in receivers[j]:
+            if not informed[i]:
+                informed[i] = True
+                queue.append(int(i))
+    return tuple(int(i) + 1 for i in np.nonzero(~informed)[0])
+
+
+def eigenvalues(topology: Topology) -> np.ndarray:
+    """Eigenvalues of M = B + L, sorted by real then imaginary part (complex array).
+
+    A symmetric M (undirected follower graph) uses the symmetric solver, so the spectrum is
+    exactly real.
+    """
+    M = topology.M
+    if np.array_equal(M, M.T):
+        lam = np.linalg.eigvalsh(M).astype(complex)
+    else:
+        lam = np.linalg.eigvals(M).astype(complex)
+    order = np.lexsort((lam.imag, lam.real))
+    return lam[order]
+
+
+@dataclass(frozen=True)
+class TopologyAnalysis:
+    """What `auvform topology` reports for one topology."""
+
+    name: str
+    followers: int
+    leader: tuple[int, ...]
+    edges: tuple[tuple[int, int], ...]
+    unreachable: tuple[int, ...]
+    eigenvalues: tuple[complex, ...]
+    undirected: bool
+
+    @property
+    def reachable(self) -> bool:
+        return not self.unreachable
+
+
+def analyze_topology(topology: Topology) -> TopologyAnalysis:
+    """Links, reachability and the spectrum of B + L for one topology."""
+    a = topology.adjacency
+    return TopologyAnalysis(
+        name=topology.name,
+        followers=topology.n,
+        leader=tuple(topology.leader),
+        edges=tuple(topology.edges),
+        unreachable=unreachable_followers(topology),
+        eigenvalues=tuple(complex(x) for x in eigenvalues(topology)),
+        undirected=bool(np.array_equal(a, a.T)),
+    )
