@@ -57,7 +57,7 @@ from auvform.switching import (
 from auvform.theorems import failed_inequalities, theorem1, theorem2
 from auvform.topology import Topology, eigenvalues, unreachable_followers
 
-__all__ = ["Check", "CertifyOptions", "CertifyResult", "Mode", "certify", "invalid_result"]
+__all__ = ["CertifyOptions", "CertifyResult", "Check", "Mode", "certify", "invalid_result"]
 
 VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 
@@ -218,9 +218,8 @@ def _theorem_check(fleet: FleetConfig, g: Gains, tol: float) -> tuple[Check, Che
         for e in per
         if not e["holds"]
     ]
-    summary = (
-        f"paper's Theorem {'1' if fleet.delay is None else '2'} {eqs} "
-        + ("holds" if all_hold else "fails for " + ", ".join(failing[:6]))
+    summary = f"paper's Theorem {'1' if fleet.delay is None else '2'} {eqs} " + (
+        "holds" if all_hold else "fails for " + ", ".join(failing[:6])
     )
     theorem = Check(name, all_hold, summary, {"per_mode": per}, paper=True)
     which = "ρ(P) of (10)" if fleet.delay is None else "ρ(S) of the paper's model (18)"
@@ -382,7 +381,6 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
     worst = int(np.argmax(rho_modes))
     if rho_modes[worst] > 1 + tol:
         m = modes[worst]
-        ti = fleet.topologies.index(m.topology)
         if m.delay is None:
             lam = eigenvalues(m.topology)
             roots = quadratic_root_moduli(lam, g.alpha, g.beta, g.T)
@@ -403,7 +401,7 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
         if len(fleet.topologies) > 1:
             witness["topology"] = m.topology.name
         msg = (
-            (f"the paper's Theorem 2 holds, but " if theorem.holds else "")
+            ("the paper's Theorem 2 holds, but " if theorem.holds else "")
             + f"the loop of controller (17) diverges with a constant delay of {m.delay} "
             f"sample{'s' if m.delay != 1 else ''} (ρ(Φ_{m.delay}) = {rho_modes[worst]:.6f})"
             + (f" on topology {m.topology.name!r}" if len(fleet.topologies) > 1 else "")
@@ -437,7 +435,9 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
             label = m.topology.name if m.delay is None else f"delay-{m.delay}"
             certificates.append((label, cert, (m.matrix,)))
             gammas.append(cert.gamma)
-        what = "fixed topology" if delay is None else f"constant delay in [{delay.min}, {delay.max}]"
+        what = (
+            "fixed topology" if delay is None else f"constant delay in [{delay.min}, {delay.max}]"
+        )
         checks.append(
             Check(
                 "lyapunov",
@@ -503,7 +503,9 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
                 "dwell_note": "dwell time is only exploited for topology switching without delay",
             }
     for gname, _group, sa in analyses:
-        checks.append(_switching_check(sa, what if gname == "all" else f"{what} {gname}", dwell_note))
+        checks.append(
+            _switching_check(sa, what if gname == "all" else f"{what} {gname}", dwell_note)
+        )
         if sa.certificate is not None and sa.verdict == "stable":
             certificates.append((gname, sa.certificate, tuple(m.matrix for m in _group)))
     upper = max(a[2].upper for a in analyses)
@@ -511,7 +513,11 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
     per_mode_ok = (
         "every topology is stable alone"
         if delay is None
-        else ("every constant delay is stable" if len(fleet.topologies) == 1 else "every mode is stable alone")
+        else (
+            "every constant delay is stable"
+            if len(fleet.topologies) == 1
+            else "every mode is stable alone"
+        )
     )
 
     if dwell_note.get("dwell_certified"):
@@ -540,7 +546,7 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
         elif len(fleet.topologies) == 1:
             wit = {"kind": "delay", "sequence": [s["delay"] for s in w.sequence]}
             msg = (
-                (f"the paper's Theorem 2 holds, but " if theorem.holds else f"{per_mode_ok}, but ")
+                ("the paper's Theorem 2 holds, but " if theorem.holds else f"{per_mode_ok}, but ")
                 + f"the loop of controller (17) diverges when the delay follows "
                 f"{_fmt_seq([s['delay'] for s in w.sequence])}, … (×{w.growth:.5f} per step)"
             )

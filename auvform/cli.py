@@ -11,7 +11,7 @@ import enum
 import os
 import sys
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -61,7 +61,7 @@ def expand_paths(paths: list[Path]) -> list[str]:
     """Files as given; folders become every *.yaml / *.yml below them, sorted."""
     files: list[str] = []
     for p in paths:
-        if p.is_dir() and not p.suffix.lower() in (".yaml", ".yml"):
+        if p.is_dir() and p.suffix.lower() not in (".yaml", ".yml"):
             found = sorted(
                 str(f)
                 for f in p.rglob("*")
@@ -90,14 +90,20 @@ def certify(
     paths: Annotated[
         list[Path], typer.Argument(help="Fleet files or folders (every *.yaml/*.yml below).")
     ],
-    alpha: Annotated[Optional[float], typer.Option(help="Position gain α (overrides the file).")] = None,
-    beta: Annotated[Optional[float], typer.Option(help="Velocity gain β (overrides the file).")] = None,
-    T: Annotated[Optional[float], typer.Option("--T", help="Sampling period T in seconds.")] = None,
+    alpha: Annotated[
+        float | None, typer.Option(help="Position gain α (overrides the file).")
+    ] = None,
+    beta: Annotated[
+        float | None, typer.Option(help="Velocity gain β (overrides the file).")
+    ] = None,
+    T: Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")] = None,
     format: Annotated[
-        Optional[Format],
+        Format | None,
         typer.Option("--format", "-f", help="Output format (github by default on GitHub Actions)."),
     ] = None,
-    output: Annotated[Optional[Path], typer.Option("--output", "-o", help="Write the report here.")] = None,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write the report here.")
+    ] = None,
     simulate: Annotated[
         bool, typer.Option("--simulate/--no-simulate", help="Confirm each verdict by simulation.")
     ] = True,
@@ -108,7 +114,7 @@ def certify(
         float, typer.Option(min=0.1, help="Seconds allowed per file for the switching analysis.")
     ] = 20.0,
     save_certificate: Annotated[
-        Optional[Path],
+        Path | None,
         typer.Option(help="Write the verified Lyapunov matrices and modes to this .npz file."),
     ] = None,
 ) -> None:
@@ -140,7 +146,10 @@ def certify(
     _render(results, fmt, output)
     if save_certificate is not None:
         _save_certificates(results, save_certificate)
-    counts = {v: sum(r.verdict == v for r in results) for v in ("certified", "rejected", "inconclusive", "invalid")}
+    counts = {
+        v: sum(r.verdict == v for r in results)
+        for v in ("certified", "rejected", "inconclusive", "invalid")
+    }
     if len(results) > 1 or fmt is not Format.text:
         err.print(
             f"{counts['certified']} certified, {counts['rejected']} rejected, "
@@ -213,7 +222,13 @@ def topology(
         if format is Format.json:
             _emit(
                 json.dumps(
-                    {"file": exc.file, "verdict": "invalid", "message": str(exc), "line": exc.line, "key": exc.key}
+                    {
+                        "file": exc.file,
+                        "verdict": "invalid",
+                        "message": str(exc),
+                        "line": exc.line,
+                        "key": exc.key,
+                    }
                 ),
                 None,
             )

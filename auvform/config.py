@@ -160,6 +160,16 @@ _NAN = re.compile(r"^\.(?:nan|NaN|NAN)$")
 _BOOL = {"true": True, "false": False, "yes": True, "no": False, "on": True, "off": False}
 _NULL = {"", "~", "null", "Null", "NULL"}
 _STD = "tag:yaml.org,2002:"
+_PLAIN = "tag:auvform,2024:plain"
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that leaves untagged plain scalars for auvform to resolve."""
+
+    def resolve(self, kind: Any, value: Any, implicit: Any) -> str:
+        if kind is yaml.ScalarNode and implicit[0]:
+            return _PLAIN
+        return super().resolve(kind, value, implicit)
 
 
 class _Doc:
@@ -212,7 +222,12 @@ class _Doc:
         line = node.start_mark.line + 1
         if node.style is not None or tag == _STD + "str":
             return str(text)  # quoted or explicitly tagged: a string, never a number
-        if tag.startswith("!") or (tag.startswith("tag:") and not tag.startswith(_STD)):
+        if tag != _PLAIN and tag not in (
+            _STD + "int",
+            _STD + "float",
+            _STD + "bool",
+            _STD + "null",
+        ):
             raise self.error(line, key, f"unsupported YAML tag {tag!r}")
         if text in _NULL:
             return None
@@ -226,13 +241,17 @@ class _Doc:
         if _FLOAT.match(text) or _INF.match(text) or _NAN.match(text):
             if len(text) > 60:
                 raise self.error(line, key, "number too long")
-            return float(text.replace(".inf", "inf").replace(".Inf", "inf").replace(".INF", "inf"))
+            if _NAN.match(text):
+                return math.nan
+            if _INF.match(text):
+                return -math.inf if text.startswith("-") else math.inf
+            return float(text)
         return str(text)
 
 
 def _compose(text: str, file: str) -> yaml.Node | None:
     try:
-        return yaml.compose(text, Loader=yaml.SafeLoader)
+        return yaml.compose(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -406,7 +425,7 @@ class _Validator:
             raise self.fail(
                 key,
                 "give the leader links as exactly one of 'leader' (follower ids) or "
-                "'leader_links' (0/1 vector)" + (f", not both" if len(given) > 1 else ""),
+                "'leader_links' (0/1 vector)" + (", not both" if len(given) > 1 else ""),
             )
         links = np.zeros(n)
         if "leader" in t:
@@ -451,7 +470,8 @@ class _Validator:
             for i in range(n):
                 if adjacency[i, i]:
                     raise self.fail(
-                        f"{gkey}[{i}][{i}]", f"self-loop: follower {i + 1} cannot receive from itself"
+                        f"{gkey}[{i}][{i}]",
+                        f"self-loop: follower {i + 1} cannot receive from itself",
                     )
         else:
             rows = self.sequence(t["laplacian"], gkey, n)
@@ -475,7 +495,10 @@ class _Validator:
     def gains(self, value: Any) -> Gains:
         g = self.mapping(value, "gains", ("alpha", "beta", "T"))
         return Gains(
-            **{k: self.positive(g[k], f"gains.{k}") if k in g else None for k in ("alpha", "beta", "T")}
+            **{
+                k: self.positive(g[k], f"gains.{k}") if k in g else None
+                for k in ("alpha", "beta", "T")
+            }
         )
 
     def delay(self, value: Any) -> Delay:

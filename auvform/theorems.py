@@ -43,7 +43,11 @@ class TheoremResult:
 
 
 def _conditions(
-    lam: ArrayLike, alpha_eff: ArrayLike, beta: ArrayLike, T: ArrayLike, equations: tuple[int, int, int]
+    lam: ArrayLike,
+    alpha_eff: ArrayLike,
+    beta: ArrayLike,
+    T: ArrayLike,
+    equations: tuple[int, int, int],
 ) -> TheoremResult:
     lam = np.asarray(lam, dtype=complex)
     a = np.asarray(alpha_eff, dtype=float)[..., None]
@@ -60,8 +64,15 @@ def _conditions(
     third = np.broadcast_to(theta2 > 0, theta1.shape)
     per = first & second & third
     return TheoremResult(
-        theta1, theta2 * np.ones_like(theta1), theta3, theta4, first, second, third,
-        per.all(axis=-1), equations,
+        theta1,
+        theta2 * np.ones_like(theta1),
+        theta3,
+        theta4,
+        first,
+        second,
+        third,
+        per.all(axis=-1),
+        equations,
     )
 
 
@@ -85,4 +96,6 @@ def failed_inequalities(result: TheoremResult, index: tuple[int, ...] = ()) -> l
     """For each eigenvalue, the equation numbers of the inequalities that fail."""
     cols = [result.first[index], result.second[index], result.third[index]]
     n = np.shape(cols[0])[-1]
-    return [[eq for eq, ok in zip(result.equations, (c[i] for c in cols)) if not ok] for i in range(n)]
+    return [
+        [eq for eq, ok in zip(result.equations, (c[i] for c in cols)) if not ok] for i in range(n)
+    ]

@@ -58,14 +58,14 @@ def render_text(results: Sequence[CertifyResult], console: Console) -> None:
 def render_topology(file: str, analyses: Sequence[TopologyAnalysis], console: Console) -> None:
     console.print(Text(file, style="bold"))
     for a in analyses:
-        table = Table(title=f"topology {a.name!r}", title_justify="left", box=None, show_header=False)
+        table = Table(
+            title=f"topology {a.name!r}", title_justify="left", box=None, show_header=False
+        )
         table.add_column("key", style="bold")
         table.add_column("value")
         table.add_row("followers", str(a.followers))
         table.add_row("leader links", ", ".join(map(str, a.leader)) or "none")
-        table.add_row(
-            "edges (i ← j)", ", ".join(f"{i}←{j}" for i, j in a.edges) or "none"
-        )
+        table.add_row("edges (i ← j)", ", ".join(f"{i}←{j}" for i, j in a.edges) or "none")
         table.add_row("follower graph", "undirected" if a.undirected else "directed")
         table.add_row(
             "reachability",

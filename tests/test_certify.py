@@ -1,0 +1,136 @@
+"""Verdicts: the paper's examples, the design notes' counterexamples, witnesses, marginal cases."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import assume, given
+
+from auvform.certify import CertifyOptions, certify
+from auvform.config import ConfigError, load, loads
+from auvform.spectra import closed_loop_matrix, spectral_radius
+
+from .conftest import CONFIGS, ROOT, gains, topologies
+
+EXAMPLES = ROOT / "examples"
+FAST = CertifyOptions(simulate=False)
+
+
+def run(path, **kw):
+    return certify(load(path), CertifyOptions(simulate=False, **kw))
+
+
+def test_paper_example_1_and_2_certified_with_rho():
+    r1 = run(CONFIGS / "paper-example-1.yaml")
+    r2 = run(CONFIGS / "paper-example-2.yaml")
+    assert (r1.verdict, r2.verdict) == ("certified", "certified")
+    assert abs(r1.check("spectral").data["rho"] - 0.941995) < 5e-7
+    assert abs(r2.check("spectral").data["rho"] - 0.966198) < 5e-7
+    assert r1.check("theorem-1").holds and r1.check("theorem-1").paper
+    assert r1.settling_samples == 66 and abs(r1.settling_seconds - 13.2) < 1e-9
+
+
+def test_paper_example_3_certified_for_varying_delay():
+    r = run(CONFIGS / "paper-example-3.yaml")
+    assert r.verdict == "certified"
+    sw = r.check("switching")
+    assert sw.holds and sw.data["upper"] < 1 and sw.data["gamma"] == sw.data["upper"]
+    lifted = r.check("lifted-delay").data["rho"]
+    assert [round(lifted[str(d)], 5) for d in range(1, 5)] == [0.99104, 0.99192, 0.99273, 0.99346]
+    assert r.check("theorem-2").holds
+
+
+def test_theorem2_counterexample_rejected():
+    r = run(EXAMPLES / "theorem2-counterexample.yaml")
+    assert r.verdict == "rejected"
+    assert r.check("theorem-2").holds  # the paper says yes ...
+    assert r.witness["kind"] == "delay" and r.witness["sequence"] == [3]
+    assert abs(r.witness["rho"] - 1.0194) < 5e-5
+    assert "Theorem 2 holds, but" in r.message
+
+
+def test_theorem2_counterexample_constant_delay_also_rejected(write):
+    text = (
+        (EXAMPLES / "theorem2-counterexample.yaml")
+        .read_text()
+        .replace("varying: true", "varying: false")
+    )
+    r = certify(load(write(text)), FAST)
+    assert r.verdict == "rejected" and r.witness["sequence"] == [3]
+
+
+def test_example3_constant_delay_exact(write):
+    text = (CONFIGS / "paper-example-3.yaml").read_text().replace("varying: true", "varying: false")
+    r = certify(load(write(text)), FAST)
+    assert r.verdict == "certified" and r.check("lyapunov").holds
+    assert abs(r.rate - 0.99346) < 1e-5
+
+
+def test_switching_counterexample_rejected_with_sequence():
+    r = run(EXAMPLES / "switching-counterexample.yaml")
+    assert r.verdict == "rejected"
+    assert r.witness["kind"] == "switching"
+    assert r.witness["growth"] >= 1.00815 and r.witness["replayed_growth"] > 1
+    assert set(r.witness["sequence"]) == {"ring", "star"}
+    assert "each" in r.message and "diverges" in r.message
+
+
+def test_dwell_certified():
+    r = run(EXAMPLES / "switching-with-dwell.yaml")
+    assert r.verdict == "certified"
+    assert r.check("switching").data["smallest_certified_dwell"] <= 40
+
+
+def test_paper_topologies_switching_certified():
+    r = run(EXAMPLES / "paper-topologies-switching.yaml")
+    assert r.verdict == "certified" and r.check("switching").data["gamma"] < 1
+
+
+def test_unreachable_rejected_with_named_followers():
+    r = run(EXAMPLES / "unreachable.yaml")
+    assert r.verdict == "rejected"
+    assert r.witness == {"kind": "unreachable", "topology": "split", "followers": [3, 4]}
+
+
+def test_unstable_eigenvalue_witness(write):
+    text = (CONFIGS / "paper-example-1.yaml").read_text().replace("beta: 0.92", "beta: 3.0")
+    r = certify(load(write(text)), FAST)
+    assert r.verdict == "rejected" and r.witness["kind"] == "eigenvalue"
+    assert r.witness["lambda"] == [5.0, 0.0] and r.witness["rho"] > 1
+
+
+def test_marginal_is_never_certified(write):
+    # β = αT puts a pair of roots of Q_λ exactly on the unit circle: ρ(P) = 1 up to rounding
+    text = (CONFIGS / "paper-example-1.yaml").read_text().replace("beta: 0.92", "beta: 0.05")
+    r = certify(load(write(text)), FAST)
+    assert r.verdict != "certified"
+    assert abs(r.check("spectral").data["rho"] - 1) < 1e-9
+
+
+def test_missing_gains_is_a_config_error(write):
+    text = (
+        (CONFIGS / "paper-example-1.yaml")
+        .read_text()
+        .replace("gains: {alpha: 0.25, beta: 0.92, T: 0.2}", "gains: {alpha: 0.25, beta: 0.92}")
+    )
+    fleet = load(write(text))
+    with pytest.raises(ConfigError, match=r"gains\.T: missing"):
+        certify(fleet, FAST)
+    assert certify(fleet.with_gains(T=0.2), FAST).verdict == "certified"
+
+
+@given(topologies(n_max=4, reachable=True), gains)
+def test_fixed_topology_verdict_matches_rho(top, g):
+    alpha, beta, T = g
+    rho = spectral_radius(closed_loop_matrix(top.M, alpha, beta, T))
+    assume(abs(rho - 1) > 1e-6)
+    edges = ", ".join(f"[{i}, {j}]" for i, j in top.edges)
+    text = (
+        f"version: 1\nfollowers: {top.n}\ntopologies:\n"
+        f"  - leader_links: {[int(x) for x in top.leader_links]}\n    edges: [{edges}]\n"
+        f"gains: {{alpha: {alpha!r}, beta: {beta!r}, T: {T!r}}}\n"
+    )
+    r = certify(loads(text), FAST)
+    if r.check("reachability").holds is False:
+        assert r.verdict == "rejected"
+    else:
+        assert r.verdict == ("certified" if rho < 1 else "rejected")

@@ -1,0 +1,241 @@
+"""Fleet files: valid forms, and every class of bad input with file, line and key."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvform.config import MAX_FILE_BYTES, ConfigError, load, loads
+
+from .conftest import CONFIGS
+
+GOOD = """
+version: 1
+followers: 4
+topologies:
+  - name: degraded
+    leader: [1]
+    edges: [[1, 2], [2, 1], [3, 1], [4, 3]]
+gains: {alpha: 0.25, beta: 0.92, T: 0.2}
+""".lstrip("\n")
+
+
+def err(text: str) -> ConfigError:
+    with pytest.raises(ConfigError) as info:
+        loads(text, "f.yaml")
+    return info.value
+
+
+def test_shipped_configs_load():
+    for p in sorted(CONFIGS.glob("*.yaml")):
+        fleet = load(p)
+        assert fleet.followers == 4
+        assert fleet.gains.complete()
+
+
+def test_three_graph_forms_agree():
+    a = loads(GOOD)
+    b = loads(
+        GOOD.replace(
+            "edges: [[1, 2], [2, 1], [3, 1], [4, 3]]",
+            "adjacency: [[0,1,0,0],[1,0,0,0],[1,0,0,0],[0,0,1,0]]",
+        )
+    )
+    c = loads(
+        GOOD.replace(
+            "edges: [[1, 2], [2, 1], [3, 1], [4, 3]]",
+            "laplacian: [[1,-1,0,0],[-1,1,0,0],[-1,0,1,0],[0,0,-1,1]]",
+        ).replace("leader: [1]", "leader_links: [1, 0, 0, 0]")
+    )
+    for f in (b, c):
+        np.testing.assert_array_equal(a.topologies[0].adjacency, f.topologies[0].adjacency)
+        np.testing.assert_array_equal(a.topologies[0].leader_links, f.topologies[0].leader_links)
+
+
+def test_exponent_floats_and_defaults():
+    f = loads(
+        GOOD.replace("alpha: 0.25", "alpha: 25e-2").replace("T: 0.2", "T: 2e-1"), "x/my-fleet.yaml"
+    )
+    assert f.gains.alpha == 0.25 and f.gains.T == 0.2
+    assert f.name == "my-fleet"
+    f = loads(GOOD + "delay: {min: 1, max: 4}\n")
+    assert f.delay is not None and f.delay.varying is True and f.delay.values == (1, 2, 3, 4)
+
+
+def test_default_topology_names():
+    f = loads(GOOD.replace("  - name: degraded\n    leader", "  - leader"))
+    assert f.topologies[0].name == "topology-1"
+
+
+@pytest.mark.parametrize(
+    ("change", "line", "key", "fragment"),
+    [
+        (
+            ("[4, 3]]", "[5, 3]]"),
+            6,
+            "topologies[0].edges[3]",
+            "follower 5 does not exist (followers: 4)",
+        ),
+        (("[4, 3]]", "[4, 4]]"), 6, "topologies[0].edges[3]", "self-loop"),
+        (("[4, 3]]", "[1, 2]]"), 6, "topologies[0].edges[3]", "listed twice"),
+        (("alpha: 0.25", "alpha: -0.25"), 7, "gains.alpha", "must be positive"),
+        (("alpha: 0.25", "alpha: 0"), 7, "gains.alpha", "must be positive"),
+        (("beta: 0.92", "beta: .nan"), 7, "gains.beta", "finite"),
+        (("T: 0.2", "T: .inf"), 7, "gains.T", "finite"),
+        (("T: 0.2", "T: yes"), 7, "gains.T", "boolean"),
+        (("T: 0.2", "T: '0.2'"), 7, "gains.T", "string"),
+        (("T: 0.2", "T: 0.2, gamma: 3"), 7, "gains.gamma", "unknown key"),
+        (("followers: 4", "followers: 0"), 2, "followers", "at least 1"),
+        (("followers: 4", "followers: 2.5"), 2, "followers", "integer"),
+        (("version: 1", "version: 2"), 1, "version", "unsupported version"),
+        (("leader: [1]", "leader: [1, 1]"), 5, "topologies[0].leader[1]", "listed twice"),
+        (("leader: [1]", "leader: [0]"), 5, "topologies[0].leader[0]", "does not exist"),
+    ],
+)
+def test_bad_values(change, line, key, fragment):
+    e = err(GOOD.replace(*change))
+    assert (e.line, e.key) == (line, key), str(e)
+    assert fragment in e.message
+    assert str(e).startswith(f"f.yaml:{line}: {key}: ")
+
+
+def test_duplicate_key():
+    e = err(GOOD + "followers: 3\n")
+    assert e.key == "followers" and "duplicate key" in e.message and e.line == 8
+
+
+def test_unknown_top_key():
+    e = err(GOOD + "gainz: 1\n")
+    assert e.key == "gainz" and "unknown key" in e.message and e.line == 8
+
+
+def test_missing_required():
+    e = err("version: 1\nfollowers: 2\n")
+    assert e.key == "topologies" and "required" in e.message
+
+
+@pytest.mark.parametrize(
+    ("graph", "key", "fragment"),
+    [
+        (
+            "adjacency: [[0,1,0,0],[1,0,0,0],[1,0,0,0]]",
+            "topologies[0].adjacency",
+            "expected 4 entries",
+        ),
+        (
+            "adjacency: [[0,1,0,0],[1,0,0,0],[1,0,0,0],[0,0,1]]",
+            "topologies[0].adjacency[3]",
+            "expected 4",
+        ),
+        (
+            "adjacency: [[0,2,0,0],[1,0,0,0],[1,0,0,0],[0,0,1,0]]",
+            "topologies[0].adjacency[0][1]",
+            "0 or 1",
+        ),
+        (
+            "adjacency: [[1,0,0,0],[1,0,0,0],[1,0,0,0],[0,0,1,0]]",
+            "topologies[0].adjacency[0][0]",
+            "self-loop",
+        ),
+        (
+            "adjacency: [[0,yes,0,0],[1,0,0,0],[1,0,0,0],[0,0,1,0]]",
+            "topologies[0].adjacency[0][1]",
+            "boolean",
+        ),
+        (
+            "laplacian: [[1,-1,0,0],[-1,1,0,0],[-1,0,2,0],[0,0,-1,1]]",
+            "topologies[0].laplacian[2]",
+            "row sums",
+        ),
+        (
+            "laplacian: [[2,-2,0,0],[-1,1,0,0],[-1,0,1,0],[0,0,-1,1]]",
+            "topologies[0].laplacian[0][1]",
+            "0 or -1",
+        ),
+        ("edges: [[1, 2, 3]]", "topologies[0].edges[0]", "[receiver, sender]"),
+    ],
+)
+def test_bad_graphs(graph, key, fragment):
+    e = err(GOOD.replace("edges: [[1, 2], [2, 1], [3, 1], [4, 3]]", graph))
+    assert e.key == key, str(e)
+    assert fragment in e.message
+    assert e.line == 6
+
+
+def test_two_graph_forms_is_an_error():
+    e = err(
+        GOOD.replace("edges:", "adjacency: [[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0]]\n    edges:")
+    )
+    assert e.key == "topologies[0]" and "exactly one" in e.message
+
+
+def test_leader_and_leader_links_is_an_error():
+    e = err(GOOD.replace("leader: [1]", "leader: [1]\n    leader_links: [1, 0, 0, 0]"))
+    assert e.key == "topologies[0]" and "not both" in e.message
+
+
+@pytest.mark.parametrize(
+    ("delay", "key", "fragment"),
+    [
+        ("{min: 3, max: 1}", "delay.min", "greater than max"),
+        ("{min: -1, max: 1}", "delay.min", "at least 0"),
+        ("{min: 1}", "delay", "'max' is required"),
+        ("{min: 1, max: 2, varying: maybe}", "delay.varying", "true or false"),
+    ],
+)
+def test_bad_delay(delay, key, fragment):
+    e = err(GOOD + f"delay: {delay}\n")
+    assert e.key == key and fragment in e.message and e.line == 8
+
+
+def test_yaml_syntax_error_has_line():
+    e = err(GOOD.replace("gains: {alpha: 0.25, beta: 0.92, T: 0.2}", "gains: {alpha: 0.25, beta"))
+    assert e.line is not None and "invalid YAML" in e.message
+
+
+def test_alias_bomb_is_bounded():
+    bomb = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    for i in range(1, 10):
+        bomb.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]")
+    e = err("\n".join(bomb) + "\n")
+    assert "too large" in e.message or "alias" in e.message
+
+
+def test_top_level_not_mapping_and_empty():
+    assert "top level" in err("- 1\n- 2\n").message
+    assert "empty" in err("").message
+    assert "empty" in err("# nothing\n").message
+
+
+def test_tags_rejected():
+    e = err(GOOD.replace("T: 0.2", "T: !!python/object:os.system 0.2"))
+    assert "tag" in e.message
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(ConfigError, match="no such file"):
+        load(tmp_path / "missing.yaml")
+    d = tmp_path / "x.yaml"
+    d.mkdir()
+    with pytest.raises(ConfigError, match="directory"):
+        load(d)
+    big = tmp_path / "big.yaml"
+    big.write_bytes(b"#" * (MAX_FILE_BYTES + 10))
+    with pytest.raises(ConfigError, match="larger than"):
+        load(big)
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes(b"version: 1\nname: caf\xe9\n")
+    with pytest.raises(ConfigError, match="UTF-8") as info:
+        load(bad)
+    assert info.value.line == 2
+    nul = tmp_path / "nul.yaml"
+    nul.write_bytes(b"version: 1\x00\x01\x02")
+    with pytest.raises(ConfigError, match="binary"):
+        load(nul)
+
+
+def test_gains_partial_then_override():
+    f = loads(GOOD.replace("gains: {alpha: 0.25, beta: 0.92, T: 0.2}", "gains: {alpha: 0.25}"))
+    assert not f.gains.complete()
+    g = f.with_gains(beta=0.92, T=0.2)
+    assert g.gains.complete() and g.gains.alpha == 0.25

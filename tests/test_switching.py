@@ -1,0 +1,145 @@
+"""Switched systems: the design notes' examples and property tests of the bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from auvform.spectra import closed_loop_matrix, lifted_delay_matrix, reduced_delay_matrix
+from auvform.switching import (
+    analyze_switching,
+    dwell_time_bound,
+    product,
+    replay_growth,
+    search_products,
+    verify_quadratic_certificate,
+)
+from auvform.topology import Topology
+
+from .conftest import EX1, EX2
+
+MODE1 = Topology("mode-1", [1, 0], [[0, 1], [1, 0]])
+MODE2 = Topology("mode-2", [1, 1], [[0, 0], [1, 0]])
+PAIR_GAINS = (0.67084, 0.81483, 0.69590)
+
+
+def pair():
+    return [closed_loop_matrix(t.M, *PAIR_GAINS) for t in (MODE1, MODE2)]
+
+
+def test_design_notes_pair_each_stable_switching_unstable():
+    mats = pair()
+    rho = [np.max(np.abs(np.linalg.eigvals(A))) for A in mats]
+    assert abs(rho[0] - 0.9526) < 1e-4 and abs(rho[1] - 0.8705) < 1e-4
+    r = analyze_switching(mats, ["mode-1", "mode-2"], max_depth=10)
+    assert r.verdict == "unstable"
+    assert r.witness is not None and r.witness.growth >= 1.00815
+    # the witness recomputed from scratch, in time order
+    seq = r.witness.indices
+    grow = np.max(np.abs(np.linalg.eigvals(product(mats, seq)))) ** (1 / len(seq))
+    assert abs(grow - r.witness.growth) < 1e-12
+    assert r.witness.replayed_growth > 1.0
+    assert r.lower <= r.upper
+
+
+def test_design_notes_sequence_grows():
+    mats = pair()
+    seq = (0, 0, 0, 0, 0, 1, 1)
+    grow = np.max(np.abs(np.linalg.eigvals(product(mats, seq)))) ** (1 / 7)
+    assert abs(grow - 1.00815) < 1e-5
+    assert abs(replay_growth(mats, seq) - grow) < 1e-4
+
+
+def test_paper_topologies_switching_at_will_certified():
+    mats = [closed_loop_matrix(t.M, 0.25, 0.92, 0.2) for t in (EX1, EX2)]
+    r = analyze_switching(mats, ["ideal", "degraded"])
+    assert r.verdict == "stable" and r.certificate is not None
+    again = verify_quadratic_certificate(r.certificate.P, mats)
+    assert again is not None and again.gamma < 1
+
+
+def test_paper_example3_varying_delay_certified():
+    mats = [reduced_delay_matrix(EX2, 0.068, 0.272, 0.2, d, 4) for d in range(1, 5)]
+    r = analyze_switching(mats, [1, 2, 3, 4])
+    assert r.verdict == "stable"
+    assert 0.99346 < r.upper < 1.0
+    assert r.certificate is not None and r.certificate.gamma == r.upper
+
+
+def test_delay_counterexample_rejected_with_replay_on_full_lift():
+    g = (0.1728, 1.4487, 0.5)
+    red = [reduced_delay_matrix(EX2, *g, d, 4) for d in range(1, 5)]
+    full = [lifted_delay_matrix(EX2, *g, d, 4) for d in range(1, 5)]
+    r = analyze_switching(red, [1, 2, 3, 4], replay_matrices=full)
+    assert r.verdict == "unstable" and r.witness.growth > 1.019
+    assert r.witness.replayed_growth > 1.0
+
+
+def test_certificate_forged_is_not_accepted():
+    mats = pair()
+    assert verify_quadratic_certificate(-np.eye(4), mats) is None
+    c = verify_quadratic_certificate(np.eye(4), mats)
+    assert c is not None and c.gamma > 1  # identity certifies nothing here
+
+
+def test_gripenberg_bound_settles_a_non_quadratic_case():
+    # a pair whose JSR the branch and bound settles exactly: ρ(AB)^(1/2) = ‖A‖₂
+    A = np.array([[0.5, 0.7], [0.0, 0.5]])
+    B = np.array([[0.5, 0.0], [0.7, 0.5]])
+    s = search_products([A, B], max_depth=12, time_budget=5)
+    assert s.complete and s.stopped_by == "pruned"
+    assert s.lower <= s.upper < s.lower + 1e-9
+    assert s.upper < 1 and max(np.abs(np.linalg.eigvals(A))) < s.lower
+
+
+@st.composite
+def mode_sets(draw):
+    n = draw(st.integers(2, 3))
+    m = draw(st.integers(2, 3))
+    scale = draw(st.floats(0.3, 1.3))
+    seed = draw(st.integers(0, 2**31))
+    rng = np.random.default_rng(seed)
+    mats = []
+    for _ in range(m):
+        A = rng.normal(size=(n, n))
+        A *= scale / max(1e-9, np.max(np.abs(np.linalg.eigvals(A))))
+        mats.append(A)
+    return mats
+
+
+@settings(max_examples=25, deadline=None)
+@given(mode_sets())
+def test_bounds_are_consistent(mats):
+    r = analyze_switching(mats, list(range(len(mats))), max_depth=6, time_budget=5)
+    assert r.lower <= r.upper * (1 + 1e-9)
+    assert r.lower >= max(r.rho) - 1e-12  # single modes are products of length 1
+    if r.witness is not None:
+        seq = r.witness.indices
+        grow = np.max(np.abs(np.linalg.eigvals(product(mats, seq)))) ** (1 / len(seq))
+        assert grow > 1 and abs(grow - r.witness.growth) < 1e-9
+    if r.certificate is not None:
+        c = verify_quadratic_certificate(r.certificate.P, mats)
+        assert c is not None and abs(c.gamma - r.certificate.gamma) < 1e-9
+        # no product may beat the certified bound
+        rng = np.random.default_rng(0)
+        for k in range(1, 7):
+            for _ in range(10):
+                seq = rng.integers(0, len(mats), size=k)
+                rho = np.max(np.abs(np.linalg.eigvals(product(mats, seq))))
+                assert rho <= c.gamma**k * (1 + 1e-9)
+    if r.verdict == "stable":
+        assert r.upper < 1
+
+
+def test_dwell_time_for_the_pair():
+    mats = pair()
+    d = dwell_time_bound(mats, requested=None)
+    assert d.smallest_certified is not None and d.smallest_certified > 1
+    tau = d.smallest_certified
+    # every switching signal with dwell >= tau decays: check the worst block products found
+    ok = dwell_time_bound(mats, requested=tau)
+    assert ok.certified
+    # the witness sequence of the notes switches after 5 and 2 samples: dwell 2 is not enough
+    bad = dwell_time_bound(mats, requested=2)
+    assert not bad.certified
