@@ -290,12 +290,238 @@ def _switching_check(sa: SwitchingAnalysis, what: str, extra: Mapping[str, Any])
 def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> CertifyResult:
     """Certify one fleet: never "certified" without a verified certificate.
 
+    With ``options.simulate`` (the default) the verdict is then confirmed by simulating the
+    closed loop (7) + (9)/(17): worst cases (every constant delay, the maximum delay, each
+    topology held, the witness replayed) as well as random delays and switching. A simulation
+    that contradicts the verdict is reported as an internal inconsistency and the verdict drops
+    to inconclusive.
+
     Raises
     ------
     ConfigError
         If the gains are incomplete.
     """
     opt = options or CertifyOptions()
+    result = _decide(fleet, opt)
+    if not opt.simulate:
+        return result
+    return _confirm(fleet, result, opt)
+
+
+def _scenarios(
+    fleet: FleetConfig, result: CertifyResult
+) -> list[tuple[str, list[int] | None, list[int] | None, bool]]:
+    """(label, delay pattern, topology pattern, must show the verdict) for the confirming runs.
+
+    Patterns repeat cyclically; None means random (delays uniform in the bound every step,
+    topologies held for the dwell time). The last flag marks the scenario that decides agreement
+    for a rejected file: the witness replay.
+    """
+    names = [t.name for t in fleet.topologies]
+    delay = fleet.delay
+    out: list[tuple[str, list[int] | None, list[int] | None, bool]] = []
+    w = result.witness
+    if w is not None:
+        kind = w["kind"]
+        if kind in ("unreachable", "eigenvalue"):
+            out.append(
+                (
+                    f"witness: topology {w['topology']} held",
+                    [delay.max] if delay else None,
+                    [names.index(w["topology"])],
+                    True,
+                )
+            )
+        elif kind == "delay":
+            topo = [names.index(w["topology"])] if "topology" in w else [0]
+            out.append(
+                (f"witness: delay {_fmt_seq(w['sequence'])}", list(w["sequence"]), topo, True)
+            )
+        elif kind == "switching":
+            seq = [names.index(x) for x in w["sequence"]]
+            out.append(
+                (
+                    f"witness: topologies {_fmt_seq(w['sequence'])}",
+                    [delay.max] if delay else None,
+                    seq,
+                    True,
+                )
+            )
+        elif kind == "switching-delay":
+            out.append(
+                (
+                    f"witness: {_fmt_seq(w['sequence'])}",
+                    [x["delay"] for x in w["sequence"]],
+                    [names.index(x["topology"]) for x in w["sequence"]],
+                    True,
+                )
+            )
+    delays = list(delay.values) if delay else [None]
+    for ti, name in enumerate(names):
+        for d in delays:
+            label = (f"topology {name} held" if len(names) > 1 else "fixed topology") + (
+                f", constant delay {d}" if d is not None else ""
+            )
+            out.append((label, [d] if d is not None else None, [ti], False))
+    if (delay is not None and delay.varying) or len(names) > 1:
+        out.append(
+            (
+                "random delays and switching" if len(names) > 1 else "random delays",
+                None,
+                None,
+                False,
+            )
+        )
+    return out
+
+
+def _confirm(fleet: FleetConfig, result: CertifyResult, opt: CertifyOptions) -> CertifyResult:
+    """Simulate the loop in every scenario of `_scenarios` and check it agrees with the verdict."""
+    from dataclasses import replace
+
+    from auvform.simulate import growth_of, simulate_core
+
+    g = fleet.gains
+    scen = _scenarios(fleet, result)
+    if result.verdict == "invalid" or not scen:
+        return result
+    # long enough to see the verdict: several settling times, or many e-foldings of the witness
+    if result.verdict == "certified":
+        rate = result.rate if result.rate is not None else 0.999
+        steps = int(min(20000, max(400, 4 * settling_samples(rate))))
+    else:
+        growth = (result.witness or {}).get("growth") or (result.witness or {}).get("rho") or 1.01
+        steps = int(min(20000, max(400, math.ceil(30.0 / math.log(max(growth, 1.0015))))))
+    if opt.simulation_steps is not None:
+        steps = opt.simulation_steps
+    seeds = 3
+    R = len(scen) * seeds
+    rng = np.random.default_rng(opt.seed)
+    n = fleet.followers
+    names = [t.name for t in fleet.topologies]
+    dwell = fleet.switching.dwell if fleet.switching and fleet.switching.dwell else 1
+    delays = None
+    if fleet.delay is not None:
+        delays = np.empty((R, steps), dtype=np.int64)
+    topo = np.empty((R, steps), dtype=np.int64)
+    for s_i, (_label, dpat, tpat, _) in enumerate(scen):
+        for j in range(seeds):
+            r = s_i * seeds + j
+            if delays is not None:
+                if dpat is None:
+                    delays[r] = rng.integers(fleet.delay.min, fleet.delay.max + 1, size=steps)
+                else:
+                    delays[r] = np.resize(np.array(dpat), steps)
+            if tpat is None:
+                k = 0
+                while k < steps:
+                    hold = dwell + int(rng.integers(0, dwell + 1))
+                    topo[r, k : k + hold] = rng.integers(0, len(names))
+                    k += hold
+            else:
+                topo[r] = np.resize(np.array(tpat), steps)
+    t = np.arange(steps + 1) * g.T
+    lx = (0.7 * t)[:, None]  # one axis; the leader at constant velocity as in (8)
+    lv = np.full((steps + 1, 1), 0.7)
+    x0 = rng.normal(0.0, 5.0, size=(R, n, 1))
+    v0 = rng.normal(0.0, 1.0, size=(R, n, 1))
+    core = simulate_core(
+        np.array([tp.leader_links for tp in fleet.topologies]),
+        np.array([tp.adjacency for tp in fleet.topologies]),
+        g.alpha,
+        g.beta,
+        g.T,
+        lx,
+        lv,
+        np.zeros((n, 1)),
+        x0,
+        v0,
+        delays,
+        topo if len(names) > 1 else None,
+        keep_run0=False,
+    )
+    err, div = core["error"], core["diverged_at"]
+    rows = []
+    agrees = True
+    for s_i, (label, _d, _t, decisive) in enumerate(scen):
+        worst_growth, worst_ratio, first_div = 0.0, 0.0, None
+        for j in range(seeds):
+            r = s_i * seeds + j
+            last = err.shape[1] - 1 if math.isnan(div[r]) else round(div[r] / g.T)
+            e = err[r, : last + 1]
+            worst_growth = max(worst_growth, growth_of(e, floor=1e-9 * float(e[0])))
+            worst_ratio = max(worst_ratio, float(e[-1] / max(e[0], 1e-300)))
+            if not math.isnan(div[r]):
+                first_div = div[r] if first_div is None else min(first_div, div[r])
+        decays = first_div is None and worst_growth < 1.0 and worst_ratio < 0.05
+        if result.verdict == "certified":
+            ok = decays
+        elif result.verdict == "rejected" and decisive:
+            ok = not decays and (worst_growth > 1.0 or first_div is not None or worst_ratio > 0.1)
+        else:
+            ok = None
+        if ok is False:
+            agrees = False
+        rows.append(
+            {
+                "scenario": label,
+                "growth_per_step": worst_growth,
+                "final_over_initial": worst_ratio,
+                "diverged_at": first_div,
+                "decays": decays,
+                "agrees": ok,
+            }
+        )
+    informative = result.verdict not in ("certified", "rejected")
+    if result.verdict == "certified":
+        summary = (
+            f"{len(scen)} scenarios × {seeds} seeds, {steps} steps: every run decays"
+            if agrees
+            else "a run does NOT decay although the loop is certified"
+        )
+    elif result.verdict == "rejected":
+        dec = (
+            next(r for r in rows if r["agrees"] is not None)
+            if any(r["agrees"] is not None for r in rows)
+            else None
+        )
+        summary = (
+            (
+                f"witness replayed: {dec['scenario']}, growth ×{dec['growth_per_step']:.5f} per step"
+                + (
+                    f", diverged at {dec['diverged_at']:.1f} s"
+                    if dec["diverged_at"] is not None
+                    else ""
+                )
+            )
+            if dec is not None and agrees
+            else "the witness does NOT show in simulation"
+        )
+    else:
+        worst = max(rows, key=lambda r: r["growth_per_step"])
+        summary = f"informative only: worst scenario {worst['scenario']}, growth ×{worst['growth_per_step']:.5f} per step"
+    check = Check(
+        "simulation",
+        None if informative else agrees,
+        summary,
+        {"steps": steps, "runs": R, "scenarios": rows},
+    )
+    checks = (*result.checks, check)
+    if agrees or informative:
+        return replace(result, checks=checks)
+    return replace(
+        result,
+        checks=checks,
+        verdict="inconclusive",
+        message=(
+            f"internal inconsistency, please report: the analysis says {result.verdict} but the "
+            f"simulation disagrees ({summary}); {result.message}"
+        ),
+    )
+
+
+def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
+    """The verdict from the analysis alone (see `certify`)."""
     tol = opt.tol
     g = _complete_gains(fleet)
     delay = fleet.delay

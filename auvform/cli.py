@@ -261,3 +261,235 @@ def topology(
 def main() -> None:
     """Console-script entry point."""
     app()
+
+
+class Plant(str, enum.Enum):
+    double_integrator = "double-integrator"
+
+
+@app.command()
+def simulate(
+    file: Annotated[Path, typer.Argument(help="A fleet file.")],
+    runs: Annotated[
+        int | None, typer.Option(min=1, max=100_000, help="Monte-Carlo runs (seeded).")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Write PNG and SVG figures into this folder.")
+    ] = None,
+    save: Annotated[
+        Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
+    ] = None,
+    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    path: Annotated[
+        str | None, typer.Option(help="Leader path: paper-2d, paper-3d, line, waypoints.")
+    ] = None,
+    duration: Annotated[float | None, typer.Option(min=0.0, help="Seconds to simulate.")] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Seed for initial states and delay draws.")
+    ] = None,
+    delay_schedule: Annotated[
+        str | None,
+        typer.Option(
+            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2."
+        ),
+    ] = None,
+    topology_schedule: Annotated[
+        str | None, typer.Option(help="random, witness, or name:samples,name:samples.")
+    ] = None,
+    tolerance: Annotated[
+        float | None, typer.Option(min=0.0, help="Formation tolerance in metres.")
+    ] = None,
+    alpha: Annotated[
+        float | None, typer.Option(help="Position gain α (overrides the file).")
+    ] = None,
+    beta: Annotated[
+        float | None, typer.Option(help="Velocity gain β (overrides the file).")
+    ] = None,
+    T: Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")] = None,
+) -> None:
+    """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
+
+    Exit 0 when every run converged to its formation, 1 otherwise.
+
+    Example: auvform simulate configs/paper-example-1.yaml --plot out/
+    """
+    import json
+
+    from auvform.report.json import jsonable
+    from auvform.simulate import simulate as run_simulation
+    from auvform.simulate import spec_from_fleet
+
+    overrides: dict = {
+        "runs": runs,
+        "path": path,
+        "duration": duration,
+        "seed": seed,
+        "tolerance": tolerance,
+    }
+    try:
+        fleet = _load(str(file)).with_gains(alpha, beta, T)
+        if delay_schedule is not None:
+            overrides["delay_schedule"] = _parse_delay_schedule(delay_schedule)
+        if topology_schedule is not None:
+            overrides["topology_schedule"] = _parse_topology_schedule(topology_schedule)
+        if "witness" in (delay_schedule or "", topology_schedule or ""):
+            overrides["witness"] = _witness_for(fleet)
+        spec = spec_from_fleet(fleet, **overrides)
+        with _progress(f"simulating {spec.runs} run(s)"):
+            result = run_simulation(fleet, spec)
+    except ConfigError as exc:
+        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
+        if format is Format.json:
+            _emit(
+                json.dumps(
+                    {
+                        "file": exc.file,
+                        "verdict": "invalid",
+                        "message": str(exc),
+                        "line": exc.line,
+                        "key": exc.key,
+                    }
+                ),
+                None,
+            )
+        raise typer.Exit(2) from None
+    except ValueError as exc:
+        err.print(f"auvform: error: {file}: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(2) from None
+    summary = result.summary()
+    summary["file"] = fleet.path
+    if plot is not None:
+        from auvform.plot import plot_simulation
+
+        rate = None
+        if fleet.gains.complete():
+            from auvform.certify import CertifyOptions
+            from auvform.certify import certify as run_certify
+
+            verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
+            rate = verdict.rate if verdict.verdict == "certified" else None
+        written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+        summary["figures"] = [str(p) for p in written]
+        err.print(f"auvform: wrote {len(written)} figures to {plot}")
+    if save is not None:
+        _save_trajectories(result, save)
+        err.print(f"auvform: wrote {save}")
+    if format is Format.json:
+        _emit(json.dumps(jsonable(summary), indent=2), None)
+    else:
+        _render_simulation(summary)
+    raise typer.Exit(0 if summary["converged"] else 1)
+
+
+def _parse_delay_schedule(text: str):
+    if "," in text or text.isdigit():
+        try:
+            return [int(x) for x in text.split(",") if x.strip()]
+        except ValueError:
+            raise typer.BadParameter(
+                f"not a list of delays: {text!r}", param_hint="--delay-schedule"
+            ) from None
+    return text
+
+
+def _parse_topology_schedule(text: str):
+    if ":" not in text:
+        return text
+    items = []
+    for part in text.split(","):
+        name, _, samples = part.partition(":")
+        try:
+            items.append([name.strip(), int(samples)])
+        except ValueError:
+            raise typer.BadParameter(
+                f"expected name:samples, got {part!r}", param_hint="--topology-schedule"
+            ) from None
+    return items
+
+
+def _witness_for(fleet: FleetConfig) -> list:
+    from auvform.certify import CertifyOptions
+    from auvform.certify import certify as run_certify
+
+    res = run_certify(fleet, CertifyOptions(simulate=False))
+    if res.witness is None or "sequence" not in res.witness:
+        raise ValueError(f"no switching or delay witness to replay (verdict: {res.verdict})")
+    return list(res.witness["sequence"])
+
+
+class _progress:
+    """A rich spinner on stderr while a long simulation runs (silent when stderr is not a TTY)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.status = None
+
+    def __enter__(self):
+        if err.is_terminal:
+            self.status = err.status(self.text)
+            self.status.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self.status is not None:
+            self.status.__exit__(*exc)
+        return False
+
+
+def _render_simulation(s: dict) -> None:
+    from rich.table import Table
+
+    def m(x):
+        return "–" if x is None else f"{x:.4g}"
+
+    title = (
+        "CONVERGED" if s["converged"] else ("DIVERGED" if s["diverged_runs"] else "NOT CONVERGED")
+    )
+    style = "bold green" if s["converged"] else "bold red"
+    out.print(
+        f"[{style}]{title}[/]  {s['file']}  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, {s['runs']} run(s))"
+    )
+    t = Table(box=None, show_header=False, pad_edge=False)
+    t.add_column("metric", style="bold")
+    t.add_column("value")
+    t.add_row("  final error", f"{m(s['final_error'])} m (tolerance {m(s['tolerance'])} m)")
+    t.add_row("  settling time", f"{m(s['settling_time'])} s")
+    t.add_row("  max error after settling", f"{m(s['max_error_after_settling'])} m")
+    t.add_row("  rms error", f"{m(s['rms_error'])} m")
+    t.add_row("  diverged at", "never" if s["diverged_at"] is None else f"{s['diverged_at']:.1f} s")
+    if s["runs"] > 1:
+        t.add_row("  converged runs", f"{s['converged_runs']} of {s['runs']}")
+        sp = s["spread"]["final_error"]
+        t.add_row(
+            "  final error spread",
+            f"min {m(sp['min'])}, median {m(sp['median'])}, max {m(sp['max'])} m",
+        )
+    out.print(t)
+
+
+def _save_trajectories(result, path: Path) -> None:
+    import numpy as np
+
+    if path.suffix == ".csv":
+        n = result.followers.shape[1]
+        header = ["t"] + [f"leader_{c}" for c in ("x", "y", "z", "theta", "psi")]
+        cols = [result.t[:, None], result.leader]
+        for i in range(n):
+            header += [f"auv{i + 1}_{c}" for c in ("x", "y", "z", "theta", "psi")]
+            cols.append(result.followers[:, i, :])
+        header += [f"auv{i + 1}_error" for i in range(n)]
+        cols.append(result.follower_error)
+        np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(header), comments="")
+    else:
+        np.savez(
+            path,
+            t=result.t,
+            leader=result.leader,
+            followers=result.followers,
+            leader_velocity=result.leader_velocity,
+            follower_velocity=result.follower_velocity,
+            follower_error=result.follower_error,
+            error=result.error,
+            delays=result.delays if result.delays is not None else np.zeros(0),
+            topology=result.topology,
+        )

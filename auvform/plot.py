@@ -1,0 +1,151 @@
+"""Figures in the style of the paper's Figures 3–18 (matplotlib, PNG and SVG).
+
+Imported only by the commands that draw, so the rest of auvform never pays for matplotlib.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from auvform.simulate import CHANNELS, SimulationResult
+
+__all__ = ["plot_simulation"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, outdir: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
+    paths = []
+    for ext in formats:
+        p = outdir / f"{stem}.{ext}"
+        fig.savefig(p, dpi=120, bbox_inches="tight")
+        paths.append(p)
+    return paths
+
+
+def plot_simulation(
+    r: SimulationResult,
+    outdir: str | Path,
+    rate: float | None = None,
+    title: str = "",
+    formats: tuple[str, ...] = ("png", "svg"),
+) -> list[Path]:
+    """Trajectories, position and velocity states, error norms (with ρ^k) and the schedules."""
+    plt = _pyplot()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    n = r.followers.shape[1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    # trajectories
+    if r.dims == 3:
+        fig = plt.figure(figsize=(7, 6))
+        ax = fig.add_subplot(projection="3d")
+        ax.plot(*r.leader[:, :3].T, "k-", lw=1.5, label="leader")
+        for i in range(n):
+            ax.plot(
+                *r.followers[:, i, :3].T, lw=1, color=colors[i % len(colors)], label=f"AUV{i + 1}"
+            )
+        ax.set_zlabel("z (m)")
+    else:
+        fig, ax = plt.subplots(figsize=(7, 6))
+        ax.plot(r.leader[:, 0], r.leader[:, 1], "k-", lw=1.5, label="leader")
+        for i in range(n):
+            ax.plot(
+                r.followers[:, i, 0],
+                r.followers[:, i, 1],
+                lw=1,
+                color=colors[i % len(colors)],
+                label=f"AUV{i + 1}",
+            )
+        # the formation at a few instants
+        for k in np.linspace(0, r.t.size - 1, 6).astype(int)[1:]:
+            pts = np.vstack([r.leader[k, :2], r.followers[k, :, :2]])
+            ax.plot(pts[:, 0], pts[:, 1], "o", ms=3, color="0.4")
+        ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{title} trajectories".strip())
+    ax.legend(loc="best", fontsize=8)
+    written += _save(fig, out, "trajectory", formats)
+    plt.close(fig)
+
+    # position and velocity states
+    for name, data, lead in (
+        ("positions", r.followers, r.leader),
+        ("velocities", r.follower_velocity, r.leader_velocity),
+    ):
+        fig, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
+        for ch, ax in enumerate(axes):
+            ax.plot(r.t, lead[:, ch], "k-", lw=1.2, label="leader")
+            for i in range(n):
+                ax.plot(
+                    r.t, data[:, i, ch], lw=0.9, color=colors[i % len(colors)], label=f"AUV{i + 1}"
+                )
+            unit = "rad" if ch >= 3 else "m"
+            ax.set_ylabel(f"{CHANNELS[ch]} ({unit}{'/s' if name == 'velocities' else ''})")
+        axes[0].legend(loc="upper right", fontsize=7, ncol=n + 1)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].set_title(f"{title} {name}".strip())
+        written += _save(fig, out, name, formats)
+        plt.close(fig)
+
+    # error norms against the certified rate
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i in range(n):
+        ax.semilogy(
+            r.t,
+            np.maximum(r.follower_error[:, i], 1e-16),
+            lw=1,
+            color=colors[i % len(colors)],
+            label=f"AUV{i + 1}",
+        )
+    if r.runs > 1:
+        lo, hi = np.percentile(r.error, [5, 95], axis=0)
+        ax.fill_between(
+            r.t,
+            np.maximum(lo, 1e-16),
+            np.maximum(hi, 1e-16),
+            color="0.85",
+            label=f"5–95 % of {r.runs} runs",
+        )
+    if rate is not None and rate < 1:
+        k = np.arange(r.t.size)
+        e0 = float(r.follower_error[0].max())
+        ax.semilogy(r.t, e0 * rate**k, "k--", lw=1, label=f"certified rate ρᵏ, ρ = {rate:.5f}")
+    ax.axhline(float(r.tolerance[0]), color="0.5", lw=0.8, ls=":", label="tolerance")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("‖position error‖ (m)")
+    ax.set_title(f"{title} formation errors".strip())
+    ax.legend(loc="best", fontsize=8)
+    written += _save(fig, out, "errors", formats)
+    plt.close(fig)
+
+    # schedules
+    rows = (r.delays is not None) + (len(r.topology_names) > 1)
+    if rows:
+        fig, axes = plt.subplots(rows, 1, figsize=(8, 2.2 * rows), sharex=True, squeeze=False)
+        i = 0
+        if r.delays is not None:
+            axes[i, 0].step(r.t[:-1], r.delays, where="post", lw=0.8)
+            axes[i, 0].set_ylabel("delay d(k)")
+            i += 1
+        if len(r.topology_names) > 1:
+            axes[i, 0].step(r.t[:-1], r.topology, where="post", lw=0.8)
+            axes[i, 0].set_yticks(range(len(r.topology_names)), r.topology_names)
+            axes[i, 0].set_ylabel("topology")
+        axes[-1, 0].set_xlabel("t (s)")
+        axes[0, 0].set_title(f"{title} schedule (run 0)".strip())
+        written += _save(fig, out, "schedule", formats)
+        plt.close(fig)
+    return written

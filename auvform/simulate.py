@@ -1,0 +1,743 @@
+"""Closed-loop simulation of the fleet: dynamics (7), controller (9) or (17), formation offsets.
+
+Every vehicle is a double integrator per channel (the paper's feedback-linearized model (6),
+discretized by (7)); the channels are [x, y, z, θ, ψ]. The leader follows a path
+(`auvform.paths`); its pitch θ and unwrapped heading ψ come from the path's direction. Each
+follower i holds the offset Δ_i from the leader in position (Remark 1), optionally rotated with
+the leader's heading, and zero offset in the angles.
+
+Controller (17) at step k with delay d = d(k) and topology σ(k) (the links that deliver at k):
+
+    u_i(k) = α b_i0 (x_0(k−d) − x̃_i(k)) + β b_i0 (v_0(k−d) − v_i(k))
+             + α Σ_j a_ij (x̃_j(k−d) − x̃_i(k)) + β Σ_j a_ij (v_j(k−d) − v_i(k))
+             + α d T (b_i0 + Σ_j a_ij) v_i(k−d),            x̃_i = x_i − Δ_i,
+
+which is controller (9) when d = 0. Before k = 0 every state equals its initial value
+(design notes §3). Runs are vectorized: all Monte-Carlo runs advance together, each with its
+own seeded initial state, delay draws and topology schedule. A run whose error passes the
+divergence threshold is frozen there (no overflow) and its time is reported.
+
+Simulation confirms; it does not certify (design notes §9).
+
+Example
+-------
+>>> from auvform.config import load
+>>> from auvform.simulate import simulate, spec_from_fleet
+>>> fleet = load("configs/paper-example-1.yaml")
+>>> r = simulate(fleet, spec_from_fleet(fleet))
+>>> bool(r.converged.all()), r.final_error[0] < 0.05
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from auvform.config import ConfigError, FleetConfig
+from auvform.paths import PATHS, leader_path
+
+__all__ = [
+    "SimulationResult",
+    "SimulationSpec",
+    "growth_of",
+    "simulate",
+    "simulate_core",
+    "spec_from_fleet",
+]
+
+CHANNELS = ("x", "y", "z", "theta", "psi")
+DIVERGED = 1e8  # metres: a run past this error has diverged
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """What to simulate (the file's ``simulation`` section plus CLI overrides)."""
+
+    path: str = "paper-2d"
+    offsets: tuple[tuple[float, ...], ...] | None = None
+    rotate_offsets: bool = False
+    seed: int = 0
+    duration: float | None = None
+    delay_schedule: str | tuple[int, ...] = "random"
+    topology_schedule: str | tuple[tuple[str, int], ...] = "random"
+    initial: tuple[tuple[float, ...], ...] | None = None
+    runs: int = 1
+    speed: float = 1.0
+    waypoints: tuple[tuple[float, ...], ...] | None = None
+    tolerance: float | None = None  # metres; default 2 % of the run's initial error
+    witness: tuple[Any, ...] | None = None  # sequence for the "witness" schedules
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Trajectories of run 0, error norms and metrics of every run."""
+
+    t: np.ndarray  # (K+1,)
+    leader: np.ndarray  # (K+1, 5) [x, y, z, θ, ψ]
+    followers: np.ndarray  # (K+1, n, 5), run 0
+    leader_velocity: np.ndarray  # (K+1, 5)
+    follower_velocity: np.ndarray  # (K+1, n, 5), run 0
+    follower_error: np.ndarray  # (K+1, n) position error of each follower, run 0
+    error: np.ndarray  # (R, K+1) largest follower position error, every run
+    delays: np.ndarray | None  # (K,) run 0
+    topology: np.ndarray  # (K,) topology index, run 0
+    topology_names: tuple[str, ...]
+    diverged_at: np.ndarray  # (R,) seconds, NaN if not diverged
+    tolerance: np.ndarray  # (R,)
+    T: float
+    offsets: np.ndarray  # (n, 3)
+    path: str
+    dims: int
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def runs(self) -> int:
+        return int(self.error.shape[0])
+
+    @property
+    def final_error(self) -> np.ndarray:
+        return np.array([self.error[r, self._last(r)] for r in range(self.runs)])
+
+    def _last(self, r: int) -> int:
+        if math.isnan(self.diverged_at[r]):
+            return self.error.shape[1] - 1
+        return round(self.diverged_at[r] / self.T)
+
+    @property
+    def diverged(self) -> np.ndarray:
+        return ~np.isnan(self.diverged_at)
+
+    @property
+    def converged(self) -> np.ndarray:
+        return ~self.diverged & (self.final_error <= self.tolerance)
+
+    @property
+    def settling_time(self) -> np.ndarray:
+        """First time the largest follower error enters the tolerance band (NaN if never)."""
+        inside = self.error <= self.tolerance[:, None]
+        first = np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
+        return np.where((first >= 0) & ~self.diverged, first * self.T, np.nan)
+
+    @property
+    def max_error_after_settling(self) -> np.ndarray:
+        out = np.full(self.runs, np.nan)
+        st = self.settling_time
+        for r in range(self.runs):
+            if not math.isnan(st[r]):
+                out[r] = float(self.error[r, round(st[r] / self.T) :].max())
+        return out
+
+    @property
+    def rms_error(self) -> np.ndarray:
+        out = np.empty(self.runs)
+        for r in range(self.runs):
+            e = self.error[r, : self._last(r) + 1]
+            out[r] = float(np.sqrt(np.mean(e * e)))
+        return out
+
+    @property
+    def growth(self) -> np.ndarray:
+        """Average growth per step of the error over the second half of each run (or until divergence)."""
+        return np.array([growth_of(self.error[r, : self._last(r) + 1]) for r in range(self.runs)])
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON document of `auvform simulate` (metres and seconds)."""
+
+        def stat(x: np.ndarray) -> dict[str, float | None]:
+            x = x[~np.isnan(x)]
+            if x.size == 0:
+                return {"min": None, "median": None, "max": None}
+            return {"min": float(x.min()), "median": float(np.median(x)), "max": float(x.max())}
+
+        fe = self.final_error
+        st = self.settling_time
+        div = self.diverged_at
+        out: dict[str, Any] = {
+            "converged": bool(self.converged.all()),
+            "final_error": float(fe.max()),
+            "max_error_after_settling": _nan_none(np.nanmax(self.max_error_after_settling))
+            if not np.isnan(self.max_error_after_settling).all()
+            else None,
+            "settling_time": _nan_none(np.nanmax(st)) if not np.isnan(st).all() else None,
+            "rms_error": float(self.rms_error.max()),
+            "diverged_at": _nan_none(np.nanmin(div)) if self.diverged.any() else None,
+            "runs": self.runs,
+            "converged_runs": int(self.converged.sum()),
+            "diverged_runs": int(self.diverged.sum()),
+            "tolerance": float(self.tolerance.max()),
+            "path": self.path,
+            "duration": float(self.t[-1]),
+            "steps": int(self.t.size - 1),
+            "T": self.T,
+        }
+        if self.runs > 1:
+            out["spread"] = {
+                "final_error": stat(fe),
+                "settling_time": stat(st),
+                "rms_error": stat(self.rms_error),
+            }
+        out.update(self.meta)
+        return out
+
+
+def growth_of(error: np.ndarray, floor: float = 0.0) -> float:
+    """Average growth per step of an error sequence over its second half: exp(Δ log e / Δk).
+
+    Samples after the error first falls to ``floor`` (rounding level) are ignored, so a loop
+    that has converged to machine precision does not read as noise.
+    """
+    below = np.nonzero(error <= floor)[0]
+    if below.size:
+        error = error[: max(int(below[0]), 2)]
+    last = error.size - 1
+    first = last // 2
+    a, b = float(error[first]), float(error[last])
+    if last == first or a <= 0 or b <= 0:
+        return 0.0 if b == 0 else math.inf
+    return math.exp((math.log(b) - math.log(a)) / (last - first))
+
+
+def _nan_none(x: float) -> float | None:
+    return None if x is None or math.isnan(x) else float(x)
+
+
+# --------------------------------------------------------------------------- core loop
+
+
+def simulate_core(
+    leader_links: np.ndarray,
+    adjacency: np.ndarray,
+    alpha: float,
+    beta: float,
+    T: float,
+    leader_x: np.ndarray,
+    leader_v: np.ndarray,
+    offsets: np.ndarray,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    delays: np.ndarray | None,
+    topology: np.ndarray | None,
+    threshold: float = DIVERGED,
+    keep_run0: bool = True,
+) -> dict[str, np.ndarray]:
+    """Advance every run through K steps of (7) with controller (17) (or (9) when delays is None).
+
+    Shapes: leader_links (m, n) and adjacency (m, n, n) for m topologies; leader_x, leader_v
+    (K+1, c); offsets (K+1, n, c) or (n, c); x0, v0 (R, n, c); delays (R, K) ints or None;
+    topology (R, K) indices or None (topology 0 throughout). The position error uses the first
+    min(3, c) channels. Returns the arrays that `SimulationResult` is built from.
+
+    Internally the state is an (n, R·c) array: one row per follower, one column per (run,
+    channel), so the neighbour sums Σ_j a_ij x_j of every run and channel are one matrix product
+    and every broadcast runs along the long axis.
+    """
+    b_all = np.asarray(leader_links, dtype=float)
+    A_all = np.asarray(adjacency, dtype=float)
+    m, n = b_all.shape
+    K = leader_x.shape[0] - 1
+    R, _, c = x0.shape
+    B = R * c
+    deg_all = b_all + A_all.sum(axis=2)  # (m, n): b_i0 + Σ_j a_ij
+    pos = min(3, c)
+    cols = np.arange(B)
+    run_of = np.tile(np.arange(R), c)  # column -> run (channel-major columns: ch·R + r)
+    ch_of = np.repeat(np.arange(c), R)  # column -> channel
+
+    def to_cols(a: np.ndarray) -> np.ndarray:  # (R, n, c) -> (n, c·R)
+        return np.ascontiguousarray(a.transpose(1, 2, 0)).reshape(n, B)
+
+    # the loop works in shifted coordinates x̃ = x − Δ (Remark 1); a time-varying Δ enters
+    # through its increment
+    static_offsets = offsets.ndim == 2
+    if static_offsets:
+        off0 = np.repeat(offsets, R, axis=1)  # (n, B)
+    else:
+        off0 = np.repeat(offsets[0], R, axis=1)
+        doff = np.repeat(np.diff(offsets, axis=0), R, axis=2)  # (K, n, B)
+
+    switching = topology is not None and m > 1
+    d_max = 0 if delays is None else int(delays.max(initial=0))
+    Lbuf = d_max + 1
+    Xt = to_cols(x0.astype(float)) - off0
+    V = to_cols(v0.astype(float))
+    err_t = np.empty((K + 1, R))  # filled a chunk of rows at a time, transposed at the end
+    alive = np.ones(R, dtype=bool)
+    diverged_at = np.full(R, np.nan)
+    if keep_run0:
+        traj_x = np.empty((K + 1, n, c))
+        traj_v = np.empty((K + 1, n, c))
+    b_col = b_all[0][:, None]
+    deg_col = deg_all[0][:, None]
+    A0 = A_all[0]
+    aT = alpha * T
+    # the controller only ever needs α x̃ + β v of delayed states, so the ring buffer keeps that
+    # combination (and v, for the compensation term); the leader's α x0 + β v0 is precomputed
+    Wnow = alpha * Xt + beta * V
+    tmp = np.empty_like(Wnow)
+    bufW = np.tile(Wnow, (1, Lbuf))  # (n, Lbuf·B): history = initial state
+    bufV = np.tile(V, (1, Lbuf))
+    lead = alpha * leader_x + beta * leader_v  # (K+1, c)
+    lead_flat = lead.ravel()
+    chunk = 64
+    hist = np.empty((chunk + 1, n, B))  # x̃ over the chunk, for errors and divergence
+    hist[0] = Xt
+    if keep_run0:
+        hist_v = np.empty((chunk + 1, n, c))
+        hist_v[0] = V[:, ::R]
+
+    def evaluate(k0: int, k1: int) -> None:
+        """Errors of steps k0..k1−1 from hist[0 : k1−k0]; freeze runs that diverged."""
+        h = hist[: k1 - k0].reshape(k1 - k0, n, c, R)
+        lx = leader_x[k0:k1]
+        e2 = np.zeros((k1 - k0, n, R))
+        for ch in range(pos):
+            e = h[:, :, ch, :] - lx[:, None, ch, None]
+            e2 += e * e
+        vals = np.sqrt(e2.max(axis=1))  # (steps, R)
+        over = ~(vals < threshold)  # NaN and inf count as diverged
+        newly = alive & over.any(axis=0)
+        if newly.any():
+            first = over[:, newly].argmax(axis=0)
+            diverged_at[newly] = (k0 + first) * T
+            for r, f in zip(np.nonzero(newly)[0], first):
+                vals[f:, r] = threshold
+            alive[newly] = False
+        done = ~alive & ~newly
+        if done.any():
+            vals[:, done] = threshold
+        err_t[k0:k1] = vals
+        if keep_run0:
+            traj_x[k0:k1] = h[:, :, :, 0] + (offsets[:, :c] if static_offsets else offsets[k0:k1])
+            traj_v[k0:k1] = hist_v[: k1 - k0]
+
+    j = 1  # next row of hist
+    k0 = 0  # step of hist[0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        for c0 in range(0, K, chunk):
+            ks = np.arange(c0, min(K, c0 + chunk))
+            if delays is not None:
+                dch = delays[:, ks].T[:, run_of]  # (steps, B)
+                flat_ch = ((ks[:, None] - dch) % Lbuf) * B + cols
+                lead_ch = np.take(lead_flat, np.maximum(ks[:, None] - dch, 0) * c + ch_of)
+                coef_ch = aT * dch
+            for i, k in enumerate(ks):
+                if delays is None:
+                    Wd, Vd = Wnow, V
+                    ld = lead[k][ch_of]
+                else:
+                    Wd = np.take(bufW, flat_ch[i], axis=1)
+                    Vd = np.take(bufV, flat_ch[i], axis=1)
+                    ld = lead_ch[i]
+                if switching:
+                    s = topology[:, k][run_of]  # (B,)
+                    nb = np.stack([A_all[q] @ Wd for q in range(m)])[s, :, cols].T
+                    b_r = b_all[s].T
+                    deg_r = deg_all[s].T
+                else:
+                    nb = A0 @ Wd
+                    b_r, deg_r = b_col, deg_col
+                # (17): b_i0 (α x0(k−d) + β v0(k−d)) + Σ a_ij (α x̃_j + β v_j)(k−d)
+                #       − (b_i0 + Σ a_ij)(α x̃_i + β v_i)(k) + α d T (b_i0 + Σ a_ij) v_i(k−d)
+                if delays is not None:
+                    np.multiply(coef_ch[i], Vd, out=tmp)
+                    tmp -= Wnow
+                else:
+                    np.negative(Wnow, out=tmp)
+                tmp *= deg_r
+                tmp += nb
+                u = np.multiply(b_r, ld, out=nb)
+                u += tmp
+                Xt += T * V  # (7)
+                if not static_offsets:
+                    Xt -= doff[k]
+                u *= T
+                V += u
+                np.multiply(Xt, alpha, out=Wnow)
+                Wnow += beta * V
+                if Lbuf > 1:
+                    o = ((k + 1) % Lbuf) * B
+                    bufW[:, o : o + B] = Wnow
+                    bufV[:, o : o + B] = V
+                hist[j] = Xt
+                if keep_run0:
+                    hist_v[j] = V[:, ::R]
+                j += 1
+            # errors of the chunk; runs that diverged are frozen at zero (they stay reported)
+            evaluate(k0, k0 + j - 1)
+            hist[0] = hist[j - 1]
+            if keep_run0:
+                hist_v[0] = hist_v[j - 1]
+            k0 += j - 1
+            j = 1
+            if not alive.all():
+                dead = ~alive[run_of]
+                Xt[:, dead] = 0.0
+                V[:, dead] = 0.0
+                Wnow[:, dead] = 0.0
+                bufW.reshape(n, Lbuf, B)[:, :, dead] = 0.0
+                bufV.reshape(n, Lbuf, B)[:, :, dead] = 0.0
+                if not alive.any():
+                    break
+        j_last = k0
+        hist_rows = 1
+        evaluate(j_last, j_last + hist_rows)
+    if k0 < K:  # every run diverged: the rest stays at the threshold
+        err_t[k0 + 1 :] = threshold
+        if keep_run0:
+            traj_x[k0 + 1 :] = np.nan
+            traj_v[k0 + 1 :] = np.nan
+    if keep_run0 and not alive[0]:
+        cut = round(diverged_at[0] / T)
+        traj_x[cut:] = np.nan
+        traj_v[cut:] = np.nan
+    out = {"error": np.ascontiguousarray(err_t.T), "diverged_at": diverged_at}
+    if keep_run0:
+        out["traj_x"], out["traj_v"] = traj_x, traj_v
+    return out
+
+
+# --------------------------------------------------------------------------- from a fleet file
+
+
+def _fail(fleet: FleetConfig, key: str, message: str) -> ConfigError:
+    line = fleet.line_of(key) or fleet.line_of("simulation")
+    return ConfigError(fleet.path, line, key, message)
+
+
+def spec_from_fleet(fleet: FleetConfig, **overrides: Any) -> SimulationSpec:
+    """Validate the file's ``simulation`` section (line numbers in errors) and apply overrides."""
+    sim = dict(fleet.simulation or {})
+    for k, v in overrides.items():
+        if v is not None:
+            sim[k] = v
+    n = fleet.followers
+    kw: dict[str, Any] = {}
+    path = sim.get("path", "paper-2d" if fleet.delay is None else "paper-3d")
+    if path not in PATHS:
+        raise _fail(fleet, "simulation.path", f"unknown path {path!r} (known: {', '.join(PATHS)})")
+    kw["path"] = path
+
+    def number(key: str, v: Any, positive: bool = True) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise _fail(fleet, f"simulation.{key}", f"expected a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise _fail(fleet, f"simulation.{key}", f"must be positive, got {v}")
+        return float(v)
+
+    def points(key: str, v: Any, count: int | None) -> tuple[tuple[float, ...], ...]:
+        if not isinstance(v, (list, tuple)) or (count is not None and len(v) != count):
+            want = f"{count} points" if count is not None else "a list of points"
+            raise _fail(fleet, f"simulation.{key}", f"expected {want}")
+        out = []
+        for i, p in enumerate(v):
+            if not isinstance(p, (list, tuple)) or not 2 <= len(p) <= 3:
+                raise _fail(fleet, f"simulation.{key}[{i}]", "expected [x, y] or [x, y, z]")
+            out.append(tuple(number(f"{key}[{i}]", x, positive=False) for x in p))
+        return tuple(out)
+
+    if "offsets" in sim:
+        kw["offsets"] = points("offsets", sim["offsets"], n)
+    if "initial" in sim:
+        kw["initial"] = points("initial", sim["initial"], n)
+    if "waypoints" in sim:
+        kw["waypoints"] = points("waypoints", sim["waypoints"], None)
+    if path == "waypoints" and "waypoints" not in kw:
+        raise _fail(fleet, "simulation.path", "path 'waypoints' needs simulation.waypoints")
+    for key in ("duration", "speed"):
+        if key in sim:
+            kw[key] = number(key, sim[key])
+    if "seed" in sim:
+        s = sim["seed"]
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise _fail(fleet, "simulation.seed", f"expected a non-negative integer, got {s!r}")
+        kw["seed"] = s
+    if "runs" in sim:
+        r = sim["runs"]
+        if isinstance(r, bool) or not isinstance(r, int) or not 1 <= r <= 100_000:
+            raise _fail(fleet, "simulation.runs", f"expected an integer in 1..100000, got {r!r}")
+        kw["runs"] = r
+    if "rotate_offsets" in sim:
+        if not isinstance(sim["rotate_offsets"], bool):
+            raise _fail(fleet, "simulation.rotate_offsets", "expected true or false")
+        kw["rotate_offsets"] = sim["rotate_offsets"]
+    if "delay_schedule" in sim:
+        ds = sim["delay_schedule"]
+        if isinstance(ds, str):
+            if ds not in ("random", "constant", "max", "witness") and not ds.startswith(
+                "constant:"
+            ):
+                raise _fail(
+                    fleet,
+                    "simulation.delay_schedule",
+                    f"unknown schedule {ds!r} (random, constant, constant:D, max, witness, or a list)",
+                )
+            kw["delay_schedule"] = ds
+        elif isinstance(ds, list) and ds:
+            vals = []
+            for i, d in enumerate(ds):
+                if isinstance(d, bool) or not isinstance(d, int) or d < 0:
+                    raise _fail(fleet, f"simulation.delay_schedule[{i}]", "delays are samples >= 0")
+                vals.append(d)
+            kw["delay_schedule"] = tuple(vals)
+        else:
+            raise _fail(fleet, "simulation.delay_schedule", "expected a name or a list of delays")
+    if "topology_schedule" in sim:
+        ts = sim["topology_schedule"]
+        names = [t.name for t in fleet.topologies]
+        if isinstance(ts, str):
+            if ts not in ("random", "witness"):
+                raise _fail(
+                    fleet, "simulation.topology_schedule", "expected random, witness or a list"
+                )
+            kw["topology_schedule"] = ts
+        elif isinstance(ts, list) and ts:
+            items = []
+            for i, it in enumerate(ts):
+                key = f"simulation.topology_schedule[{i}]"
+                if not (isinstance(it, list) and len(it) == 2):
+                    raise _fail(fleet, key, "expected [topology name, samples]")
+                name, samples = it
+                if name not in names:
+                    raise _fail(
+                        fleet, key, f"unknown topology {name!r} (known: {', '.join(names)})"
+                    )
+                if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+                    raise _fail(fleet, key, "samples must be a positive integer")
+                items.append((name, samples))
+            kw["topology_schedule"] = tuple(items)
+        else:
+            raise _fail(fleet, "simulation.topology_schedule", "expected a name or a list")
+    if "tolerance" in sim:
+        kw["tolerance"] = number("tolerance", sim["tolerance"])
+    if "witness" in sim:
+        kw["witness"] = tuple(sim["witness"])
+    return SimulationSpec(**kw)
+
+
+def _default_initial(path: str, rng: np.random.Generator, n: int, start: np.ndarray) -> np.ndarray:
+    if path == "paper-2d":
+        return np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), np.zeros(n)])
+    if path == "paper-3d":
+        return np.column_stack(
+            [rng.uniform(90, 100, n), rng.uniform(0, 10, n), rng.uniform(0, 1, n)]
+        )
+    return start + np.column_stack([rng.uniform(-10, 10, n), rng.uniform(-10, 10, n), np.zeros(n)])
+
+
+def _delay_rows(
+    spec: SimulationSpec, fleet: FleetConfig, rngs: Sequence[np.random.Generator], K: int
+) -> np.ndarray | None:
+    if fleet.delay is None:
+        return None
+    lo, hi = fleet.delay.min, fleet.delay.max
+    ds = spec.delay_schedule
+    R = len(rngs)
+    if isinstance(ds, tuple):
+        row = np.resize(np.array(ds, dtype=np.int64), K)
+        return np.tile(row, (R, 1))
+    if ds == "witness":
+        if not spec.witness:
+            raise ValueError("delay_schedule 'witness' needs a witness sequence")
+        seq = [w["delay"] if isinstance(w, dict) else int(w) for w in spec.witness]
+        return np.tile(np.resize(np.array(seq, dtype=np.int64), K), (R, 1))
+    if ds == "max":
+        return np.full((R, K), hi, dtype=np.int64)
+    if ds.startswith("constant"):
+        d = int(ds.split(":", 1)[1]) if ":" in ds else hi
+        return np.full((R, K), d, dtype=np.int64)
+    if not fleet.delay.varying:
+        # constant unknown delay: each run draws one value
+        return np.array([np.full(K, rng.integers(lo, hi + 1)) for rng in rngs], dtype=np.int64)
+    return np.array([rng.integers(lo, hi + 1, size=K) for rng in rngs], dtype=np.int64)
+
+
+def _topology_rows(
+    spec: SimulationSpec, fleet: FleetConfig, rngs: Sequence[np.random.Generator], K: int
+) -> np.ndarray:
+    names = [t.name for t in fleet.topologies]
+    m = len(names)
+    R = len(rngs)
+    ts = spec.topology_schedule
+    if m == 1:
+        return np.zeros((R, K), dtype=np.int64)
+    if isinstance(ts, tuple):
+        row = np.concatenate([np.full(s, names.index(nm)) for nm, s in ts])
+        return np.tile(np.resize(row, K), (R, 1)).astype(np.int64)
+    if ts == "witness":
+        if not spec.witness:
+            raise ValueError("topology_schedule 'witness' needs a witness sequence")
+        seq = [names.index(w["topology"] if isinstance(w, dict) else w) for w in spec.witness]
+        return np.tile(np.resize(np.array(seq, dtype=np.int64), K), (R, 1))
+    dwell = fleet.switching.dwell if fleet.switching and fleet.switching.dwell else 1
+    rows = np.empty((R, K), dtype=np.int64)
+    for r, rng in enumerate(rngs):
+        k = 0
+        while k < K:
+            hold = dwell + int(rng.integers(0, dwell + 1))
+            rows[r, k : k + hold] = rng.integers(0, m)
+            k += hold
+    return rows
+
+
+def _positions_in_parallel(links, adj, g, lx, lv, offsets, x0, v0, delays, topo, threshold):
+    """Run the core on halves of the runs in two threads (NumPy releases the GIL in the loop's
+    array operations); run 0's trajectories come from the first half."""
+    R = x0.shape[0]
+    workers = min(2, os.cpu_count() or 1)
+    if R < 64 or workers < 2:
+        return simulate_core(
+            links, adj, g.alpha, g.beta, g.T, lx, lv, offsets, x0, v0, delays, topo, threshold
+        )
+    cut = R // 2
+    parts = [slice(0, cut), slice(cut, R)]
+
+    def job(i: int) -> dict[str, np.ndarray]:
+        sl = parts[i]
+        return simulate_core(
+            links,
+            adj,
+            g.alpha,
+            g.beta,
+            g.T,
+            lx,
+            lv,
+            offsets,
+            x0[sl],
+            v0[sl],
+            None if delays is None else delays[sl],
+            None if topo is None else topo[sl],
+            threshold,
+            keep_run0=(i == 0),
+        )
+
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        first, second = ex.map(job, range(2))
+    first["error"] = np.concatenate([first["error"], second["error"]])
+    first["diverged_at"] = np.concatenate([first["diverged_at"], second["diverged_at"]])
+    return first
+
+
+def simulate(
+    fleet: FleetConfig, spec: SimulationSpec, threshold: float = DIVERGED
+) -> SimulationResult:
+    """Simulate the fleet file with its gains (which must be complete) under ``spec``."""
+    g = fleet.gains
+    if not g.complete():
+        missing = next(k for k in ("alpha", "beta", "T") if getattr(g, k) is None)
+        raise ConfigError(fleet.path, fleet.line_of("gains") or 1, f"gains.{missing}", "missing")
+    n = fleet.followers
+    lp = leader_path(
+        spec.path,
+        speed=spec.speed,
+        waypoints=spec.waypoints,
+        duration=spec.duration,
+    )
+    K = max(1, round(lp.duration / g.T))
+    t = np.arange(K + 1) * g.T
+    pos, vel = lp.sample(t)
+    ang = lp.angles(t)
+    ang_v = np.gradient(ang, g.T, axis=0) if K > 1 else np.zeros_like(ang)
+    leader_x = np.column_stack([pos, ang])
+    leader_v = np.column_stack([vel, ang_v])
+    # formation offsets Δ_i (Remark 1), positions only
+    offs = np.zeros((n, 3))
+    if spec.offsets is not None:
+        for i, o in enumerate(spec.offsets):
+            offs[i, : len(o)] = o
+    if spec.rotate_offsets:
+        psi = ang[:, 1]
+        cs, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
+        rot = np.zeros((K + 1, n, 5))
+        rot[:, :, 0] = cs * offs[None, :, 0] - sn * offs[None, :, 1]
+        rot[:, :, 1] = sn * offs[None, :, 0] + cs * offs[None, :, 1]
+        rot[:, :, 2] = offs[None, :, 2]
+        offsets = rot
+    else:
+        offsets = np.zeros((n, 5))
+        offsets[:, :3] = offs
+    R = spec.runs
+    rngs = [np.random.default_rng([spec.seed, r]) for r in range(R)]
+    x0 = np.zeros((R, n, 5))
+    for r, rng in enumerate(rngs):
+        if spec.initial is not None and r == 0:
+            init = np.zeros((n, 3))
+            for i, p in enumerate(spec.initial):
+                init[i, : len(p)] = p
+            x0[r, :, :3] = init
+        else:
+            x0[r, :, :3] = _default_initial(spec.path, rng, n, pos[0])
+    v0 = np.zeros((R, n, 5))
+    delays = _delay_rows(spec, fleet, rngs, K)
+    topo = _topology_rows(spec, fleet, rngs, K)
+    links = np.array([tp.leader_links for tp in fleet.topologies])
+    adj = np.array([tp.adjacency for tp in fleet.topologies])
+    topo_arg = topo if len(fleet.topologies) > 1 else None
+    # positions of every run; the angle channels (zero offsets) of run 0 only
+    core = _positions_in_parallel(
+        links,
+        adj,
+        g,
+        leader_x[:, :3],
+        leader_v[:, :3],
+        offsets[..., :3],
+        x0[..., :3],
+        v0[..., :3],
+        delays,
+        topo_arg,
+        threshold,
+    )
+    ang_core = simulate_core(
+        links,
+        adj,
+        g.alpha,
+        g.beta,
+        g.T,
+        leader_x[:, 3:],
+        leader_v[:, 3:],
+        np.zeros((n, 2)),
+        x0[:1, :, 3:],
+        v0[:1, :, 3:],
+        None if delays is None else delays[:1],
+        None if topo_arg is None else topo_arg[:1],
+        threshold=threshold,
+    )
+    core["traj_x"] = np.concatenate([core["traj_x"], ang_core["traj_x"]], axis=2)
+    core["traj_v"] = np.concatenate([core["traj_v"], ang_core["traj_v"]], axis=2)
+    off_t = offsets if offsets.ndim == 3 else np.broadcast_to(offsets, (K + 1, n, 5))
+    fe = core["traj_x"][:, :, :3] - off_t[:, :, :3] - leader_x[:, None, :3]
+    initial_error = core["error"][:, 0]
+    tol = (
+        np.full(R, spec.tolerance)
+        if spec.tolerance is not None
+        else np.maximum(0.02 * initial_error, 1e-3)
+    )
+    return SimulationResult(
+        t=t,
+        leader=leader_x,
+        followers=core["traj_x"],
+        leader_velocity=leader_v,
+        follower_velocity=core["traj_v"],
+        follower_error=np.sqrt((fe * fe).sum(axis=2)),
+        error=core["error"],
+        delays=None if delays is None else delays[0],
+        topology=topo[0],
+        topology_names=tuple(tp.name for tp in fleet.topologies),
+        diverged_at=core["diverged_at"],
+        tolerance=tol,
+        T=g.T,
+        offsets=offs,
+        path=spec.path,
+        dims=lp.dims,
+        meta={},
+    )
+
+
+def with_meta(result: SimulationResult, **meta: Any) -> SimulationResult:
+    return replace(result, meta={**result.meta, **meta})
