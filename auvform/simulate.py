@@ -361,7 +361,7 @@ def simulate_core(
                 V += u
                 np.multiply(Xt, alpha, out=Wnow)
                 Wnow += beta * V
-                if Lbuf > 1:
+                if delays is not None:
                     o = ((k + 1) % Lbuf) * B
                     bufW[:, o : o + B] = Wnow
                     bufV[:, o : o + B] = V

@@ -1,0 +1,101 @@
+"""Benchmark: 1,000 Monte-Carlo runs of the paper's Example 3 (4 followers, 3-D, delays 1-4,
+5,200 steps) — a plain per-vehicle Python loop against auvform's vectorized simulator.
+
+The plain loop runs a sample of the runs (its time is linear in the number of runs) and is
+scaled to 1,000; auvform runs all 1,000 as a whole process (`auvform simulate --runs 1000`).
+
+Run: python bench/simulate.py
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = 1000
+SAMPLE = 3
+
+
+def plain_loop(runs: int) -> float:
+    """Controller (17) vehicle by vehicle, channel by channel, in plain Python."""
+    from auvform.config import load
+    from auvform.paths import leader_path
+
+    fleet = load(ROOT / "configs" / "paper-example-3.yaml")
+    g, top = fleet.gains, fleet.topologies[0]
+    n, K = fleet.followers, 5200
+    b = top.leader_links.tolist()
+    a = top.adjacency.tolist()
+    offs = [[0, 20, 0], [20, 0, 0], [0, -20, 0], [-20, 0, 0]]
+    t = np.arange(K + 1) * g.T
+    lp, lv = leader_path("paper-3d").sample(t)
+    lp, lv = lp.tolist(), lv.tolist()
+    t0 = time.perf_counter()
+    for r in range(runs):
+        rng = np.random.default_rng([0, r])
+        x = [[[90 + 10 * rng.random(), 10 * rng.random(), rng.random()] for _ in range(n)]]
+        v = [[[0.0, 0.0, 0.0] for _ in range(n)]]
+        delays = rng.integers(1, 5, size=K).tolist()
+        for k in range(K):
+            d = delays[k]
+            kd = max(k - d, 0)
+            xn, vn = [], []
+            for i in range(n):
+                deg = b[i] + sum(a[i])
+                xi, vi = [], []
+                for c in range(3):
+                    u = g.alpha * b[i] * (lp[kd][c] - (x[k][i][c] - offs[i][c]))
+                    u += g.beta * b[i] * (lv[kd][c] - v[k][i][c])
+                    for j in range(n):
+                        if a[i][j]:
+                            u += g.alpha * ((x[kd][j][c] - offs[j][c]) - (x[k][i][c] - offs[i][c]))
+                            u += g.beta * (v[kd][j][c] - v[k][i][c])
+                    u += g.alpha * d * g.T * deg * v[kd][i][c]
+                    xi.append(x[k][i][c] + g.T * v[k][i][c])
+                    vi.append(v[k][i][c] + g.T * u)
+                xn.append(xi)
+                vn.append(vi)
+            x.append(xn)
+            v.append(vn)
+    return time.perf_counter() - t0
+
+
+def ours() -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "auvform",
+            "simulate",
+            str(ROOT / "configs" / "paper-example-3.yaml"),
+            "--runs",
+            str(RUNS),
+            "-f",
+            "json",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ours_s = min(ours() for _ in range(3))
+    sample = plain_loop(SAMPLE)
+    plain = sample / SAMPLE * RUNS
+    print(
+        f"plain per-vehicle Python loop: {sample:.2f} s for {SAMPLE} runs -> {plain:.0f} s for {RUNS} runs"
+    )
+    print(f"auvform simulate --runs {RUNS}, whole process (best of 3): {ours_s:.2f} s")
+    print(f"ratio plain / auvform: {plain / ours_s:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
