@@ -493,3 +493,292 @@ def _save_trajectories(result, path: Path) -> None:
             delays=result.delays if result.delays is not None else np.zeros(0),
             topology=result.topology,
         )
+
+
+def _default_fleet() -> Path:
+    from importlib.resources import files
+
+    return Path(str(files("auvform") / "data" / "paper-alterable.yaml"))
+
+
+@app.command()
+def sweep(
+    file: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Fleet file (default: the paper's alterable topology of Examples 2–3)."
+        ),
+    ] = None,
+    alpha: Annotated[
+        str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")
+    ] = None,
+    beta: Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")] = None,
+    T: Annotated[
+        str | None, typer.Option("--T", help="START:STOP:NUM (inclusive) or a value.")
+    ] = None,
+    delay: Annotated[
+        str | None, typer.Option(help="MIN:MAX samples (overrides the file), or 'none'.")
+    ] = None,
+    varying: Annotated[
+        bool | None, typer.Option("--varying/--constant", help="Time-varying or constant delay.")
+    ] = None,
+    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    out_file: Annotated[
+        Path | None, typer.Option("--out", help="Write the grid to FILE.csv or FILE.npz.")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Draw the feasible region to FILE.png or FILE.svg.")
+    ] = None,
+    top: Annotated[
+        int, typer.Option(min=1, max=100, help="Certify up to this many best points.")
+    ] = 5,
+    margin: Annotated[
+        float, typer.Option(min=0.0, max=0.5, help="Rank only points with ρ ≤ 1 − margin.")
+    ] = 0.0,
+    certify_best: Annotated[
+        bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
+    ] = True,
+) -> None:
+    """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
+
+    Example: auvform sweep --delay 1:4
+    """
+    import json
+    import time
+
+    import numpy as np
+
+    from auvform.config import Delay
+    from auvform.report.json import jsonable
+    from auvform.sweep import Grid, parse_range
+    from auvform.sweep import sweep as run_sweep
+
+    t_start = time.perf_counter()
+    path = file if file is not None else _default_fleet()
+    try:
+        fleet = _load(str(path))
+        d = fleet.delay
+        if delay is not None:
+            if delay.lower() == "none":
+                d = None
+            else:
+                lo, _, hi = delay.partition(":")
+                try:
+                    lo_i, hi_i = int(lo), int(hi or lo)
+                except ValueError:
+                    raise ValueError(f"--delay: expected MIN:MAX samples, got {delay!r}") from None
+                if not 0 <= lo_i <= hi_i <= 50:
+                    raise ValueError(f"--delay: need 0 <= MIN <= MAX <= 50, got {delay!r}")
+                d = Delay(lo_i, hi_i, True if varying is None else varying)
+        if d is not None and varying is not None:
+            d = Delay(d.min, d.max, varying)
+        fleet = fleet.with_delay(d)
+        if d is None:
+            defaults = ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
+        else:
+            defaults = ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
+        grid = Grid(
+            parse_range(alpha or defaults[0], "alpha"),
+            parse_range(beta or defaults[1], "beta"),
+            parse_range(T or defaults[2], "T"),
+        )
+        if grid.points > 10**9:
+            raise ValueError(f"grid of {grid.points} points is too large (at most 10^9)")
+    except ConfigError as exc:
+        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(2) from None
+    except ValueError as exc:
+        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(2) from None
+
+    from rich.progress import Progress
+
+    with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
+        task = bar.add_task("sweeping", total=grid.points)
+        result = run_sweep(
+            fleet,
+            grid,
+            top=max(top, 10),
+            margin=margin,
+            progress=lambda k, _n: bar.advance(task, k),
+        )
+    doc = _sweep_doc(fleet, result, top, certify_best)
+    if out_file is not None:
+        _write_grid(result, out_file)
+        err.print(f"auvform: wrote {out_file}")
+    if plot is not None:
+        from auvform.plot import plot_sweep
+
+        plot_sweep(result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name)
+        err.print(f"auvform: wrote {plot}")
+    doc["process_seconds"] = time.perf_counter() - t_start
+    if format is Format.json:
+        _emit(json.dumps(jsonable(doc), indent=2), None)
+    else:
+        _render_sweep(doc)
+    del np
+    raise typer.Exit(0 if doc["best"] and doc["best"].get("verdict") == "certified" else 1)
+
+
+def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool) -> dict:
+    import numpy as np
+
+    from auvform.certify import CertifyOptions
+    from auvform.certify import certify as run_certify
+    from auvform.sweep import Grid
+    from auvform.sweep import sweep as run_sweep
+
+    doc: dict = {
+        "file": fleet.path,
+        "points": result.points,
+        "feasible": result.feasible,
+        "theorem_feasible": result.theorem_feasible,
+        "disagreements": result.disagreements if result.delay is None else None,
+        "theorem_accepts_unstable": result.theorem_accepts_unstable
+        if result.delay is not None
+        else None,
+        "theorem_rejects_stable": result.theorem_rejects_stable
+        if result.delay is not None
+        else None,
+        "grid": result.grid.describe(),
+        "delay": None
+        if result.delay is None
+        else {"min": result.delay.min, "max": result.delay.max, "varying": result.delay.varying},
+        "seconds": result.seconds,
+        "microseconds_per_point": 1e6 * result.seconds / max(1, result.points),
+        "extreme_eigenvalues_only": result.extreme_eigenvalues_only,
+        "notes": list(result.notes),
+    }
+    ranked = [{"alpha": c.alpha, "beta": c.beta, "T": c.T, "rho": c.rho} for c in result.candidates]
+    best = None
+    if certify_best:
+        for c in ranked[:top]:
+            r = run_certify(
+                fleet.with_gains(c["alpha"], c["beta"], c["T"]),
+                CertifyOptions(simulate=True, time_budget=10.0),
+            )
+            c["verdict"] = r.verdict
+            c["settling_time"] = r.settling_seconds
+            if r.verdict == "certified":
+                best = c
+                break
+        if best is None and ranked:
+            best = dict(ranked[0])
+    elif ranked:
+        best = dict(ranked[0])
+    doc["best"] = best
+    doc["top"] = ranked[:top]
+    g = fleet.gains
+    if g.complete():
+        one = run_sweep(
+            fleet, Grid(np.array([g.alpha]), np.array([g.beta]), np.array([g.T])), top=1
+        )
+        rho_file = float(one.rho.ravel()[0])
+        info = {
+            "alpha": g.alpha,
+            "beta": g.beta,
+            "T": g.T,
+            "rho": rho_file,
+            "theorem": bool(one.theorem.ravel()[0]),
+        }
+        if result.rho is not None and rho_file < 1:
+            info["rank"] = int(np.count_nonzero(result.rho < rho_file)) + 1
+        doc["file_gains"] = info
+    return doc
+
+
+def _write_grid(result, path: Path) -> None:
+    import numpy as np
+
+    if result.rho is None:
+        raise typer.BadParameter("the grid is too large to keep; use a smaller grid with --out")
+    A, B, Tm = np.meshgrid(result.grid.alpha, result.grid.beta, result.grid.T, indexing="ij")
+    if path.suffix == ".npz":
+        np.savez(
+            path,
+            alpha=result.grid.alpha,
+            beta=result.grid.beta,
+            T=result.grid.T,
+            rho=result.rho,
+            theorem=result.theorem,
+        )
+    else:
+        data = np.column_stack(
+            [
+                A.ravel(),
+                B.ravel(),
+                Tm.ravel(),
+                result.rho.ravel(),
+                (result.rho.ravel() < 1),
+                result.theorem.ravel(),
+            ]
+        )
+        np.savetxt(
+            path,
+            data,
+            delimiter=",",
+            header="alpha,beta,T,rho,feasible,theorem",
+            comments="",
+            fmt=["%.9g", "%.9g", "%.9g", "%.9g", "%d", "%d"],
+        )
+
+
+def _render_sweep(doc: dict) -> None:
+    from rich.table import Table
+
+    g = doc["grid"]
+    out.print(
+        f"[bold]sweep[/] {doc['file']}: {doc['points']} points "
+        f"(α {g['alpha'][0]:g}…{g['alpha'][1]:g} ×{g['alpha'][2]}, β {g['beta'][0]:g}…{g['beta'][1]:g} ×{g['beta'][2]}, "
+        f"T {g['T'][0]:g}…{g['T'][1]:g} ×{g['T'][2]})"
+        + (
+            f", delay {doc['delay']['min']}–{doc['delay']['max']} ({'varying' if doc['delay']['varying'] else 'constant'})"
+            if doc["delay"]
+            else ""
+        )
+    )
+    t = Table(box=None, show_header=False, pad_edge=False)
+    t.add_column("k", style="bold")
+    t.add_column("v")
+    t.add_row(
+        "  exactly feasible",
+        f"{doc['feasible']} ({100 * doc['feasible'] / max(1, doc['points']):.1f} %)",
+    )
+    t.add_row("  paper's theorem accepts", f"{doc['theorem_feasible']}")
+    if doc["delay"] is None:
+        t.add_row("  disagreements (theorem 1 vs spectrum)", str(doc["disagreements"]))
+    else:
+        t.add_row("  Theorem 2 accepts, loop unstable", str(doc["theorem_accepts_unstable"]))
+        t.add_row("  Theorem 2 rejects, loop stable", str(doc["theorem_rejects_stable"]))
+    t.add_row(
+        "  grid evaluation",
+        f"{doc['seconds']:.3f} s ({doc['microseconds_per_point']:.3g} µs per point)",
+    )
+    out.print(t)
+    if doc["top"]:
+        tb = Table(title="best points (smallest worst-case ρ)", title_justify="left")
+        for col in ("α", "β", "T", "ρ", "verdict", "settling (s)"):
+            tb.add_column(col)
+        for c in doc["top"]:
+            st = c.get("settling_time")
+            tb.add_row(
+                f"{c['alpha']:.4g}",
+                f"{c['beta']:.4g}",
+                f"{c['T']:.4g}",
+                f"{c['rho']:.6f}",
+                c.get("verdict", "–"),
+                "–" if st is None else f"{st:.1f}",
+            )
+        out.print(tb)
+    b = doc["best"]
+    if b:
+        out.print(
+            f"best: α = {b['alpha']:.4g}, β = {b['beta']:.4g}, T = {b['T']:.4g}, ρ = {b['rho']:.6f}"
+            + (f", {b['verdict']}" if "verdict" in b else "")
+        )
+    fg = doc.get("file_gains")
+    if fg:
+        out.print(
+            f"file's gains: α = {fg['alpha']:g}, β = {fg['beta']:g}, T = {fg['T']:g}, ρ = {fg['rho']:.6f}"
+            + (f", rank {fg['rank']} of {doc['feasible']} feasible points" if "rank" in fg else "")
+        )

@@ -149,3 +149,55 @@ def plot_simulation(
         written += _save(fig, out, "schedule", formats)
         plt.close(fig)
     return written
+
+
+def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
+    """The feasible region in the (α, β) plane for up to four T slices, coloured by worst-case ρ,
+    with the boundary of the paper's region, the best point and the file's gains."""
+    plt = _pyplot()
+    if result.rho is None:
+        raise ValueError("the grid was too large to keep for plotting")
+    g = result.grid
+    Ts = g.T
+    must = [int(np.argmin(np.abs(Ts - x["T"]))) for x in (best, paper) if x]
+    even = np.linspace(0, Ts.size - 1, min(4, Ts.size)).round().astype(int).tolist()
+    idx = sorted(set(must + [k for k in even[::-1] if k not in must][: max(0, 4 - len(set(must)))]))
+    fig, axes = plt.subplots(1, len(idx), figsize=(4.2 * len(idx), 4), squeeze=False)
+    for ax, k in zip(axes[0], idx):
+        rho = np.ma.masked_where(result.rho[:, :, k] >= 1, result.rho[:, :, k]).T
+        mesh = ax.pcolormesh(
+            g.alpha,
+            g.beta,
+            rho,
+            shading="auto",
+            cmap="viridis_r",
+            vmin=float(np.nanmin(result.rho)),
+            vmax=1.0,
+        )
+        if g.alpha.size > 1 and g.beta.size > 1:
+            ax.contour(
+                g.alpha,
+                g.beta,
+                result.theorem[:, :, k].T.astype(float),
+                levels=[0.5],
+                colors="red",
+                linewidths=1.2,
+            )
+        if best and int(np.argmin(np.abs(Ts - best["T"]))) == k:
+            ax.plot(best["alpha"], best["beta"], "w*", ms=14, mec="k", label="best")
+        if paper and int(np.argmin(np.abs(Ts - paper["T"]))) == k:
+            ax.plot(paper["alpha"], paper["beta"], "ro", ms=7, mec="k", label="file's gains")
+        ax.set_title(f"T = {Ts[k]:.3g} s")
+        ax.set_xlabel("α")
+        ax.set_ylabel("β")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=8)
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="worst-case ρ (exact; white: unstable)")
+    fig.suptitle(
+        f"{title}: feasible region (colour) and the paper's region (red boundary)".strip(": ")
+    )
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return p

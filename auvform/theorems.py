@@ -19,12 +19,21 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["TheoremResult", "failed_inequalities", "theorem1", "theorem2"]
+__all__ = [
+    "TheoremResult",
+    "failed_inequalities",
+    "theorem1",
+    "theorem1_holds",
+    "theorem1_holds_real",
+    "theorem2",
+    "theorem2_holds",
+]
 
 
 @dataclass(frozen=True)
@@ -90,6 +99,68 @@ def theorem2(
     """
     dhat = np.asarray(d, dtype=float) + 1.0
     return _conditions(lam, dhat * np.asarray(alpha, dtype=float), beta, T, (19, 20, 21))
+
+
+def _holds(lam: ArrayLike, a: ArrayLike, b: ArrayLike, t: ArrayLike) -> np.ndarray:
+    """Whether (11)–(13) hold for every eigenvalue: the same inequalities as `theorem1`, written
+    to keep temporaries small for sweeps (no per-eigenvalue arrays are kept, real λ stay real)."""
+    lam = np.asarray(lam)
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    t = np.asarray(t, dtype=float)
+    theta2 = b - a * t  # Θ2 = β − αT
+    ok = theta2 > 0  # (13)
+    c = t * (a * t - 2.0 * b)  # T(αT − 2β)
+    theta2sq = theta2 * theta2
+    for z in lam.ravel():
+        re, im = float(np.real(z)), float(np.imag(z))
+        mod2 = re * re + im * im
+        theta1 = c * mod2 + 4.0 * re  # Θ1
+        ok &= theta1 > 0  # (11)
+        if im == 0.0:
+            ok &= theta1 * theta2sq * mod2 > 0  # (12) with Θ4 = 0
+        else:
+            ok &= theta1 * theta2sq * mod2 - 4.0 * a * (im * im) > 0  # (12)
+    return ok
+
+
+def theorem1_holds_real(
+    lam: Sequence[float],
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    T: np.ndarray,
+    out: np.ndarray,
+    scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """Theorem 1's verdict for real eigenvalues λ > 0, in place, for sweeps over broadcast grids.
+
+    For real λ ≠ 0, Θ4 = 0 and Θ3 = λ² > 0, so (12) Θ1Θ2²Θ3 > 0 holds exactly when (11) Θ1 > 0
+    holds and Θ2 ≠ 0, which (13) Θ2 > 0 implies: the verdict is (11) ∧ (13) for every λ.
+    ``alpha``, ``beta``, ``T`` broadcast to ``out``'s shape; ``scratch`` holds two float arrays
+    and one bool array of that shape. Equal to ``theorem1(lam, …).holds`` (property-tested).
+    """
+    theta, c, mask = scratch
+    np.subtract(beta, alpha * T, out=theta)  # Θ2 = β − αT
+    np.greater(theta, 0.0, out=out)  # (13)
+    np.subtract(alpha * (T * T), 2.0 * beta * T, out=c)  # T(αT − 2β)
+    for z in lam:
+        np.multiply(c, z * z, out=theta)
+        theta += 4.0 * z  # Θ1 = T(αT − 2β)λ² + 4λ
+        np.greater(theta, 0.0, out=mask)  # (11)
+        out &= mask
+    return out
+
+
+def theorem1_holds(lam: ArrayLike, alpha: ArrayLike, beta: ArrayLike, T: ArrayLike) -> np.ndarray:
+    """Theorem 1's verdict only (all of (11)–(13) for every eigenvalue), shape of the gains."""
+    return _holds(lam, alpha, beta, T)
+
+
+def theorem2_holds(
+    lam: ArrayLike, alpha: ArrayLike, beta: ArrayLike, T: ArrayLike, d: int
+) -> np.ndarray:
+    """Theorem 2's verdict only ((19)–(21) for every eigenvalue) for delay d."""
+    return _holds(lam, (d + 1) * np.asarray(alpha, dtype=float), beta, T)
 
 
 def failed_inequalities(result: TheoremResult, index: tuple[int, ...] = ()) -> list[list[int]]:

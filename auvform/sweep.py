@@ -1,0 +1,383 @@
+"""Gain sweeps: the feasible (α, β, T) region, the paper's region beside it, the best gains.
+
+For every grid point two verdicts are computed, both vectorized and chunked (memory stays
+bounded whatever the grid size):
+
+* **the paper's**: Theorem 1 (11)–(13), or Theorem 2 (19)–(21) for every delay d, with the
+  functions of `auvform.theorems`;
+* **the exact one**: without delay, ρ(P) of (10) per topology from the spectrum itself: the
+  roots of Q_λ(s) = s² + (βTλ − 2)s + αT²λ − βTλ + 1 per eigenvalue λ of B + L (the 2×2 blocks
+  of P, not the theorem's algebra); with delay, ρ(Φ_d) of the lifted loop of (17) per d and
+  topology (batched eigenvalues of the reduced lift).
+
+Without delay, every disagreement between the two away from the boundary (|ρ − 1| > 1e-6) is
+counted (``disagreements``; Theorem 1 is exact, so it must be 0). With delay the counts
+``theorem_accepts_unstable`` and ``theorem_rejects_stable`` measure how wrong Theorem 2 is.
+
+Smarter mathematics, still a verdict and a ρ for every point: when the spectrum of B + L is real
+(an undirected follower graph, or any graph whose M happens to have a real spectrum), both the
+theorem's conditions and ρ over λ ∈ [λ_min, λ_max] are decided at the two extreme eigenvalues
+(the theorem's inequalities are monotone in λ > 0 and the root modulus of Q_λ is quasi-convex in
+λ; both are property-tested against all eigenvalues), and ρ uses real arithmetic:
+ρ_λ = (|a1| + √(a1² − 4a0))/2 for real roots, √a0 for complex ones.
+
+Example
+-------
+>>> import numpy as np
+>>> from auvform.sweep import Grid, sweep
+>>> from auvform.config import load
+>>> fleet = load("configs/paper-example-2.yaml")
+>>> r = sweep(fleet, Grid(np.linspace(0.05, 1, 20), np.linspace(0.1, 2, 20), np.array([0.2])))
+>>> r.points, r.disagreements
+(400, 0)
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auvform.config import Delay, FleetConfig
+from auvform.spectra import quadratic_root_moduli
+from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
+from auvform.topology import Topology, eigenvalues
+
+__all__ = ["Grid", "SweepResult", "parse_range", "sweep"]
+
+BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
+
+
+def parse_range(text: str, name: str) -> np.ndarray:
+    """``START:STOP:NUM`` (inclusive linspace), ``START:STOP`` (NUM = 50) or a single value.
+
+    Raises ValueError with a one-line message naming the option.
+    """
+    parts = text.split(":")
+    try:
+        vals = [float(p) for p in parts[:2]]
+        num = int(parts[2]) if len(parts) == 3 else (50 if len(parts) == 2 else 1)
+    except ValueError:
+        raise ValueError(f"--{name}: expected START:STOP:NUM or a number, got {text!r}") from None
+    if len(parts) > 3 or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"--{name}: expected START:STOP:NUM or a number, got {text!r}")
+    if num < 1 or num > 10**6:
+        raise ValueError(f"--{name}: NUM must be between 1 and 1000000, got {num}")
+    if any(v <= 0 for v in vals):
+        raise ValueError(f"--{name}: values must be positive, got {text!r}")
+    if len(parts) == 1:
+        return np.array(vals[:1])
+    return np.linspace(vals[0], vals[1], num)
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    alpha: np.ndarray
+    beta: np.ndarray
+    T: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (self.alpha.size, self.beta.size, self.T.size)
+
+    @property
+    def points(self) -> int:
+        return self.alpha.size * self.beta.size * self.T.size
+
+    def describe(self) -> dict:
+        def d(x: np.ndarray) -> list:
+            return [float(x[0]), float(x[-1]), int(x.size)]
+
+        return {"alpha": d(self.alpha), "beta": d(self.beta), "T": d(self.T)}
+
+
+@dataclass(frozen=True)
+class Candidate:
+    rho: float
+    alpha: float
+    beta: float
+    T: float
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """Counts over the grid, the best candidates and (for grids that fit) the arrays."""
+
+    grid: Grid
+    delay: Delay | None
+    points: int
+    feasible: int  # exact: every topology (and delay) has ρ < 1
+    theorem_feasible: int
+    disagreements: int  # no delay: theorem vs spectrum, away from the boundary
+    theorem_accepts_unstable: int
+    theorem_rejects_stable: int
+    candidates: tuple[Candidate, ...]  # feasible points, smallest worst-case ρ first
+    seconds: float  # grid evaluation only
+    rho: np.ndarray | None = None  # (Na, Nb, Nt) worst-case exact ρ, float32
+    theorem: np.ndarray | None = None  # (Na, Nb, Nt) paper's verdict
+    extreme_eigenvalues_only: bool = False
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def _spectra(topologies: Sequence[Topology]) -> tuple[list[np.ndarray], bool]:
+    """Eigenvalues to evaluate per topology: the two extremes when the spectrum is real."""
+    out, reduced = [], True
+    for t in topologies:
+        lam = eigenvalues(t)
+        if np.all(np.abs(lam.imag) <= 1e-12 * max(1.0, np.abs(lam).max())) and lam.real.min() > 0:
+            out.append(np.array([lam.real.min(), lam.real.max()], dtype=complex))
+        else:
+            reduced = False
+            # unique eigenvalues only (the checks are per eigenvalue)
+            out.append(np.unique(np.round(lam, 12)))
+    return out, reduced
+
+
+def _rho2_real(lam: float, a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """ρ² of the 2×2 block of P for one real λ, in real arithmetic (see the module doc).
+
+    With p = βTλ and q = αT²λ, Q_λ(s) = s² + (p − 2)s + (1 − p + q) has discriminant p² − 4q:
+    real roots give ρ = (|p − 2| + √(p² − 4q))/2, a complex pair gives ρ² = 1 − p + q. Only the
+    sums of an α-part and a β-part are full-size operations.
+    """
+    p = b * (t * lam)  # (1, kb, kt)
+    q = a * (t * t * lam)  # (ka, 1, kt)
+    disc = (p * p) - 4.0 * q
+    half = 0.5 * (np.abs(p - 2.0) + np.sqrt(np.abs(disc)))
+    half *= half
+    return np.where(disc >= 0, half, q + (1.0 - p))
+
+
+def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
+    """acc = max(acc, ρ²) for one real λ, in place (the arithmetic of `_rho2_real`)."""
+    p = b * (t * lam)
+    q = a * (t * t * lam)
+    np.subtract(p * p, 4.0 * q, out=disc)  # p² − 4q
+    np.abs(disc, out=half)
+    np.sqrt(half, out=half)
+    half += np.abs(p - 2.0)
+    np.multiply(half, half, out=half)
+    half *= 0.25  # ((|p − 2| + √disc)/2)²
+    np.add(q, 1.0 - p, out=comp)  # complex pair: ρ² = 1 − p + q
+    np.greater_equal(disc, 0.0, out=mask)
+    np.copyto(comp, half, where=mask)
+    np.maximum(acc, comp, out=acc)
+
+
+def _lifted_batch(top: Topology, d: int, a: np.ndarray, b: np.ndarray, T: float) -> np.ndarray:
+    """Reduced lifted Φ_d (size n(d+2)) for many (α, β) at one T, built affinely: R0 + αRα + βRβ."""
+    from auvform.spectra import reduced_delay_matrix
+
+    R0 = reduced_delay_matrix(top, 0.0, 0.0, T, d, d)
+    Ra = reduced_delay_matrix(top, 1.0, 0.0, T, d, d) - R0
+    Rb = reduced_delay_matrix(top, 0.0, 1.0, T, d, d) - R0
+    return R0 + a[:, None, None] * Ra + b[:, None, None] * Rb
+
+
+def sweep(
+    fleet: FleetConfig,
+    grid: Grid,
+    delay: Delay | None = None,
+    top: int = 10,
+    margin: float = 0.0,
+    chunk: int = 1 << 16,
+    keep_arrays: bool | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SweepResult:
+    """Evaluate the paper's and the exact verdict on every grid point (see the module doc).
+
+    ``delay`` overrides the file's; ``margin`` ranks only points with worst-case ρ ≤ 1 − margin;
+    ``keep_arrays`` keeps the (float32) ρ grid and the paper's verdict (default: when the grid has
+    at most 2·10⁷ points). ``progress(points, total)`` is called after each chunk with the number of
+    points just evaluated (possibly from two threads).
+    """
+    delay = delay if delay is not None else fleet.delay
+    Na, Nb, Nt = grid.shape
+    N = grid.points
+    keep = N <= 20_000_000 if keep_arrays is None else keep_arrays
+    # stored T-major, (Nt, Na, Nb), and returned as an (Na, Nb, Nt) view
+    rho_all = np.empty((Nt, Na, Nb), dtype=np.float32) if keep else None
+    thm_all = np.empty((Nt, Na, Nb), dtype=bool) if keep else None
+    spectra, reduced = _spectra(fleet.topologies)
+    feasible = theorem_feasible = disagreements = accepts_unstable = rejects_stable = 0
+    heap: list[tuple[float, float, float, float]] = []  # max-heap of the best (−ρ, …)
+    limit = 1.0 - margin
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    if delay is None:
+        # blocks of T × α × β with at most `chunk` points, β innermost (long, contiguous inner
+        # loops); the α-only and β-only parts of the formulas are computed on small slices
+        kb = min(Nb, max(1, chunk))
+        ka = min(Na, max(1, chunk // kb))
+        kt = min(Nt, max(1, chunk // (kb * ka)))
+        blocks = [
+            (k0, i0, j0)
+            for k0 in range(0, Nt, kt)
+            for i0 in range(0, Na, ka)
+            for j0 in range(0, Nb, kb)
+        ]
+
+        def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list]:
+            counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
+            local: list = []
+            full = (kt, ka, kb)
+            # scratch arrays reused by every block: no allocation (and no page faults) per block
+            f = [np.empty(full) for _ in range(5)]
+            m = [np.empty(full, dtype=bool) for _ in range(4)]
+            for k0, i0, j0 in part:
+                t = grid.T[k0 : k0 + kt, None, None]
+                a = grid.alpha[None, i0 : i0 + ka, None]
+                b = grid.beta[None, None, j0 : j0 + kb]
+                shape = (t.shape[0], a.shape[1], b.shape[2])
+                sl = tuple(slice(0, x) for x in shape)
+                worst, tmp, s1, s2, s3 = (x[sl] for x in f)
+                thm, th, m1, m2 = (x[sl] for x in m)
+                worst.fill(0.0)
+                thm.fill(True)
+                for lam in spectra:
+                    if reduced:
+                        tmp.fill(0.0)
+                        for z in (lam[0].real, lam[-1].real):
+                            _rho2_real_into(z, a, b, t, tmp, s1, s2, s3, m1)
+                        np.sqrt(tmp, out=tmp)
+                        r = tmp
+                        theorem1_holds_real((lam[0].real, lam[-1].real), a, b, t, th, (s1, s2, m1))
+                    else:
+                        r = quadratic_root_moduli(lam, a, b, t).max(axis=-1)
+                        np.copyto(th, theorem1_holds(lam, a, b, t))
+                    # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
+                    np.less(r, 1.0, out=m1)
+                    np.not_equal(th, m1, out=m1)
+                    np.subtract(r, 1.0, out=s1)
+                    np.abs(s1, out=s1)
+                    np.greater(s1, BOUNDARY, out=m2)
+                    m1 &= m2
+                    counts[2] += int(np.count_nonzero(m1))
+                    np.maximum(worst, r, out=worst)
+                    thm &= th
+                np.less(worst, 1.0, out=m1)
+                counts[0] += int(np.count_nonzero(m1))
+                counts[1] += int(np.count_nonzero(thm))
+                _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
+                if keep:
+                    rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
+                    thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
+                if progress:
+                    progress(worst.size, N)
+            return counts, local
+
+        # NumPy releases the GIL inside each array operation: two threads use both cores
+        workers = 2 if len(blocks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+        parts = [blocks[w::workers] for w in range(workers)]
+        if workers == 1:
+            results = [work(parts[0])]
+        else:
+            with ThreadPoolExecutor(max_workers=workers) as ex:
+                results = list(ex.map(work, parts))
+        for counts, local in results:
+            feasible += counts[0]
+            theorem_feasible += counts[1]
+            disagreements += counts[2]
+            for item in local:
+                if len(heap) < top:
+                    heapq.heappush(heap, item)
+                elif item[0] > heap[0][0]:
+                    heapq.heapreplace(heap, item)
+    else:
+        ds = delay.values
+        kb = max(1, min(Nb, chunk // 64))
+        for k, T in enumerate(grid.T):
+            for j0 in range(0, Nb, kb):
+                bb = grid.beta[j0 : j0 + kb]
+                A_, B_ = np.meshgrid(grid.alpha, bb, indexing="ij")  # (Na, kb)
+                a_flat, b_flat = A_.ravel(), B_.ravel()
+                worst = np.zeros(a_flat.size)
+                thm = np.ones(a_flat.size, dtype=bool)
+                for tp, lam in zip(fleet.topologies, spectra):
+                    for d in ds:
+                        mats = _lifted_batch(tp, d, a_flat, b_flat, float(T))
+                        r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
+                        worst = np.maximum(worst, r)
+                        thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
+                ok = worst < 1.0
+                feasible += int(np.count_nonzero(ok))
+                theorem_feasible += int(np.count_nonzero(thm))
+                off = np.abs(worst - 1.0) > BOUNDARY
+                accepts_unstable += int(np.count_nonzero(off & thm & ~ok))
+                rejects_stable += int(np.count_nonzero(off & ~thm & ok))
+                w3 = worst.reshape(Na, bb.size, 1)
+                _push(heap, w3, limit, top, grid, 0, j0, k)
+                if keep:
+                    rho_all[k, :, j0 : j0 + bb.size] = w3[:, :, 0]
+                    thm_all[k, :, j0 : j0 + bb.size] = thm.reshape(Na, bb.size)
+                if progress:
+                    progress(a_flat.size, N)
+        if delay.varying:
+            notes.append(
+                "exact per point: every constant delay in the bound; the best points are then "
+                "certified for time-varying delay by `certify` (a switched-system certificate)"
+            )
+    seconds = time.perf_counter() - t0
+    cands = tuple(Candidate(-nr, a, b, t) for nr, a, b, t in sorted(heap, key=lambda x: -x[0]))
+    return SweepResult(
+        grid=grid,
+        delay=delay,
+        points=N,
+        feasible=feasible,
+        theorem_feasible=theorem_feasible,
+        disagreements=disagreements,
+        theorem_accepts_unstable=accepts_unstable,
+        theorem_rejects_stable=rejects_stable,
+        candidates=cands,
+        seconds=seconds,
+        rho=None if rho_all is None else rho_all.transpose(1, 2, 0),
+        theorem=None if thm_all is None else thm_all.transpose(1, 2, 0),
+        extreme_eigenvalues_only=reduced,
+        notes=tuple(notes),
+    )
+
+
+def _push(
+    heap,
+    worst: np.ndarray,
+    limit: float,
+    top: int,
+    grid: Grid,
+    i0: int,
+    j0: int,
+    k0: int,
+    t_major: bool = False,
+) -> None:
+    """Keep the ``top`` smallest worst-case ρ below ``limit`` (a bounded max-heap on −ρ).
+
+    ``worst`` is an (α, β, T) block, or a (T, α, β) block when ``t_major``.
+    """
+    flat = worst.reshape(-1)
+    if len(heap) == top and float(flat.min()) >= -heap[0][0]:
+        return  # nothing here beats the current top list
+    ok = np.nonzero(flat < limit)[0]
+    if ok.size == 0:
+        return
+    m = min(top, ok.size)
+    best = ok[np.argpartition(flat[ok], m - 1)[:m]] if ok.size > m else ok
+    for idx in best:
+        if t_major:
+            k, i, j = np.unravel_index(idx, worst.shape)
+        else:
+            i, j, k = np.unravel_index(idx, worst.shape)
+        item = (
+            -float(flat[idx]),
+            float(grid.alpha[i0 + i]),
+            float(grid.beta[j0 + j]),
+            float(grid.T[k0 + k]),
+        )
+        if len(heap) < top:
+            heapq.heappush(heap, item)
+        elif item[0] > heap[0][0]:
+            heapq.heapreplace(heap, item)

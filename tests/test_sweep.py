@@ -1,0 +1,239 @@
+"""Sweeps against certify, against brute force, and against themselves under re-chunking."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from auvform.certify import CertifyOptions, certify
+from auvform.cli import app
+from auvform.config import Delay, load
+from auvform.spectra import closed_loop_matrix, quadratic_root_moduli, spectral_radius
+from auvform.sweep import Grid, parse_range, sweep
+from auvform.theorems import theorem1, theorem1_holds_real
+from auvform.topology import Topology, eigenvalues
+
+from .conftest import CONFIGS, topologies
+
+runner = CliRunner()
+EX2 = CONFIGS / "paper-example-2.yaml"
+
+
+def small_grid(na=15, nb=13, nt=4):
+    return Grid(np.linspace(0.02, 1.5, na), np.linspace(0.02, 2.5, nb), np.linspace(0.05, 0.6, nt))
+
+
+def brute(fleet, grid):
+    rho = np.empty(grid.shape)
+    for i, a in enumerate(grid.alpha):
+        for j, b in enumerate(grid.beta):
+            for k, T in enumerate(grid.T):
+                rho[i, j, k] = max(
+                    spectral_radius(closed_loop_matrix(t.M, a, b, T)) for t in fleet.topologies
+                )
+    return rho
+
+
+def test_feasible_count_matches_brute_force():
+    fleet = load(EX2)
+    g = small_grid()
+    r = sweep(fleet, g)
+    rho = brute(fleet, g)
+    np.testing.assert_allclose(r.rho, rho, rtol=2e-6)
+    assert r.feasible == int(np.count_nonzero(rho < 1))
+    assert r.disagreements == 0
+    assert r.extreme_eigenvalues_only
+
+
+def test_complex_spectrum_path_matches_brute_force():
+    # a directed ring has complex eigenvalues: the general per-eigenvalue path is used
+    ring = Topology.from_edges("ring", 4, [1], [(2, 1), (3, 2), (4, 3), (1, 4)])
+    assert np.abs(eigenvalues(ring).imag).max() > 0.1
+    fleet = load(EX2)
+    from dataclasses import replace
+
+    fleet = replace(fleet, topologies=(ring,))
+    g = small_grid(9, 9, 3)
+    r = sweep(fleet, g)
+    assert not r.extreme_eigenvalues_only
+    rho = brute(fleet, g)
+    np.testing.assert_allclose(r.rho, rho, rtol=2e-6)
+    assert r.feasible == int(np.count_nonzero(rho < 1)) and r.disagreements == 0
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.sampled_from([1, 7, 64, 1000, 5000, 1 << 16]))
+def test_chunking_gives_identical_results(chunk):
+    fleet = load(EX2)
+    g = small_grid(31, 17, 5)
+    ref = sweep(fleet, g)
+    r = sweep(fleet, g, chunk=chunk)
+    np.testing.assert_array_equal(r.rho, ref.rho)
+    np.testing.assert_array_equal(r.theorem, ref.theorem)
+    assert (r.feasible, r.theorem_feasible, r.disagreements) == (
+        ref.feasible,
+        ref.theorem_feasible,
+        ref.disagreements,
+    )
+    assert r.candidates == ref.candidates
+
+
+def test_delay_chunking_identical():
+    fleet = load(CONFIGS / "paper-example-3.yaml")
+    g = Grid(np.linspace(0.02, 0.4, 6), np.linspace(0.1, 1.8, 7), np.array([0.2, 0.5]))
+    a, b = sweep(fleet, g), sweep(fleet, g, chunk=64)
+    np.testing.assert_array_equal(a.rho, b.rho)
+
+
+@given(
+    topologies(n_max=6, directed=False, reachable=True),
+    st.floats(0.05, 2),
+    st.floats(0.05, 2),
+    st.floats(0.05, 0.8),
+)
+def test_extreme_eigenvalues_decide_real_spectra(top, alpha, beta, T):
+    lam = eigenvalues(top).real
+    assume(lam.min() > 1e-9)
+    # ρ over all eigenvalues (and over a dense λ range) is attained at λ_min or λ_max
+    dense = np.linspace(lam.min(), lam.max(), 200)
+    all_rho = float(quadratic_root_moduli(dense, alpha, beta, T).max())
+    ends = float(quadratic_root_moduli(np.array([lam.min(), lam.max()]), alpha, beta, T).max())
+    assert all_rho <= ends * (1 + 1e-12)
+    out = np.empty(())
+    s = (np.empty(()), np.empty(()), np.empty((), dtype=bool))
+    fast = theorem1_holds_real(
+        (lam.min(), lam.max()), np.array(alpha), np.array(beta), np.array(T), out.astype(bool), s
+    )
+    assert bool(fast) == bool(theorem1(lam, alpha, beta, T).holds)
+
+
+def test_sweep_agrees_with_certify_on_sampled_points():
+    fleet = load(EX2)
+    g = small_grid(12, 12, 3)
+    r = sweep(fleet, g)
+    rng = np.random.default_rng(3)
+    for _ in range(12):
+        i, j, k = rng.integers(0, 12), rng.integers(0, 12), rng.integers(0, 3)
+        c = certify(fleet.with_gains(g.alpha[i], g.beta[j], g.T[k]), CertifyOptions(simulate=False))
+        rho = c.check("spectral").data["rho"]
+        assert abs(rho - r.rho[i, j, k]) < 1e-5
+        if abs(rho - 1) > 1e-6:
+            assert (c.verdict == "certified") == bool(r.rho[i, j, k] < 1)
+            assert c.check("theorem-1").holds == bool(r.theorem[i, j, k])
+
+
+def test_delay_sweep_agrees_with_certify_constant_delay():
+    fleet = load(CONFIGS / "paper-example-3.yaml").with_delay(Delay(1, 4, False))
+    g = Grid(np.linspace(0.02, 0.3, 5), np.linspace(0.1, 1.6, 5), np.array([0.2, 0.5]))
+    r = sweep(fleet, g)
+    for i, j, k in [(0, 1, 0), (4, 4, 1), (2, 3, 1), (1, 0, 0), (3, 2, 1)]:
+        c = certify(fleet.with_gains(g.alpha[i], g.beta[j], g.T[k]), CertifyOptions(simulate=False))
+        lifted = max(c.check("lifted-delay").data["rho"].values())
+        assert abs(lifted - r.rho[i, j, k]) < 1e-5
+        assert c.check("theorem-2").holds == bool(r.theorem[i, j, k])
+
+
+def test_region_contains_paper_gains():
+    for name in ("paper-example-1", "paper-example-2", "paper-example-3"):
+        fleet = load(CONFIGS / f"{name}.yaml")
+        g0 = fleet.gains
+        g = Grid(
+            np.array([g0.alpha / 2, g0.alpha]), np.array([g0.beta, g0.beta * 1.5]), np.array([g0.T])
+        )
+        r = sweep(fleet, g)
+        assert r.rho[1, 0, 0] < 1 and r.theorem[1, 0, 0], name
+
+
+def test_theorem2_counterexamples_counted():
+    fleet = load(CONFIGS / "paper-example-3.yaml")
+    g = Grid(np.array([0.1728]), np.array([1.4487]), np.array([0.5]))
+    r = sweep(fleet, g)
+    assert r.theorem_accepts_unstable == 1 and r.feasible == 0
+
+
+@pytest.mark.parametrize("bad", ["1:2:x", "a", "1:2:0", "-1:2:3", "1:2:3:4", "nan:1:3"])
+def test_parse_range_errors(bad):
+    with pytest.raises(ValueError, match="--alpha"):
+        parse_range(bad, "alpha")
+
+
+def test_parse_range_forms():
+    np.testing.assert_array_equal(parse_range("0.1:0.3:3", "alpha"), [0.1, 0.2, 0.3])
+    assert parse_range("0.5", "T").tolist() == [0.5]
+
+
+def test_cli_sweep_json_default_fleet_with_delay():
+    r = runner.invoke(
+        app,
+        [
+            "sweep",
+            "--delay",
+            "1:4",
+            "--alpha",
+            "0.02:0.3:6",
+            "--beta",
+            "0.1:1.6:6",
+            "--T",
+            "0.2",
+            "-f",
+            "json",
+            "--no-certify",
+        ],
+    )
+    assert r.exit_code in (0, 1), r.output
+    doc = json.loads(r.stdout)
+    for key in (
+        "points",
+        "feasible",
+        "theorem_feasible",
+        "disagreements",
+        "theorem_accepts_unstable",
+        "theorem_rejects_stable",
+        "best",
+        "grid",
+        "seconds",
+    ):
+        assert key in doc
+    assert doc["points"] == 36 and doc["delay"] == {"min": 1, "max": 4, "varying": True}
+
+
+def test_cli_sweep_certifies_best_and_writes_files(tmp_path):
+    r = runner.invoke(
+        app,
+        [
+            "sweep",
+            str(EX2),
+            "--alpha",
+            "0.05:1:20",
+            "--beta",
+            "0.1:2:20",
+            "--T",
+            "0.1:0.4:4",
+            "-f",
+            "json",
+            "--out",
+            str(tmp_path / "g.csv"),
+            "--plot",
+            str(tmp_path / "r.png"),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["best"]["verdict"] == "certified" and doc["best"]["settling_time"] > 0
+    assert doc["disagreements"] == 0
+    assert doc["file_gains"]["rank"] >= 1
+    lines = (tmp_path / "g.csv").read_text().splitlines()
+    assert lines[0] == "alpha,beta,T,rho,feasible,theorem" and len(lines) == 1 + 1600
+    assert (tmp_path / "r.png").stat().st_size > 1000
+
+
+def test_cli_sweep_bad_grid_exit_2():
+    r = runner.invoke(app, ["sweep", "--alpha", "1:x"])
+    assert r.exit_code == 2 and "--alpha" in r.stderr and "Traceback" not in r.output
+    r = runner.invoke(app, ["sweep", "--delay", "4:1"])
+    assert r.exit_code == 2 and "--delay" in r.stderr
