@@ -149,6 +149,18 @@ def invalid_result(error: ConfigError) -> CertifyResult:
     )
 
 
+def internal_error_result(file: str, exc: BaseException) -> CertifyResult:
+    """The result for a file on which auvform itself failed: inconclusive, never certified."""
+    return CertifyResult(
+        file=file,
+        name="",
+        verdict="inconclusive",
+        checks=(),
+        witness=None,
+        message=f"internal error (please report): {type(exc).__name__}: {' '.join(str(exc).split())}",
+    )
+
+
 def _complete_gains(fleet: FleetConfig) -> Gains:
     g = fleet.gains
     for k in ("alpha", "beta", "T"):

@@ -73,6 +73,16 @@ def expand_paths(paths: list[Path]) -> list[str]:
     return files
 
 
+def _check_gains(alpha: float | None, beta: float | None, T: float | None) -> None:
+    """The same bounds as the fleet file's gains section, for the --alpha/--beta/--T overrides."""
+    from auvform.config import MAX_GAIN, MAX_PERIOD
+
+    for name, v, hi in (("alpha", alpha, MAX_GAIN), ("beta", beta, MAX_GAIN), ("T", T, MAX_PERIOD)):
+        if v is not None and not (0 < v <= hi):
+            err.print(f"auvform: error: --{name} must be a positive number at most {hi:g}, got {v}")
+            raise typer.Exit(2)
+
+
 def _load(file: str) -> FleetConfig:
     return load(file)
 
@@ -122,13 +132,10 @@ def certify(
 
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
-    from auvform.certify import CertifyOptions, invalid_result
+    from auvform.certify import CertifyOptions, internal_error_result, invalid_result
     from auvform.certify import certify as run_certify
 
-    for name, v in (("alpha", alpha), ("beta", beta), ("T", T)):
-        if v is not None and not (v > 0 and v < float("inf")):
-            err.print(f"auvform: error: --{name} must be a positive number, got {v}")
-            raise typer.Exit(2)
+    _check_gains(alpha, beta, T)
     fmt = format or (Format.github if os.environ.get("GITHUB_ACTIONS") == "true" else Format.text)
     files = expand_paths(paths)
     if not files:
@@ -143,6 +150,13 @@ def certify(
         except ConfigError as exc:
             results.append(invalid_result(exc))
             err.print(f"auvform: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
+            results.append(internal_error_result(f, exc))
+            err.print(
+                f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}",
+                markup=False,
+                soft_wrap=True,
+            )
     _render(results, fmt, output)
     if save_certificate is not None:
         _save_certificates(results, save_certificate)
@@ -150,12 +164,11 @@ def certify(
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
     }
-    if len(results) > 1 or fmt is not Format.text:
-        err.print(
-            f"{counts['certified']} certified, {counts['rejected']} rejected, "
-            f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
-            f"in {len(results)} file{'s' if len(results) != 1 else ''}"
-        )
+    err.print(
+        f"{counts['certified']} certified, {counts['rejected']} rejected, "
+        f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
+        f"in {len(results)} file{'s' if len(results) != 1 else ''}"
+    )
     code = 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
     raise typer.Exit(code)
 
@@ -256,6 +269,19 @@ def topology(
     else:
         render_topology(fleet.path, analyses, out)
     raise typer.Exit(0 if all(a.reachable for a in analyses) else 1)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema (draft 2020-12) of the fleet file format, for editors.
+
+    Example: auvform schema > fleet.schema.json
+    """
+    import json
+
+    from auvform.schema import fleet_schema
+
+    _emit(json.dumps(fleet_schema(), indent=2), None)
 
 
 def main() -> None:

@@ -54,8 +54,12 @@ __all__ = [
 
 MAX_FILE_BYTES = 1 << 20
 """Largest fleet file read (1 MiB)."""
-MAX_NODES = 100_000
+MAX_NODES = 50_000
 """Largest number of YAML nodes visited (aliases count each time they are visited)."""
+MAX_GAIN = 1e6
+"""Largest α or β accepted (anything larger overflows the closed-loop matrices long before)."""
+MAX_PERIOD = 1e4
+"""Largest sampling period T in seconds."""
 MAX_FOLLOWERS = 128
 """Largest fleet (the lifted delay systems grow as 2 n (d_max + 1))."""
 MAX_DELAY = 50
@@ -163,8 +167,14 @@ _STD = "tag:yaml.org,2002:"
 _PLAIN = "tag:auvform,2024:plain"
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that leaves untagged plain scalars for auvform to resolve."""
+_Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when available: 15× faster
+
+
+class _Loader(_Base):  # type: ignore[valid-type, misc]
+    """Safe loader that leaves untagged plain scalars for auvform to resolve.
+
+    libyaml also caps nesting at 1,000 levels, so deep nesting is a parse error, not a crash.
+    """
 
     def resolve(self, kind: Any, value: Any, implicit: Any) -> str:
         if kind is yaml.ScalarNode and implicit[0]:
@@ -220,7 +230,7 @@ class _Doc:
         text = node.value
         tag = node.tag or ""
         line = node.start_mark.line + 1
-        if node.style is not None or tag == _STD + "str":
+        if node.style in ("'", '"', "|", ">") or tag == _STD + "str":
             return str(text)  # quoted or explicitly tagged: a string, never a number
         if tag != _PLAIN and tag not in (
             _STD + "int",
@@ -250,15 +260,20 @@ class _Doc:
 
 
 def _compose(text: str, file: str) -> yaml.Node | None:
+    # a cheap bound on the number of nodes before parsing anything: every scalar but the first
+    # of a line is preceded by a separator
+    if text.count(",") + text.count("\n") > 2 * MAX_NODES:
+        raise ConfigError(file, None, "", f"too many values for a fleet file (over {MAX_NODES})")
     try:
         return yaml.compose(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
-        problem = exc.problem or exc.context or "invalid YAML"
+        problem = " ".join(str(exc.problem or exc.context or "invalid YAML").split())
         raise ConfigError(file, line, "", f"invalid YAML: {problem}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(file, None, "", f"invalid YAML: {exc}") from None
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise ConfigError(file, None, "", f"invalid YAML: {problem}") from None
     except RecursionError:
         raise ConfigError(file, None, "", "invalid YAML: nesting too deep") from None
 
@@ -305,14 +320,19 @@ class _Validator:
             raise self.fail(key, f"must be at most {hi}, got {value}")
         return value
 
-    def positive(self, value: Any, key: str) -> float:
+    def positive(self, value: Any, key: str, hi: float = math.inf) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(key, f"expected a number, got {_kind(value)}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise self.fail(key, "number too large") from None
         if not math.isfinite(value):
             raise self.fail(key, f"must be finite, got {value}")
         if value <= 0:
             raise self.fail(key, f"must be positive, got {value:g}")
+        if value > hi:
+            raise self.fail(key, f"must be at most {hi:g}, got {value:g}")
         return value
 
     def boolean(self, value: Any, key: str) -> bool:
@@ -349,7 +369,10 @@ class _Validator:
     def number(self, value: Any, key: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(key, f"expected a number, got {_kind(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:
+            raise self.fail(key, "number too large") from None
         if not math.isfinite(x):
             raise self.fail(key, f"must be finite, got {x}")
         return x
@@ -494,9 +517,10 @@ class _Validator:
 
     def gains(self, value: Any) -> Gains:
         g = self.mapping(value, "gains", ("alpha", "beta", "T"))
+        caps = {"alpha": MAX_GAIN, "beta": MAX_GAIN, "T": MAX_PERIOD}
         return Gains(
             **{
-                k: self.positive(g[k], f"gains.{k}") if k in g else None
+                k: self.positive(g[k], f"gains.{k}", caps[k]) if k in g else None
                 for k in ("alpha", "beta", "T")
             }
         )
@@ -533,6 +557,8 @@ _SIMULATION_KEYS = (
     "initial",
     "rotate_offsets",
     "runs",
+    "tolerance",
+    "witness",
 )
 
 
@@ -590,6 +616,8 @@ def load(path: str | Path) -> FleetConfig:
     try:
         if p.is_dir():
             raise ConfigError(name, None, "", "is a directory, not a fleet file")
+        if p.exists() and not p.is_file():
+            raise ConfigError(name, None, "", "not a regular file")
         with p.open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
     except ConfigError:

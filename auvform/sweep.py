@@ -71,6 +71,8 @@ def parse_range(text: str, name: str) -> np.ndarray:
         raise ValueError(f"--{name}: NUM must be between 1 and 1000000, got {num}")
     if any(v <= 0 for v in vals):
         raise ValueError(f"--{name}: values must be positive, got {text!r}")
+    if any(v > 1e6 for v in vals):
+        raise ValueError(f"--{name}: values must be at most 1e6, got {text!r}")
     if len(parts) == 1:
         return np.array(vals[:1])
     return np.linspace(vals[0], vals[1], num)

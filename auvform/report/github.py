@@ -27,9 +27,9 @@ def render_github(results: Sequence[CertifyResult]) -> str:
         props = [f"file={escape_property(r.file)}"]
         if r.line is not None:
             props.append(f"line={r.line}")
-        props.append(f"title={escape_property('auvform ' + r.verdict)}")
-        msg = r.message
+        props.append("title=auvform")
+        msg = f"{r.verdict}: {r.message}"
         if r.verdict != "invalid" and r.key:
-            msg = f"{r.key}: {msg}"
+            msg = f"{r.verdict}: {r.key}: {r.message}"
         lines.append(f"::error {','.join(props)}::{escape_data(msg)}")
     return "\n".join(lines)

@@ -1,0 +1,168 @@
+"""JSON Schema (draft 2020-12) of the fleet file format, version 1.
+
+The schema is for editors (completion, hover help, early red squiggles); the loader in
+`auvform.config` is the authority and checks more (follower ids against ``followers``,
+Laplacian row sums, self-loops in matrices, delay min ≤ max). Every file the schema rejects, the
+loader rejects too (tested on the shipped configs and on mutations of them).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from auvform.config import MAX_DELAY, MAX_FOLLOWERS, MAX_GAIN, MAX_PERIOD, MAX_TOPOLOGIES
+
+__all__ = ["SCHEMA_ID", "fleet_schema"]
+
+SCHEMA_ID = "https://auvform.invalid/schema/fleet-v1.json"
+
+
+def _matrix(entry: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "type": "array",
+        "minItems": 1,
+        "maxItems": MAX_FOLLOWERS,
+        "items": {"type": "array", "minItems": 1, "maxItems": MAX_FOLLOWERS, "items": entry},
+    }
+
+
+def fleet_schema() -> dict[str, Any]:
+    """The schema as a dict (``auvform schema`` prints it as JSON)."""
+    follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS}
+    binary = {"enum": [0, 1]}
+    positive = {"type": "number", "exclusiveMinimum": 0}
+    point = {"type": "array", "minItems": 2, "maxItems": 3, "items": {"type": "number"}}
+    topology = {
+        "type": "object",
+        "description": "One communication topology: leader links G_B and the follower graph G.",
+        "additionalProperties": False,
+        "properties": {
+            "name": {"type": "string", "minLength": 1},
+            "leader": {
+                "description": "Followers (1-based) that receive the leader's state (b_i0 = 1).",
+                "type": "array",
+                "items": follower_id,
+                "uniqueItems": True,
+            },
+            "leader_links": {
+                "description": "The diagonal of B: b_i0 in {0, 1} per follower.",
+                "type": "array",
+                "items": binary,
+                "minItems": 1,
+                "maxItems": MAX_FOLLOWERS,
+            },
+            "edges": {
+                "description": "[i, j]: follower i receives from follower j (a_ij = 1).",
+                "type": "array",
+                "items": {"type": "array", "items": follower_id, "minItems": 2, "maxItems": 2},
+                "uniqueItems": True,
+            },
+            "adjacency": {**_matrix(binary), "description": "A, n x n 0/1, row = receiver."},
+            "laplacian": {
+                **_matrix({"type": "number"}),
+                "description": "L = D - A: zero row sums, off-diagonal 0 or -1.",
+            },
+        },
+        "oneOf": [{"required": ["leader"]}, {"required": ["leader_links"]}],
+        "allOf": [
+            {
+                "oneOf": [
+                    {"required": ["edges"]},
+                    {"required": ["adjacency"]},
+                    {"required": ["laplacian"]},
+                ]
+            }
+        ],
+    }
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": SCHEMA_ID,
+        "title": "auvform fleet file, version 1",
+        "description": "Leader-follower AUV formation: topologies, gains, sampling period, delay.",
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["version", "followers", "topologies"],
+        "properties": {
+            "version": {"const": 1},
+            "name": {"type": "string", "minLength": 1},
+            "followers": {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS},
+            "topologies": {
+                "type": "array",
+                "minItems": 1,
+                "maxItems": MAX_TOPOLOGIES,
+                "items": topology,
+            },
+            "gains": {
+                "type": "object",
+                "additionalProperties": False,
+                "properties": {
+                    "alpha": {**positive, "maximum": MAX_GAIN, "description": "Position gain α."},
+                    "beta": {**positive, "maximum": MAX_GAIN, "description": "Velocity gain β."},
+                    "T": {**positive, "maximum": MAX_PERIOD, "description": "Sampling period (s)."},
+                },
+            },
+            "delay": {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["min", "max"],
+                "properties": {
+                    "min": {"type": "integer", "minimum": 0, "maximum": MAX_DELAY},
+                    "max": {"type": "integer", "minimum": 0, "maximum": MAX_DELAY},
+                    "varying": {"type": "boolean"},
+                },
+            },
+            "switching": {
+                "type": "object",
+                "additionalProperties": False,
+                "properties": {"dwell": {"type": "integer", "minimum": 1}},
+            },
+            "simulation": {
+                "type": "object",
+                "additionalProperties": False,
+                "properties": {
+                    "path": {"enum": ["paper-2d", "paper-3d", "line", "waypoints"]},
+                    "offsets": {"type": "array", "items": point},
+                    "initial": {"type": "array", "items": point},
+                    "waypoints": {"type": "array", "items": point, "minItems": 2},
+                    "rotate_offsets": {"type": "boolean"},
+                    "seed": {"type": "integer", "minimum": 0},
+                    "runs": {"type": "integer", "minimum": 1, "maximum": 100000},
+                    "duration": positive,
+                    "speed": positive,
+                    "tolerance": positive,
+                    "delay_schedule": {
+                        "anyOf": [
+                            {
+                                "type": "string",
+                                "pattern": "^(random|constant|max|witness|constant:[0-9]+)$",
+                            },
+                            {
+                                "type": "array",
+                                "items": {"type": "integer", "minimum": 0},
+                                "minItems": 1,
+                            },
+                        ]
+                    },
+                    "topology_schedule": {
+                        "anyOf": [
+                            {"enum": ["random", "witness"]},
+                            {
+                                "type": "array",
+                                "minItems": 1,
+                                "items": {
+                                    "type": "array",
+                                    "prefixItems": [
+                                        {"type": "string"},
+                                        {"type": "integer", "minimum": 1},
+                                    ],
+                                    "minItems": 2,
+                                    "maxItems": 2,
+                                },
+                            },
+                        ]
+                    },
+                    "witness": {"type": "array"},
+                },
+            },
+        },
+    }
