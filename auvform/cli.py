@@ -291,6 +291,7 @@ def main() -> None:
 
 class Plant(str, enum.Enum):
     double_integrator = "double-integrator"
+    remus100 = "remus100"
 
 
 @app.command()
@@ -332,10 +333,27 @@ def simulate(
         float | None, typer.Option(help="Velocity gain β (overrides the file).")
     ] = None,
     T: Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")] = None,
+    plant: Annotated[
+        Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
+    ] = Plant.double_integrator,
+    params: Annotated[
+        str, typer.Option(help="REMUS parameter set: prestero or fossen.")
+    ] = "prestero",
+    saturation: Annotated[
+        bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
+    ] = True,
+    lag: Annotated[
+        float | None, typer.Option(min=0.0, help="First-order actuator lag in seconds (remus100).")
+    ] = None,
+    substeps: Annotated[
+        int, typer.Option(min=1, max=1000, help="RK4 substeps per sample period (remus100).")
+    ] = 4,
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
-    Exit 0 when every run converged to its formation, 1 otherwise.
+    Exit 0 when every run converged to its formation, 1 otherwise. With --plant remus100 the
+    fleet is a nonlinear 5-DOF torpedo AUV under feedback linearization (run 0 only); T_v and
+    T_w are virtual thrusters (a REMUS has none).
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """
@@ -361,8 +379,26 @@ def simulate(
         if "witness" in (delay_schedule or "", topology_schedule or ""):
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
-        with _progress(f"simulating {spec.runs} run(s)"):
-            result = run_simulation(fleet, spec)
+        if plant is Plant.remus100:
+            from auvform.plants.closed_loop import run_plant
+
+            if spec.runs > 1:
+                err.print("auvform: warning: --plant remus100 simulates run 0 only")
+            with _progress("simulating through the REMUS 100 plant"):
+                result = run_plant(
+                    fleet,
+                    spec,
+                    "remus100",
+                    params,
+                    saturation=saturation,
+                    lag=lag or None,
+                    substeps=substeps,
+                )
+            for w in result.meta.get("warnings", []):
+                err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
+        else:
+            with _progress(f"simulating {spec.runs} run(s)"):
+                result = run_simulation(fleet, spec)
     except ConfigError as exc:
         err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
         if format is Format.json:
@@ -395,6 +431,10 @@ def simulate(
             verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
             rate = verdict.rate if verdict.verdict == "certified" else None
         written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+        if "_inputs" in result.meta:
+            from auvform.plot import plot_actuators
+
+            written += plot_actuators(result, plot, title=fleet.name)
         summary["figures"] = [str(p) for p in written]
         err.print(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
@@ -483,6 +523,23 @@ def _render_simulation(s: dict) -> None:
     t.add_row("  max error after settling", f"{m(s['max_error_after_settling'])} m")
     t.add_row("  rms error", f"{m(s['rms_error'])} m")
     t.add_row("  diverged at", "never" if s["diverged_at"] is None else f"{s['diverged_at']:.1f} s")
+    if "plant" in s and s["plant"] == "remus100":
+        t.add_row(
+            "  plant", f"remus100 ({s['params']}), saturation {'on' if s['saturation'] else 'off'}"
+        )
+        for name, a in s.get("actuators", {}).items():
+            lim = (
+                "virtual (a REMUS has none)"
+                if a["limit"] is None
+                else f"limit {a['limit']:.3g} {a['unit']}, beyond it {100 * a['saturated_fraction']:.1f} %"
+            )
+            t.add_row(f"  {name}", f"peak {a['peak']:.3g} {a['unit']}, rms {a['rms']:.3g}; {lim}")
+        di = s.get("double_integrator", {})
+        t.add_row(
+            "  double integrator (7)",
+            f"final error {m(di.get('final_error'))} m, max difference {m(s.get('max_position_difference'))} m",
+        )
+        t.add_row("  reading", s.get("diagnosis", ""))
     if s["runs"] > 1:
         t.add_row("  converged runs", f"{s['converged_runs']} of {s['runs']}")
         sp = s["spread"]["final_error"]

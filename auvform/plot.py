@@ -201,3 +201,55 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
     fig.savefig(p, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return p
+
+
+def plot_actuators(
+    r: SimulationResult,
+    outdir: str | Path,
+    title: str = "",
+    formats: tuple[str, ...] = ("png", "svg"),
+) -> list[Path]:
+    """Forces and fin angles the feedback linearization demands, with the limits (REMUS runs)."""
+    plt = _pyplot()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    demand = r.meta["_inputs"]  # (K, n, 5)
+    act = r.meta["actuators"]
+    names = list(act)
+    t = r.t[:-1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.1 * len(names)), sharex=True)
+    for j, (ax, name) in enumerate(zip(axes, names)):
+        info = act[name]
+        scale = 180 / np.pi if info["unit"] == "deg" else 1.0
+        for i in range(demand.shape[1]):
+            ax.plot(
+                t,
+                demand[:, i, j] * scale,
+                lw=0.8,
+                color=colors[i % len(colors)],
+                label=f"AUV{i + 1}",
+            )
+        if info["limit"] is not None:
+            for sgn in (1, -1):
+                ax.axhline(sgn * info["limit"], color="red", lw=1, ls="--")
+            ax.set_title(
+                f"{name}: limit ±{info['limit']:.3g} {info['unit']}, demanded beyond it "
+                f"{100 * info['saturated_fraction']:.1f} % of the time",
+                fontsize=9,
+            )
+        else:
+            ax.set_title(
+                f"{name}: VIRTUAL (a REMUS has no such thruster), peak {info['peak']:.3g} N",
+                fontsize=9,
+            )
+        ax.set_ylabel(f"{name} ({info['unit']})")
+        lim = 3 * (info["limit"] or 0) if info["limit"] else None
+        if lim:
+            ax.set_ylim(-lim, lim)
+    axes[0].legend(loc="upper right", fontsize=7, ncol=4)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(f"{title} inputs demanded by the feedback linearization".strip())
+    paths = _save(fig, out, "actuators", formats)
+    plt.close(fig)
+    return paths

@@ -44,9 +44,12 @@ from auvform.config import ConfigError, FleetConfig
 from auvform.paths import PATHS, leader_path
 
 __all__ = [
+    "Setup",
     "SimulationResult",
     "SimulationSpec",
+    "build_result",
     "growth_of",
+    "prepare",
     "simulate",
     "simulate_core",
     "spec_from_fleet",
@@ -183,7 +186,7 @@ class SimulationResult:
                 "settling_time": stat(st),
                 "rms_error": stat(self.rms_error),
             }
-        out.update(self.meta)
+        out.update({k: v for k, v in self.meta.items() if not k.startswith("_")})
         return out
 
 
@@ -624,21 +627,38 @@ def _positions_in_parallel(links, adj, g, lx, lv, offsets, x0, v0, delays, topo,
     return first
 
 
-def simulate(
-    fleet: FleetConfig, spec: SimulationSpec, threshold: float = DIVERGED
-) -> SimulationResult:
-    """Simulate the fleet file with its gains (which must be complete) under ``spec``."""
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """Everything a closed-loop run needs, built once from the file and the spec."""
+
+    fleet: FleetConfig
+    spec: SimulationSpec
+    K: int
+    t: np.ndarray  # (K+1,)
+    leader_x: np.ndarray  # (K+1, 5) [x, y, z, θ, ψ]
+    leader_v: np.ndarray  # (K+1, 5)
+    offsets: np.ndarray  # (n, 5) or (K+1, n, 5) when rotating with the heading
+    offsets_xyz: np.ndarray  # (n, 3) as given
+    x0: np.ndarray  # (R, n, 5)
+    delays: np.ndarray | None  # (R, K)
+    topology: np.ndarray  # (R, K)
+    dims: int
+
+    def offsets_at(self) -> np.ndarray:
+        """Offsets over time, (K+1, n, 5)."""
+        n = self.fleet.followers
+        o = self.offsets
+        return o if o.ndim == 3 else np.broadcast_to(o, (self.K + 1, n, 5))
+
+
+def prepare(fleet: FleetConfig, spec: SimulationSpec) -> Setup:
+    """Leader path, offsets, seeded initial states and schedules for ``spec.runs`` runs."""
     g = fleet.gains
     if not g.complete():
         missing = next(k for k in ("alpha", "beta", "T") if getattr(g, k) is None)
         raise ConfigError(fleet.path, fleet.line_of("gains") or 1, f"gains.{missing}", "missing")
     n = fleet.followers
-    lp = leader_path(
-        spec.path,
-        speed=spec.speed,
-        waypoints=spec.waypoints,
-        duration=spec.duration,
-    )
+    lp = leader_path(spec.path, speed=spec.speed, waypoints=spec.waypoints, duration=spec.duration)
     K = max(1, round(lp.duration / g.T))
     t = np.arange(K + 1) * g.T
     pos, vel = lp.sample(t)
@@ -654,11 +674,10 @@ def simulate(
     if spec.rotate_offsets:
         psi = ang[:, 1]
         cs, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
-        rot = np.zeros((K + 1, n, 5))
-        rot[:, :, 0] = cs * offs[None, :, 0] - sn * offs[None, :, 1]
-        rot[:, :, 1] = sn * offs[None, :, 0] + cs * offs[None, :, 1]
-        rot[:, :, 2] = offs[None, :, 2]
-        offsets = rot
+        offsets = np.zeros((K + 1, n, 5))
+        offsets[:, :, 0] = cs * offs[None, :, 0] - sn * offs[None, :, 1]
+        offsets[:, :, 1] = sn * offs[None, :, 0] + cs * offs[None, :, 1]
+        offsets[:, :, 2] = offs[None, :, 2]
     else:
         offsets = np.zeros((n, 5))
         offsets[:, :3] = offs
@@ -667,28 +686,91 @@ def simulate(
     x0 = np.zeros((R, n, 5))
     for r, rng in enumerate(rngs):
         if spec.initial is not None and r == 0:
-            init = np.zeros((n, 3))
             for i, p in enumerate(spec.initial):
-                init[i, : len(p)] = p
-            x0[r, :, :3] = init
+                x0[r, i, : len(p)] = p
         else:
             x0[r, :, :3] = _default_initial(spec.path, rng, n, pos[0])
-    v0 = np.zeros((R, n, 5))
-    delays = _delay_rows(spec, fleet, rngs, K)
-    topo = _topology_rows(spec, fleet, rngs, K)
+    return Setup(
+        fleet=fleet,
+        spec=spec,
+        K=K,
+        t=t,
+        leader_x=leader_x,
+        leader_v=leader_v,
+        offsets=offsets,
+        offsets_xyz=offs,
+        x0=x0,
+        delays=_delay_rows(spec, fleet, rngs, K),
+        topology=_topology_rows(spec, fleet, rngs, K),
+        dims=lp.dims,
+    )
+
+
+def build_result(
+    s: Setup,
+    traj_x: np.ndarray,
+    traj_v: np.ndarray,
+    error: np.ndarray,
+    diverged_at: np.ndarray,
+    meta: Mapping[str, Any] | None = None,
+) -> SimulationResult:
+    """A `SimulationResult` from run 0's trajectories and every run's error norms."""
+    fe = traj_x[:, :, :3] - s.offsets_at()[:, :, :3] - s.leader_x[:, None, :3]
+    R = error.shape[0]
+    tol = (
+        np.full(R, s.spec.tolerance)
+        if s.spec.tolerance is not None
+        else np.maximum(0.02 * error[:, 0], 1e-3)
+    )
+    return SimulationResult(
+        t=s.t,
+        leader=s.leader_x,
+        followers=traj_x,
+        leader_velocity=s.leader_v,
+        follower_velocity=traj_v,
+        follower_error=np.sqrt((fe * fe).sum(axis=2)),
+        error=error,
+        delays=None if s.delays is None else s.delays[0],
+        topology=s.topology[0],
+        topology_names=tuple(tp.name for tp in s.fleet.topologies),
+        diverged_at=diverged_at,
+        tolerance=tol,
+        T=s.fleet.gains.T,
+        offsets=s.offsets_xyz,
+        path=s.spec.path,
+        dims=s.dims,
+        meta=dict(meta or {}),
+    )
+
+
+def simulate(
+    fleet: FleetConfig,
+    spec: SimulationSpec,
+    threshold: float = DIVERGED,
+    v0: np.ndarray | None = None,
+) -> SimulationResult:
+    """Simulate the double-integrator fleet (7) with its gains under ``spec``.
+
+    ``v0`` (n, 5) overrides the followers' initial velocities (zero by default) for every run.
+    """
+    s = prepare(fleet, spec)
+    g = fleet.gains
+    n, R = fleet.followers, spec.runs
+    V0 = np.zeros((R, n, 5)) if v0 is None else np.broadcast_to(v0, (R, n, 5)).copy()
     links = np.array([tp.leader_links for tp in fleet.topologies])
     adj = np.array([tp.adjacency for tp in fleet.topologies])
-    topo_arg = topo if len(fleet.topologies) > 1 else None
+    topo_arg = s.topology if len(fleet.topologies) > 1 else None
+    delays = s.delays
     # positions of every run; the angle channels (zero offsets) of run 0 only
     core = _positions_in_parallel(
         links,
         adj,
         g,
-        leader_x[:, :3],
-        leader_v[:, :3],
-        offsets[..., :3],
-        x0[..., :3],
-        v0[..., :3],
+        s.leader_x[:, :3],
+        s.leader_v[:, :3],
+        s.offsets[..., :3],
+        s.x0[..., :3],
+        V0[..., :3],
         delays,
         topo_arg,
         threshold,
@@ -699,44 +781,18 @@ def simulate(
         g.alpha,
         g.beta,
         g.T,
-        leader_x[:, 3:],
-        leader_v[:, 3:],
+        s.leader_x[:, 3:],
+        s.leader_v[:, 3:],
         np.zeros((n, 2)),
-        x0[:1, :, 3:],
-        v0[:1, :, 3:],
+        s.x0[:1, :, 3:],
+        V0[:1, :, 3:],
         None if delays is None else delays[:1],
         None if topo_arg is None else topo_arg[:1],
         threshold=threshold,
     )
-    core["traj_x"] = np.concatenate([core["traj_x"], ang_core["traj_x"]], axis=2)
-    core["traj_v"] = np.concatenate([core["traj_v"], ang_core["traj_v"]], axis=2)
-    off_t = offsets if offsets.ndim == 3 else np.broadcast_to(offsets, (K + 1, n, 5))
-    fe = core["traj_x"][:, :, :3] - off_t[:, :, :3] - leader_x[:, None, :3]
-    initial_error = core["error"][:, 0]
-    tol = (
-        np.full(R, spec.tolerance)
-        if spec.tolerance is not None
-        else np.maximum(0.02 * initial_error, 1e-3)
-    )
-    return SimulationResult(
-        t=t,
-        leader=leader_x,
-        followers=core["traj_x"],
-        leader_velocity=leader_v,
-        follower_velocity=core["traj_v"],
-        follower_error=np.sqrt((fe * fe).sum(axis=2)),
-        error=core["error"],
-        delays=None if delays is None else delays[0],
-        topology=topo[0],
-        topology_names=tuple(tp.name for tp in fleet.topologies),
-        diverged_at=core["diverged_at"],
-        tolerance=tol,
-        T=g.T,
-        offsets=offs,
-        path=spec.path,
-        dims=lp.dims,
-        meta={},
-    )
+    traj_x = np.concatenate([core["traj_x"], ang_core["traj_x"]], axis=2)
+    traj_v = np.concatenate([core["traj_v"], ang_core["traj_v"]], axis=2)
+    return build_result(s, traj_x, traj_v, core["error"], core["diverged_at"])
 
 
 def with_meta(result: SimulationResult, **meta: Any) -> SimulationResult:
