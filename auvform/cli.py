@@ -11,7 +11,7 @@ import enum
 import os
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, NoReturn
 
 import typer
 from rich.console import Console
@@ -81,6 +81,20 @@ def _check_gains(alpha: float | None, beta: float | None, T: float | None) -> No
         if v is not None and not (0 < v <= hi):
             err.print(f"auvform: error: --{name} must be a positive number at most {hi:g}, got {v}")
             raise typer.Exit(2)
+
+
+def _invalid(problem: ConfigError | ValueError | str, fmt: Format) -> NoReturn:
+    """Bad input: one line on stderr, an ``invalid`` document on stdout for JSON, exit 2."""
+    err.print(f"auvform: error: {problem}", markup=False, soft_wrap=True)
+    if fmt is Format.json:
+        import json
+
+        if isinstance(problem, ConfigError):
+            doc = {"file": problem.file, "line": problem.line, "key": problem.key}
+        else:
+            doc = {"file": None, "line": None, "key": None}
+        _emit(json.dumps({"verdict": "invalid", "message": str(problem), **doc}), None)
+    raise typer.Exit(2)
 
 
 def _load(file: str) -> FleetConfig:
@@ -231,21 +245,7 @@ def topology(
     try:
         fleet = _load(str(file))
     except ConfigError as exc:
-        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
-        if format is Format.json:
-            _emit(
-                json.dumps(
-                    {
-                        "file": exc.file,
-                        "verdict": "invalid",
-                        "message": str(exc),
-                        "line": exc.line,
-                        "key": exc.key,
-                    }
-                ),
-                None,
-            )
-        raise typer.Exit(2) from None
+        _invalid(exc, format)
     analyses = [analyze_topology(t) for t in fleet.topologies]
     if format is Format.json:
         doc = {
@@ -397,27 +397,17 @@ def simulate(
             for w in result.meta.get("warnings", []):
                 err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
         else:
-            with _progress(f"simulating {spec.runs} run(s)"):
-                result = run_simulation(fleet, spec)
+            from rich.progress import Progress
+
+            with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
+                task = bar.add_task(f"simulating {spec.runs} run(s)", total=None)
+                result = run_simulation(
+                    fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
+                )
     except ConfigError as exc:
-        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
-        if format is Format.json:
-            _emit(
-                json.dumps(
-                    {
-                        "file": exc.file,
-                        "verdict": "invalid",
-                        "message": str(exc),
-                        "line": exc.line,
-                        "key": exc.key,
-                    }
-                ),
-                None,
-            )
-        raise typer.Exit(2) from None
+        _invalid(exc, format)
     except ValueError as exc:
-        err.print(f"auvform: error: {file}: {exc}", markup=False, soft_wrap=True)
-        raise typer.Exit(2) from None
+        _invalid(f"{file}: {exc}", format)
     summary = result.summary()
     summary["file"] = fleet.path
     if plot is not None:
@@ -667,12 +657,8 @@ def sweep(
         )
         if grid.points > 10**9:
             raise ValueError(f"grid of {grid.points} points is too large (at most 10^9)")
-    except ConfigError as exc:
-        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
-        raise typer.Exit(2) from None
-    except ValueError as exc:
-        err.print(f"auvform: error: {exc}", markup=False, soft_wrap=True)
-        raise typer.Exit(2) from None
+    except (ConfigError, ValueError) as exc:
+        _invalid(exc, format)
 
     from rich.progress import Progress
 

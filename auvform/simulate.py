@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -229,6 +229,7 @@ def simulate_core(
     topology: np.ndarray | None,
     threshold: float = DIVERGED,
     keep_run0: bool = True,
+    progress: Callable[[int], None] | None = None,
 ) -> dict[str, np.ndarray]:
     """Advance every run through K steps of (7) with controller (17) (or (9) when delays is None).
 
@@ -374,6 +375,8 @@ def simulate_core(
                 j += 1
             # errors of the chunk; runs that diverged are frozen at zero (they stay reported)
             evaluate(k0, k0 + j - 1)
+            if progress is not None:
+                progress(j - 1)
             hist[0] = hist[j - 1]
             if keep_run0:
                 hist_v[0] = hist_v[j - 1]
@@ -589,14 +592,29 @@ def _topology_rows(
     return rows
 
 
-def _positions_in_parallel(links, adj, g, lx, lv, offsets, x0, v0, delays, topo, threshold):
+def _positions_in_parallel(
+    links, adj, g, lx, lv, offsets, x0, v0, delays, topo, threshold, progress=None
+):
     """Run the core on halves of the runs in two threads (NumPy releases the GIL in the loop's
     array operations); run 0's trajectories come from the first half."""
     R = x0.shape[0]
     workers = min(2, os.cpu_count() or 1)
     if R < 64 or workers < 2:
         return simulate_core(
-            links, adj, g.alpha, g.beta, g.T, lx, lv, offsets, x0, v0, delays, topo, threshold
+            links,
+            adj,
+            g.alpha,
+            g.beta,
+            g.T,
+            lx,
+            lv,
+            offsets,
+            x0,
+            v0,
+            delays,
+            topo,
+            threshold,
+            progress=progress,
         )
     cut = R // 2
     parts = [slice(0, cut), slice(cut, R)]
@@ -618,6 +636,7 @@ def _positions_in_parallel(links, adj, g, lx, lv, offsets, x0, v0, delays, topo,
             None if topo is None else topo[sl],
             threshold,
             keep_run0=(i == 0),
+            progress=progress if i == 0 else None,
         )
 
     with ThreadPoolExecutor(max_workers=2) as ex:
@@ -748,10 +767,12 @@ def simulate(
     spec: SimulationSpec,
     threshold: float = DIVERGED,
     v0: np.ndarray | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> SimulationResult:
     """Simulate the double-integrator fleet (7) with its gains under ``spec``.
 
-    ``v0`` (n, 5) overrides the followers' initial velocities (zero by default) for every run.
+    ``v0`` (n, 5) overrides the followers' initial velocities (zero by default) for every run;
+    ``progress(steps, total)`` is called as the runs advance.
     """
     s = prepare(fleet, spec)
     g = fleet.gains
@@ -774,6 +795,7 @@ def simulate(
         delays,
         topo_arg,
         threshold,
+        progress=None if progress is None else (lambda k: progress(k, s.K)),
     )
     ang_core = simulate_core(
         links,
