@@ -41,6 +41,11 @@ class Format(str, enum.Enum):
     junit = "junit"
 
 
+AlphaOption = Annotated[float | None, typer.Option(help="Position gain α (overrides the file).")]
+BetaOption = Annotated[float | None, typer.Option(help="Velocity gain β (overrides the file).")]
+PeriodOption = Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")]
+
+
 def _version(value: bool) -> None:
     if value:
         out.print(f"auvform {__version__}")
@@ -114,13 +119,9 @@ def certify(
     paths: Annotated[
         list[Path], typer.Argument(help="Fleet files or folders (every *.yaml/*.yml below).")
     ],
-    alpha: Annotated[
-        float | None, typer.Option(help="Position gain α (overrides the file).")
-    ] = None,
-    beta: Annotated[
-        float | None, typer.Option(help="Velocity gain β (overrides the file).")
-    ] = None,
-    T: Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")] = None,
+    alpha: AlphaOption = None,
+    beta: BetaOption = None,
+    T: PeriodOption = None,
     format: Annotated[
         Format | None,
         typer.Option("--format", "-f", help="Output format (github by default on GitHub Actions)."),
@@ -326,13 +327,9 @@ def simulate(
     tolerance: Annotated[
         float | None, typer.Option(min=0.0, help="Formation tolerance in metres.")
     ] = None,
-    alpha: Annotated[
-        float | None, typer.Option(help="Position gain α (overrides the file).")
-    ] = None,
-    beta: Annotated[
-        float | None, typer.Option(help="Velocity gain β (overrides the file).")
-    ] = None,
-    T: Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")] = None,
+    alpha: AlphaOption = None,
+    beta: BetaOption = None,
+    T: PeriodOption = None,
     plant: Annotated[
         Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
     ] = Plant.double_integrator,

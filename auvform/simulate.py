@@ -598,47 +598,21 @@ def _positions_in_parallel(
     """Run the core on halves of the runs in two threads (NumPy releases the GIL in the loop's
     array operations); run 0's trajectories come from the first half."""
     R = x0.shape[0]
-    workers = min(2, os.cpu_count() or 1)
-    if R < 64 or workers < 2:
-        return simulate_core(
-            links,
-            adj,
-            g.alpha,
-            g.beta,
-            g.T,
-            lx,
-            lv,
-            offsets,
-            x0,
-            v0,
-            delays,
-            topo,
-            threshold,
-            progress=progress,
-        )
-    cut = R // 2
-    parts = [slice(0, cut), slice(cut, R)]
+    if R < 64 or (os.cpu_count() or 1) < 2:
+        parts = [slice(0, R)]
+    else:
+        parts = [slice(0, R // 2), slice(R // 2, R)]
 
     def job(i: int) -> dict[str, np.ndarray]:
         sl = parts[i]
         return simulate_core(
-            links,
-            adj,
-            g.alpha,
-            g.beta,
-            g.T,
-            lx,
-            lv,
-            offsets,
-            x0[sl],
-            v0[sl],
-            None if delays is None else delays[sl],
-            None if topo is None else topo[sl],
-            threshold,
-            keep_run0=(i == 0),
-            progress=progress if i == 0 else None,
-        )
+            links, adj, g.alpha, g.beta, g.T, lx, lv, offsets, x0[sl], v0[sl],
+            None if delays is None else delays[sl], None if topo is None else topo[sl],
+            threshold, keep_run0=(i == 0), progress=progress if i == 0 else None,
+        )  # fmt: skip
 
+    if len(parts) == 1:
+        return job(0)
     with ThreadPoolExecutor(max_workers=2) as ex:
         first, second = ex.map(job, range(2))
     first["error"] = np.concatenate([first["error"], second["error"]])
