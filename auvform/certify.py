@@ -72,6 +72,7 @@ class CertifyOptions:
     simulate: bool = True
     simulation_steps: int | None = None
     seed: int = 0
+    quick: bool = False  # one permissive SDP question per mode set (screening in sweeps)
 
 
 @dataclass(frozen=True)
@@ -710,6 +711,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             max_depth=opt.search_depth,
             time_budget=opt.time_budget / len(groups),
             replay_matrices=[m.full for m in group],
+            quick=opt.quick,
         )
         analyses.append((gname, group, sa))
     what = (

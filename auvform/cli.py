@@ -608,6 +608,9 @@ def sweep(
     certify_best: Annotated[
         bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
     ] = True,
+    budget: Annotated[
+        float, typer.Option(min=0.0, help="Seconds allowed for certifying candidates.")
+    ] = 60.0,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
@@ -664,11 +667,11 @@ def sweep(
         result = run_sweep(
             fleet,
             grid,
-            top=max(top, 10),
+            top=max(top, 200),
             margin=margin,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    doc = _sweep_doc(fleet, result, top, certify_best)
+    doc = _sweep_doc(fleet, result, top, certify_best, budget)
     if out_file is not None:
         _write_grid(result, out_file)
         err.print(f"auvform: wrote {out_file}")
@@ -686,12 +689,11 @@ def sweep(
     raise typer.Exit(0 if doc["best"] and doc["best"].get("verdict") == "certified" else 1)
 
 
-def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool) -> dict:
+def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool, budget: float) -> dict:
     import numpy as np
 
-    from auvform.certify import CertifyOptions
-    from auvform.certify import certify as run_certify
-    from auvform.sweep import Grid
+    from auvform.sweep import Grid, ranked_candidates
+    from auvform.sweep import certify_best as certify_best_points
     from auvform.sweep import sweep as run_sweep
 
     doc: dict = {
@@ -715,25 +717,16 @@ def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool) -> dict
         "extreme_eigenvalues_only": result.extreme_eigenvalues_only,
         "notes": list(result.notes),
     }
-    ranked = [{"alpha": c.alpha, "beta": c.beta, "T": c.T, "rho": c.rho} for c in result.candidates]
-    best = None
     if certify_best:
-        for c in ranked[:top]:
-            r = run_certify(
-                fleet.with_gains(c["alpha"], c["beta"], c["T"]),
-                CertifyOptions(simulate=True, time_budget=10.0),
-            )
-            c["verdict"] = r.verdict
-            c["settling_time"] = r.settling_seconds
-            if r.verdict == "certified":
-                best = c
-                break
+        ranked, best, notes = certify_best_points(fleet, result, top=top, budget=budget)
+        doc["notes"] += notes
         if best is None and ranked:
             best = dict(ranked[0])
-    elif ranked:
-        best = dict(ranked[0])
+    else:
+        ranked = ranked_candidates(result)
+        best = dict(ranked[0]) if ranked else None
     doc["best"] = best
-    doc["top"] = ranked[:top]
+    doc["top"] = ranked[:top] + [c for c in ranked[top:] if "verdict" in c]
     g = fleet.gains
     if g.complete():
         one = run_sweep(
@@ -823,11 +816,12 @@ def _render_sweep(doc: dict) -> None:
     out.print(t)
     if doc["top"]:
         tb = Table(title="best points (smallest worst-case ρ)", title_justify="left")
-        for col in ("α", "β", "T", "ρ", "verdict", "settling (s)"):
+        for col in ("rank", "α", "β", "T", "ρ", "verdict", "settling (s)"):
             tb.add_column(col)
         for c in doc["top"]:
             st = c.get("settling_time")
             tb.add_row(
+                str(c["rank"]),
                 f"{c['alpha']:.4g}",
                 f"{c['beta']:.4g}",
                 f"{c['T']:.4g}",
@@ -842,6 +836,8 @@ def _render_sweep(doc: dict) -> None:
             f"best: α = {b['alpha']:.4g}, β = {b['beta']:.4g}, T = {b['T']:.4g}, ρ = {b['rho']:.6f}"
             + (f", {b['verdict']}" if "verdict" in b else "")
         )
+    for note in doc.get("notes", []):
+        out.print(f"note: {note}")
     fg = doc.get("file_gains")
     if fg:
         out.print(

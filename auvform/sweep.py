@@ -49,7 +49,7 @@ from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
 
-__all__ = ["Grid", "SweepResult", "parse_range", "sweep"]
+__all__ = ["Grid", "SweepResult", "certify_best", "parse_range", "ranked_candidates", "sweep"]
 
 BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
 
@@ -383,3 +383,54 @@ def _push(
             heapq.heappush(heap, item)
         elif item[0] > heap[0][0]:
             heapq.heapreplace(heap, item)
+
+
+def ranked_candidates(result: SweepResult) -> list[dict]:
+    """The feasible candidates as dicts, smallest worst-case ρ first, with their rank."""
+    return [
+        {"rank": i + 1, "alpha": c.alpha, "beta": c.beta, "T": c.T, "rho": c.rho}
+        for i, c in enumerate(result.candidates)
+    ]
+
+
+def certify_best(
+    fleet: FleetConfig, result: SweepResult, top: int = 5, budget: float = 60.0
+) -> tuple[list[dict], dict | None, list[str]]:
+    """Run the full `certify` on the best-ranked points until one is certified.
+
+    The ``top`` best points are tried first, then every tenth of the remaining candidates, as
+    long as ``budget`` seconds allow: with time-varying delay the fastest constant-delay gains
+    are often not provably stable for every delay sequence, and a certified point further down
+    the ranking is the honest answer. A point certified without simulation is confirmed with it.
+    Returns (ranked candidates with the verdicts found, the best certified point or None, notes).
+    """
+    from auvform.certify import CertifyOptions, certify
+
+    ranked = ranked_candidates(result)
+    notes: list[str] = []
+    if not ranked:
+        return ranked, None, ["no grid point is exactly feasible"]
+    stride = max(1, (len(ranked) - top) // 10)
+    order = list(range(min(top, len(ranked)))) + list(range(top, len(ranked), stride))
+    deadline = time.monotonic() + budget
+    for i in order:
+        if time.monotonic() > deadline:
+            notes.append(f"certification budget of {budget:g} s used up after {i} candidates")
+            break
+        c = ranked[i]
+        gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
+        r = certify(gains, CertifyOptions(simulate=False, time_budget=3.0, quick=True))
+        c["verdict"] = r.verdict
+        if r.verdict == "certified":
+            confirmed = certify(gains, CertifyOptions(simulate=True, time_budget=10.0))
+            c["verdict"] = confirmed.verdict
+            c["settling_time"] = confirmed.settling_seconds
+            if confirmed.verdict == "certified":
+                if i >= top:
+                    notes.append(
+                        f"the {top} best points were not certified; the best certified one is "
+                        f"rank {i + 1}"
+                    )
+                return ranked, dict(c), notes
+    notes.append("no candidate tried could be certified; the best ranked point is reported")
+    return ranked, None, notes

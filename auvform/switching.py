@@ -550,11 +550,14 @@ def analyze_switching(
     time_budget: float = 20.0,
     replay_matrices: Sequence[np.ndarray] | None = None,
     use_sdp: bool = True,
+    quick: bool = False,
 ) -> SwitchingAnalysis:
     """Decide stability under arbitrary switching among ``matrices`` where the mathematics allows.
 
     ``stable`` needs a verified upper bound below 1 − tol; ``unstable`` a product whose
     ρ^(1/k) exceeds 1 + tol, replayed on ``replay_matrices`` (default: the same matrices).
+    ``quick`` asks the SDP one permissive question (is there any γ < 1?) instead of also
+    tightening γ: for screening many candidates, at the price of a looser reported bound.
     """
     t0 = time.monotonic()
     deadline = t0 + time_budget
@@ -575,7 +578,12 @@ def analyze_switching(
         if single and single[0] is not None:
             cert = single[0]
         else:
-            targets = [lower + 0.5 * gap, lower + 0.9 * gap, 1 - 1e-7] if lower < 1 else [1.0]
+            if lower >= 1:
+                targets = [1.0]
+            elif quick:
+                targets = [lower + 0.98 * gap]
+            else:
+                targets = [lower + 0.5 * gap, lower + 0.9 * gap, 1 - 1e-7]
             cert, solves = sdp_certificate(mats, targets, deadline=deadline)
         if cert is not None and cert.gamma < upper:
             upper, upper_method = cert.gamma, "common quadratic Lyapunov function"
