@@ -237,3 +237,23 @@ def test_cli_sweep_bad_grid_exit_2():
     assert r.exit_code == 2 and "--alpha" in r.stderr and "Traceback" not in r.output
     r = runner.invoke(app, ["sweep", "--delay", "4:1"])
     assert r.exit_code == 2 and "--delay" in r.stderr
+
+
+def test_certify_best_returns_a_certified_point():
+    from auvform.sweep import certify_best
+
+    fleet = load(EX2)
+    r = sweep(fleet, small_grid(10, 10, 2), top=30)
+    ranked, best, _notes = certify_best(fleet, r, top=3, budget=30)
+    assert best is not None and best["verdict"] == "certified" and best["rank"] == 1
+    assert best["settling_time"] > 0 and [c["rank"] for c in ranked] == list(
+        range(1, len(ranked) + 1)
+    )
+
+
+def test_quick_screening_still_certifies_example_3():
+    fleet = load(CONFIGS / "paper-example-3.yaml")
+    quick = certify(fleet, CertifyOptions(simulate=False, quick=True))
+    full = certify(fleet, CertifyOptions(simulate=False))
+    assert quick.verdict == full.verdict == "certified"
+    assert full.rate <= quick.rate < 1  # the full analysis tightens the bound
