@@ -66,6 +66,8 @@ MAX_DELAY = 50
 """Largest delay bound in samples."""
 MAX_TOPOLOGIES = 16
 """Largest number of topologies in one alterable-topology file."""
+MAX_LIFTED = 1200
+"""Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
 
 
 class ConfigError(ValueError):
@@ -420,6 +422,12 @@ class _Validator:
             seen[t.name] = i
         gains = self.gains(top["gains"]) if "gains" in top else Gains()
         delay = self.delay(top["delay"]) if top.get("delay") is not None else None
+        if delay is not None and 2 * n * (delay.max + 1) > MAX_LIFTED:
+            raise self.fail(
+                "delay.max",
+                f"with {n} followers the lifted delay loop would have dimension "
+                f"{2 * n * (delay.max + 1)} (at most {MAX_LIFTED}): lower delay.max",
+            )
         switching = self.switching(top["switching"]) if top.get("switching") is not None else None
         simulation = top.get("simulation")
         if simulation is not None:

@@ -52,6 +52,7 @@ __all__ = [
 ]
 
 EPS = np.finfo(float).eps
+MAX_SDP_DIMENSION = 80  # larger P make the interior-point solve take minutes
 
 
 # --------------------------------------------------------------------------- certificates
@@ -312,8 +313,8 @@ def search_products(
     bound on the JSR. A node whose norm satisfies ‖Π‖^(1/j) ≤ θ is pruned; every long product then
     splits into pruned blocks and blocks that survive to the current depth K, so
     JSR ≤ max(θ, max over survivors of ‖Π‖^(1/K)). When survivors exceed ``max_width`` only the
-    ones with the largest ρ are kept: the lower bound stays valid, the upper bound does not
-    (``complete`` is False).
+    ones with the largest ρ are kept: the lower bound stays valid, and the upper bound is the one
+    reached before the truncation (``complete`` is False).
 
     ``norm_matrices`` are the modes in coordinates where the chosen norm is Euclidean (e.g. the
     P-norm of a quadratic certificate); by default the spectral norm of the matrices themselves.
@@ -334,13 +335,24 @@ def search_products(
     for k in range(1, max_depth + 1):
         depth = k
         count += prods.shape[0]
-        canon = _canonical(seqs, m)
+        canon = np.nonzero(_canonical(seqs, m))[0]
         rho = np.zeros(prods.shape[0])
-        rho[canon] = _batched_rho(prods[canon])
+        # in slices, so that a level of large matrices cannot overrun the time budget
+        step = max(1, int(2e6 // max(1, prods.shape[1] ** 3)))
+        out_of_time = False
+        for c0 in range(0, canon.size, step):
+            sl = canon[c0 : c0 + step]
+            rho[sl] = _batched_rho(prods[sl])
+            if time.monotonic() > deadline and c0 + step < canon.size:
+                out_of_time = True
+                break
         grow = rho ** (1.0 / k)
         i = int(np.argmax(grow))
         if grow[i] > lower:
             lower, best_seq = float(grow[i]), tuple(int(s) for s in seqs[i])
+        if out_of_time:
+            complete, stopped = False, "time"
+            break
         nrm = _batched_norm(nprods) ** (1.0 / k)
         th = lower if theta is None else max(theta, lower)
         if complete:
@@ -371,10 +383,9 @@ def search_products(
         )
         prods = np.concatenate([mats[j] @ prods for j in range(m)])
         nprods = np.concatenate([nmats[j] @ nprods for j in range(m)])
-    if not complete:
-        upper = math.inf
-        if stopped == "depth":
-            stopped = "width"
+    # `upper` was only lowered at levels reached without truncation, so it stays valid
+    if not complete and stopped == "depth":
+        stopped = "width"
     return ProductSearch(
         lower=lower,
         best_sequence=best_seq,
@@ -572,6 +583,13 @@ def analyze_switching(
     upper, upper_method = search.upper, "products in the spectral norm"
     lower = search.lower
     # 2. a common quadratic Lyapunov function
+    N = mats[0].shape[0]
+    if use_sdp and N > MAX_SDP_DIMENSION:
+        use_sdp = False
+        notes.append(
+            f"the state dimension {N} is too large for the SDP certificate (at most "
+            f"{MAX_SDP_DIMENSION}); only product bounds were used"
+        )
     if lower <= 1 + tol and use_sdp:
         gap = max(1.0 - lower, 1e-6)
         single = [lyapunov_certificate(A, r) for A, r in zip(mats, rhos)] if len(mats) == 1 else []

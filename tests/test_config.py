@@ -239,3 +239,11 @@ def test_gains_partial_then_override():
     assert not f.gains.complete()
     g = f.with_gains(beta=0.92, T=0.2)
     assert g.gains.complete() and g.gains.alpha == 0.25
+
+
+def test_lifted_dimension_is_capped():
+    text = GOOD.replace("followers: 4", "followers: 4") + "delay: {min: 1, max: 50}\n"
+    assert loads(text).delay.max == 50  # 2·4·51 = 408
+    big = "version: 1\nfollowers: 20\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\ndelay: {min: 1, max: 40}\n"
+    e = err(big)
+    assert e.key == "delay.max" and "dimension" in e.message
