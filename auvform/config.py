@@ -611,7 +611,13 @@ def loads(text: str, file: str = "<string>") -> FleetConfig:
         raise ConfigError(file, None, "", "nesting too deep") from None
     if not isinstance(data, dict):
         raise ConfigError(file, 1, "", f"expected a mapping at the top level, got {_kind(data)}")
-    return _Validator(doc).fleet(data, file)
+    fleet = _Validator(doc).fleet(data, file)
+    if fleet.simulation:
+        # the simulation section's values are checked where they are interpreted
+        from auvform.simulate import spec_from_fleet
+
+        spec_from_fleet(fleet)
+    return fleet
 
 
 def load(path: str | Path) -> FleetConfig:

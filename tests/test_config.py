@@ -247,3 +247,10 @@ def test_lifted_dimension_is_capped():
     big = "version: 1\nfollowers: 20\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\ndelay: {min: 1, max: 40}\n"
     e = err(big)
     assert e.key == "delay.max" and "dimension" in e.message
+
+
+def test_simulation_section_checked_at_load():
+    e = err(GOOD + "simulation: {path: spiral}\n")
+    assert e.key == "simulation.path" and e.line == 8
+    e = err(GOOD + "simulation:\n  offsets: [[1, 2], [3, 4]]\n")
+    assert e.key == "simulation.offsets" and "4 points" in e.message
