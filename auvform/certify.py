@@ -748,6 +748,23 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
         )
         if sa.certificate is not None and sa.verdict == "stable":
             certificates.append((gname, sa.certificate, tuple(m.matrix for m in _group)))
+    if "dwell_method" in dwell_note:
+        req, small = dwell_note["dwell"], dwell_note["smallest_certified_dwell"]
+        smallest = f"smallest certified dwell: {small}" if small else "no dwell time certified"
+        checks.append(
+            Check(
+                "dwell",
+                dwell_note["dwell_certified"],
+                (
+                    f"switching no faster than every {req} samples: "
+                    + ("certified" if dwell_note["dwell_certified"] else "not certified")
+                    if req is not None
+                    else "no dwell time in the file"
+                )
+                + f"; {smallest} ({dwell_note['dwell_method']})",
+                dict(dwell_note),
+            )
+        )
     upper = max(a[2].upper for a in analyses)
     lower = max(a[2].lower for a in analyses)
     per_mode_ok = (
