@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from auvform.config import ConfigError, FleetConfig, Gains
+from auvform.exact import exact_mode_stable
 from auvform.spectra import (
     closed_loop_matrix,
     lifted_delay_matrix,
@@ -662,29 +663,55 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                 modes=modes,
             )
         gammas = []
+        exact_modes = []
         for m, r in zip(modes, rho_modes):
             cert = lyapunov_certificate(m.matrix)
-            if cert is None or not cert.gamma < 1 - tol:
+            label = m.topology.name if m.delay is None else f"delay-{m.delay}"
+            if cert is not None and cert.gamma < 1 - tol:
+                certificates.append((label, cert, (m.matrix,)))
+                gammas.append(cert.gamma)
+                continue
+            # floating point cannot vouch for it: decide in exact rational arithmetic
+            exact = exact_mode_stable(m.topology, g.alpha, g.beta, g.T, m.delay)
+            if exact is None:
                 return result(
                     "inconclusive",
-                    f"ρ = {r:.6f} < 1 but no Lyapunov function verified below 1 "
-                    "(numerically fragile)",
+                    f"ρ = {r:.6f} < 1 but no Lyapunov function verified below 1 and the mode is "
+                    "too large for exact arithmetic (numerically fragile)",
                     modes=modes,
                 )
-            label = m.topology.name if m.delay is None else f"delay-{m.delay}"
-            certificates.append((label, cert, (m.matrix,)))
-            gammas.append(cert.gamma)
+            if not exact:
+                return result(
+                    "inconclusive",
+                    f"numerically fragile: floating point gives ρ = {r:.10f} < 1, but exact "
+                    f"arithmetic finds a root of the characteristic polynomial of mode {label} "
+                    "on or outside the unit circle",
+                    modes=modes,
+                )
+            exact_modes.append(label)
         what = (
             "fixed topology" if delay is None else f"constant delay in [{delay.min}, {delay.max}]"
         )
-        checks.append(
-            Check(
-                "lyapunov",
-                True,
-                f"{what}: verified Lyapunov function per mode, ‖·‖_P ≤ {max(gammas):.6f}",
-                {"gamma": max(gammas), "modes": len(modes)},
+        if gammas:
+            checks.append(
+                Check(
+                    "lyapunov",
+                    True,
+                    f"{what}: verified Lyapunov function per mode, ‖·‖_P ≤ {max(gammas):.6f}"
+                    + (f" ({len(gammas)} of {len(modes)} modes)" if exact_modes else ""),
+                    {"gamma": max(gammas), "modes": len(gammas)},
+                )
             )
-        )
+        if exact_modes:
+            checks.append(
+                Check(
+                    "exact",
+                    True,
+                    f"Schur stable in exact rational arithmetic (characteristic polynomial, "
+                    f"Schur–Cohn): {', '.join(exact_modes)}",
+                    {"modes": exact_modes},
+                )
+            )
         msg = f"{what}: ρ = {worst_rho:.6f} < 1" + (
             f"; the paper's {paper_name} {paper_says}"
             + (" (but it is not evidence for controller (17))" if delay is not None else "")

@@ -22,6 +22,7 @@ Example
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,20 +63,45 @@ def paper_delay_matrix(M: np.ndarray, alpha: float, beta: float, T: float, d: in
     return np.block([[I, (d + 1) * T * I], [-alpha * T * M, I - beta * T * M]])
 
 
+def _numbers(exact: bool):
+    """(zeros, eye, scalar) for float arithmetic, or exact rational arithmetic (object arrays
+    of `fractions.Fraction`, the gains taken as the decimals they print as)."""
+    if not exact:
+        return np.zeros, np.eye, float
+
+    def zeros(shape):
+        return np.full(shape, Fraction(0), dtype=object)
+
+    def eye(n):
+        E = zeros((n, n))
+        for i in range(n):
+            E[i, i] = Fraction(1)
+        return E
+
+    def scalar(x):
+        return x if isinstance(x, Fraction) else Fraction(repr(float(x)))
+
+    return zeros, eye, scalar
+
+
 def _delay_gains(
-    top: Topology, alpha: float, beta: float, T: float, d: int
+    top: Topology, alpha: float, beta: float, T: float, d: int, exact: bool = False
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Blocks of the F update of (7) + (17) in error coordinates (design notes §3).
 
     F(k+1) = F(k) + T[−α(B+D)E(k) − β(B+D)F(k) + αA E(k−d) + (βA + αdT(B+D)) F(k−d)].
     Returns (−αT K, I − βT K, αT A, T(βA + αdT K)) with K = B + D.
     """
+    _, eye, num = _numbers(exact)
     K = top.B + top.D
     A = top.adjacency
-    n = top.n
+    if exact:  # 0/1 links and integer degrees: exact as Python integers
+        K = K.astype(np.int64).astype(object)
+        A = A.astype(np.int64).astype(object)
+    alpha, beta, T = num(alpha), num(beta), num(T)
     return (
         -alpha * T * K,
-        np.eye(n) - beta * T * K,
+        eye(top.n) - beta * T * K,
         alpha * T * A,
         T * (beta * A + alpha * d * T * K),
     )
@@ -110,20 +136,24 @@ def lifted_delay_matrix(
 
 
 def reduced_delay_matrix(
-    top: Topology, alpha: float, beta: float, T: float, d: int, d_max: int
+    top: Topology, alpha: float, beta: float, T: float, d: int, d_max: int, exact: bool = False
 ) -> np.ndarray:
     """Φ_d on the reduced state r(k) = [E(k), F(k), E(k−1), …, E(k−d_max)], size n(d_max + 2).
 
     Uses F(k−j) = (E(k−j+1) − E(k−j)) / T for j ≥ 1, which holds along every trajectory after
     d_max steps (E(k+1) = E(k) + T F(k)). Satisfies Φ_d V = V R_d with V = reduced_basis().
+    With d = d_max = 0 it is P of (10). ``exact`` builds it in rational arithmetic (an object
+    array of Fractions) for `auvform.exact`.
     """
     if not 0 <= d <= d_max:
         raise ValueError("need 0 <= d <= d_max")
+    zeros, eye, num = _numbers(exact)
     n = top.n
     N = n * (d_max + 2)
-    ke, kf, ae, af = _delay_gains(top, alpha, beta, T, d)
-    R = np.zeros((N, N))
-    I = np.eye(n)
+    ke, kf, ae, af = _delay_gains(top, alpha, beta, T, d, exact)
+    T = num(T)
+    R = zeros((N, N))
+    I = eye(n)
 
     def blk(i: int) -> slice:  # block 0: E(k), 1: F(k), j + 1: E(k − j) for j >= 1
         return slice(n * i, n * (i + 1))

@@ -126,6 +126,18 @@ def verify_quadratic_certificate(
     )
 
 
+def _dlyap(A: np.ndarray, r: float) -> np.ndarray | None:
+    """X with (A/r)ᵀ X (A/r) − X = −I, or None; the solver's conditioning warnings are moot
+    because every candidate is verified afterwards."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_discrete_lyapunov((A / r).T, np.eye(A.shape[0]))
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+    return X if np.all(np.isfinite(X)) else None
+
+
 def lyapunov_certificate(A: np.ndarray, rho: float | None = None) -> QuadraticCertificate | None:
     """A verified Lyapunov function for one Schur matrix from the discrete Lyapunov equation.
 
@@ -138,9 +150,8 @@ def lyapunov_certificate(A: np.ndarray, rho: float | None = None) -> QuadraticCe
     best: QuadraticCertificate | None = None
     for f in (0.5, 0.2, 0.05):
         r = rho + f * (1.0 - rho)
-        try:
-            X = sla.solve_discrete_lyapunov((A / r).T, np.eye(A.shape[0]))
-        except (np.linalg.LinAlgError, ValueError):
+        X = _dlyap(A, r)
+        if X is None:
             continue
         cert = verify_quadratic_certificate(X, [A], method="lyapunov")
         if cert is not None and (best is None or cert.gamma < best.gamma):
@@ -159,12 +170,11 @@ def _precondition(matrices: Sequence[np.ndarray]) -> np.ndarray:
     for A in matrices:
         rho = float(np.max(np.abs(np.linalg.eigvals(A))))
         r = max(rho, 1e-3) * 1.001 + 1e-6 if rho < 1 else rho * 1.01
-        try:
-            X = sla.solve_discrete_lyapunov((A / r).T, np.eye(N))
-        except (np.linalg.LinAlgError, ValueError):
+        X = _dlyap(A, r)
+        if X is None:
             continue
         X = (X + X.T) / 2
-        if np.all(np.isfinite(X)) and np.linalg.eigvalsh(X)[0] > 0:
+        if np.linalg.eigvalsh(X)[0] > 0:
             acc += X / np.trace(X)
     if not np.any(acc):
         return np.eye(N)
@@ -426,9 +436,8 @@ def _mlf_dwell(matrices: Sequence[np.ndarray], rhos: Sequence[float]) -> int | N
         Xs, gs = [], []
         for A, rho in zip(matrices, rhos):
             r = rho + f * (1.0 - rho)
-            try:
-                X = sla.solve_discrete_lyapunov((A / r).T, np.eye(A.shape[0]))
-            except (np.linalg.LinAlgError, ValueError):
+            X = _dlyap(A, r)
+            if X is None:
                 break
             cert = verify_quadratic_certificate(X, [A], method="lyapunov")
             if cert is None or not cert.gamma < 1:

@@ -134,3 +134,12 @@ def test_fixed_topology_verdict_matches_rho(top, g):
         assert r.verdict == "rejected"
     else:
         assert r.verdict == ("certified" if rho < 1 else "rejected")
+
+
+def test_fragile_defective_case_decided_exactly():
+    # a chain (Jordan block of B + L) with ρ within 1e-5 of 1: floating-point Lyapunov
+    # certificates cannot vouch for it; exact rational arithmetic does
+    text = "version: 1\nfollowers: 2\ntopologies:\n  - leader: [2]\n    edges: [[1, 2]]\ngains: {alpha: 1.0, beta: 1.0, T: 0.99999}\n"
+    r = certify(loads(text), FAST)
+    assert r.verdict == "certified" and r.check("exact").holds
+    assert 1 - 1e-5 < r.rate < 1
