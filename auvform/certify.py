@@ -118,7 +118,6 @@ class CertifyResult:
     rate: float | None = None  # proven (or, for one mode, exact) contraction per sample
     T: float | None = None
     certificates: tuple[tuple[str, QuadraticCertificate, tuple[np.ndarray, ...]], ...] = ()
-    modes: tuple[Mode, ...] = ()
 
     @property
     def settling_samples(self) -> float | None:
@@ -544,7 +543,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
     base = {"file": fleet.path, "name": fleet.name, "T": g.T}
     gains_line = fleet.line_of("gains")
 
-    def result(verdict: str, message: str, witness=None, rate=None, line=None, key=None, modes=()):
+    def result(verdict: str, message: str, witness=None, rate=None, line=None, key=None):
         return CertifyResult(
             checks=tuple(checks),
             verdict=verdict,
@@ -554,7 +553,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             line=line if line is not None else gains_line,
             key=key if key is not None else "gains",
             certificates=tuple(certificates),
-            modes=tuple(modes),
             **base,
         )
 
@@ -592,7 +590,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             witness={"kind": "unreachable", "topology": t.name, "followers": followers},
             line=fleet.line_of(f"topologies[{i}]"),
             key=f"topologies[{i}]",
-            modes=modes,
         )
 
     rho_modes = [spectral_radius(m.full) for m in modes]
@@ -636,7 +633,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                 f"λ = {lam[j].real:.4g}{lam[j].imag:+.4g}j of B + L gives ρ(P) = "
                 f"{rho_modes[worst]:.6f} (the paper's Theorem 1 {paper_says})"
             )
-            return result("rejected", msg, witness=witness, modes=modes)
+            return result("rejected", msg, witness=witness)
         witness = {"kind": "delay", "sequence": [m.delay], "rho": rho_modes[worst]}
         if len(fleet.topologies) > 1:
             witness["topology"] = m.topology.name
@@ -646,9 +643,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             f"sample{'s' if m.delay != 1 else ''} (ρ(Φ_{m.delay}) = {rho_modes[worst]:.6f})"
             + (f" on topology {m.topology.name!r}" if len(fleet.topologies) > 1 else "")
         )
-        return result(
-            "rejected", msg, witness=witness, line=fleet.line_of("delay"), key="delay", modes=modes
-        )
+        return result("rejected", msg, witness=witness, line=fleet.line_of("delay"), key="delay")
 
     # -- one mode, or constant unknown delay on a fixed topology: exact per-mode test
     exact_per_mode = len(modes) == 1 or (
@@ -660,7 +655,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             return result(
                 "inconclusive",
                 f"numerically marginal: ρ = {worst_rho:.10f} is within {tol:g} of 1",
-                modes=modes,
             )
         gammas = []
         exact_modes = []
@@ -678,7 +672,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                     "inconclusive",
                     f"ρ = {r:.6f} < 1 but no Lyapunov function verified below 1 and the mode is "
                     "too large for exact arithmetic (numerically fragile)",
-                    modes=modes,
                 )
             if not exact:
                 return result(
@@ -686,7 +679,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                     f"numerically fragile: floating point gives ρ = {r:.10f} < 1, but exact "
                     f"arithmetic finds a root of the characteristic polynomial of mode {label} "
                     "on or outside the unit circle",
-                    modes=modes,
                 )
             exact_modes.append(label)
         what = (
@@ -721,7 +713,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                 f"the paper's Theorem 2 fails, yet the loop of controller (17) is stable for every "
                 f"constant delay in [{delay.min}, {delay.max}] (max ρ(Φ_d) = {worst_rho:.6f})"
             )
-        return result("certified", msg, rate=worst_rho, modes=modes)
+        return result("certified", msg, rate=worst_rho)
 
     # -- several modes: a switched system
     groups: list[tuple[str, list[Mode]]]
@@ -813,7 +805,6 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
             rate=None,
             line=fleet.line_of("switching"),
             key="switching",
-            modes=modes,
         )
     if unstable:
         gname, _g, sa = unstable[0]
@@ -848,7 +839,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                 f"; switching no faster than every {dwell_note['smallest_certified_dwell']} "
                 "samples is certified"
             )
-        return result("rejected", msg, witness=wit, line=line, key=key, modes=modes)
+        return result("rejected", msg, witness=wit, line=line, key=key)
     if undecided:
         msg = (
             f"{per_mode_ok}, but stability under {what} is not proven either way: "
@@ -862,7 +853,7 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
                 f"; switching no faster than every {dwell_note['smallest_certified_dwell']} "
                 "samples is certified"
             )
-        return result("inconclusive", msg, modes=modes)
+        return result("inconclusive", msg)
     paper_part = f"the paper's {paper_name} {paper_says}"
     if delay is not None:
         paper_part += " (not evidence for controller (17))"
@@ -871,5 +862,4 @@ def _decide(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
         f"{what}: stable under every switching sequence, JSR ≤ {upper:.6f} "
         f"(verified common Lyapunov function); {paper_part}",
         rate=upper,
-        modes=modes,
     )

@@ -172,14 +172,14 @@ def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
     np.maximum(acc, comp, out=acc)
 
 
-def _lifted_batch(top: Topology, d: int, a: np.ndarray, b: np.ndarray, T: float) -> np.ndarray:
-    """Reduced lifted Φ_d (size n(d+2)) for many (α, β) at one T, built affinely: R0 + αRα + βRβ."""
+def _lifted_parts(top: Topology, d: int, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Φ_d (reduced, size n(d+2)) is affine in (α, β) at fixed T: R0 + αRα + βRβ."""
     from auvform.spectra import reduced_delay_matrix
 
     R0 = reduced_delay_matrix(top, 0.0, 0.0, T, d, d)
     Ra = reduced_delay_matrix(top, 1.0, 0.0, T, d, d) - R0
     Rb = reduced_delay_matrix(top, 0.0, 1.0, T, d, d) - R0
-    return R0 + a[:, None, None] * Ra + b[:, None, None] * Rb
+    return R0, Ra, Rb
 
 
 def sweep(
@@ -295,15 +295,21 @@ def sweep(
         ds = delay.values
         kb = max(1, min(Nb, chunk // 64))
         for k, T in enumerate(grid.T):
+            parts = {
+                (ti, d): _lifted_parts(tp, d, float(T))
+                for ti, tp in enumerate(fleet.topologies)
+                for d in ds
+            }
             for j0 in range(0, Nb, kb):
                 bb = grid.beta[j0 : j0 + kb]
                 A_, B_ = np.meshgrid(grid.alpha, bb, indexing="ij")  # (Na, kb)
                 a_flat, b_flat = A_.ravel(), B_.ravel()
                 worst = np.zeros(a_flat.size)
                 thm = np.ones(a_flat.size, dtype=bool)
-                for tp, lam in zip(fleet.topologies, spectra):
+                for ti, lam in enumerate(spectra):
                     for d in ds:
-                        mats = _lifted_batch(tp, d, a_flat, b_flat, float(T))
+                        R0, Ra, Rb = parts[ti, d]
+                        mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
                         r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
                         worst = np.maximum(worst, r)
                         thm &= theorem2_holds(lam, a_flat, b_flat, T, d)

@@ -305,7 +305,7 @@ class ProductSearch:
     depth: int
     products: int
     complete: bool
-    stopped_by: str  # "depth", "time", "width", "pruned", "found"
+    stopped_by: str  # "depth", "time", "width", "pruned"
 
 
 def search_products(
@@ -315,7 +315,6 @@ def search_products(
     norm_matrices: Sequence[np.ndarray] | None = None,
     theta: float | None = None,
     max_width: int = 4096,
-    stop_above: float | None = None,
 ) -> ProductSearch:
     """Branch and bound over products in time order (Gripenberg, Linear Algebra Appl. 1996).
 
@@ -368,9 +367,6 @@ def search_products(
         if complete:
             upper = min(upper, max(th, float(nrm.max()) if nrm.size else th))
         keep = nrm > th
-        if stop_above is not None and lower > stop_above:
-            stopped = "found"
-            break
         if not keep.any():
             stopped = "pruned"
             upper = min(upper, th)
