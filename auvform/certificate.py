@@ -1,0 +1,641 @@
+"""Certificate files: what a certified verdict rests on, in a form anyone can re-check.
+
+A certificate is a versioned JSON document (docs/certificates.md) holding
+
+* the fleet data it is about: followers, topologies (leader links and adjacency as 0/1),
+  the gains α, β, T as exact decimals, the delay bound and the dwell time;
+* ``fleet_hash``: a SHA-256 of that data in a canonical form (topologies, gains, delay,
+  dwell; not comments, key order or number formatting of the YAML file);
+* records, each a proof about a set of modes: ``quadratic`` (one P common to every mode),
+  ``per-mode`` (one P_i per mode), ``dwell`` (one P_i per topology and a dwell time) or
+  ``exact-schur`` (no matrices: the characteristic polynomial is re-derived exactly), each with
+  the rate γ it proves. Matrices are exact rationals: integer numerators over one common
+  denominator (the solver's floating-point P, scaled to max |entry| = 1 and rounded to a dyadic
+  grid; the rounded matrix *is* the certificate, and it is what `auvform.verify` proves).
+
+This module only reads and writes; `auvform.verify` checks. It never imports the solver.
+
+Example
+-------
+>>> from auvform.config import loads
+>>> fleet = loads('''
+... version: 1
+... followers: 2
+... topologies: [{leader: [1], edges: [[2, 1]]}]
+... gains: {alpha: 0.25, beta: 0.92, T: 0.2}
+... ''', "two.yaml")
+>>> data = fleet_data(fleet)
+>>> data.alpha, data.T, fleet_hash(data).startswith("sha256:")
+(Fraction(1, 4), Fraction(1, 5), True)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from auvform.config import FleetConfig
+
+__all__ = [
+    "FORMAT",
+    "KINDS",
+    "VERSION",
+    "Certificate",
+    "CertificateError",
+    "CertificateRecord",
+    "FleetData",
+    "ModeRef",
+    "RationalMatrix",
+    "TopologyData",
+    "certificate_from_result",
+    "decimal_text",
+    "dumps",
+    "fleet_data",
+    "fleet_hash",
+    "loads",
+    "read",
+    "write",
+]
+
+FORMAT = "auvform-certificate"
+VERSION = 1
+KINDS = ("quadratic", "per-mode", "dwell", "exact-schur")
+"""Record kinds this version reads. Reserved for later versions: ``lyapunov-krasovskii``,
+``product-bound``."""
+GRID_BITS = 40
+"""Matrices are rounded to multiples of 2⁻⁴⁰ after scaling to max |entry| = 1: numerators stay
+below 2⁵³, so any JSON reader keeps them exact."""
+GAMMA_DIGITS = 7
+"""A stated rate γ is the verified floating-point bound rounded *up* to this many decimals."""
+
+
+class CertificateError(ValueError):
+    """A certificate file that cannot be read: one line naming the file and what is wrong."""
+
+
+# --------------------------------------------------------------------------- data
+
+
+@dataclass(frozen=True)
+class TopologyData:
+    """One topology as exact integers: ``leader_links`` b_i0 and ``adjacency`` a_ij (row = receiver)."""
+
+    name: str
+    leader_links: tuple[int, ...]
+    adjacency: tuple[tuple[int, ...], ...]
+
+
+@dataclass(frozen=True)
+class FleetData:
+    """The part of a fleet file a verdict depends on, exactly (gains as the decimals written)."""
+
+    followers: int
+    topologies: tuple[TopologyData, ...]
+    alpha: Fraction
+    beta: Fraction
+    T: Fraction
+    delay: tuple[int, int, bool] | None  # (min, max, varying)
+    dwell: int | None
+    name: str = ""  # informational, not hashed
+
+    def topology(self, name: str) -> TopologyData | None:
+        return next((t for t in self.topologies if t.name == name), None)
+
+
+@dataclass(frozen=True)
+class ModeRef:
+    """A mode: a topology (by name) and a delay in samples (None: the delay-free loop (10))."""
+
+    topology: str
+    delay: int | None
+
+    @property
+    def label(self) -> str:
+        return self.topology if self.delay is None else f"{self.topology}@d={self.delay}"
+
+
+@dataclass(frozen=True)
+class RationalMatrix:
+    """An exact rational matrix: integer ``rows`` over one positive ``denominator``."""
+
+    denominator: int
+    rows: tuple[tuple[int, ...], ...]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.rows), len(self.rows[0]) if self.rows else 0)
+
+    def to_float(self) -> np.ndarray:
+        import numpy as np
+
+        return np.array(self.rows, dtype=float) / float(self.denominator)
+
+    @classmethod
+    def from_floats(cls, M: np.ndarray, scale: float, bits: int = GRID_BITS) -> RationalMatrix:
+        """round(M / scale · 2^bits) / 2^bits, symmetrized exactly (for quadratic forms)."""
+        import numpy as np
+
+        X = np.rint(np.asarray(M, dtype=float) / scale * float(2**bits))
+        X = np.rint((X + X.T) / 2.0)
+        return cls(2**bits, tuple(tuple(int(v) for v in row) for row in X))
+
+
+@dataclass(frozen=True)
+class CertificateRecord:
+    """One proof about a set of modes (docs/certificates.md, "Record kinds").
+
+    ``gammas``: for ``per-mode`` one rate per mode; for ``quadratic`` and ``dwell`` one rate;
+    for ``exact-schur`` none or one (then every root lies in |z| < γ). ``matrices``: one P for
+    ``quadratic``, one per mode for ``per-mode``, one per topology (in order of first appearance
+    in ``modes``) for ``dwell``, none for ``exact-schur``. ``d_max``: the reduced lift the
+    matrices live on (None for delay-free modes).
+    """
+
+    kind: str
+    modes: tuple[ModeRef, ...]
+    d_max: int | None
+    gammas: tuple[Fraction, ...]
+    matrices: tuple[RationalMatrix, ...] = ()
+    dwell: int | None = None
+
+    @property
+    def gamma(self) -> Fraction | None:
+        return max(self.gammas) if self.gammas else None
+
+    @property
+    def topologies(self) -> tuple[str, ...]:
+        """Topology names in order of first appearance (the order of a dwell record's P_i)."""
+        return tuple(dict.fromkeys(m.topology for m in self.modes))
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A certificate file: the fleet data, its hash, and the records."""
+
+    fleet: FleetData
+    fleet_hash: str
+    records: tuple[CertificateRecord, ...]
+    created_by: str = ""
+
+    @property
+    def rate(self) -> Fraction | None:
+        g = [r.gamma for r in self.records]
+        return None if not g or any(x is None for x in g) else max(x for x in g if x is not None)
+
+
+# --------------------------------------------------------------------------- fleet data, hash
+
+
+def _exact(x: float) -> Fraction:
+    """The decimal a float prints as: what the YAML file said when it said 0.068."""
+    return Fraction(repr(float(x)))
+
+
+def fleet_data(fleet: FleetConfig) -> FleetData:
+    """The exact fleet data of a loaded fleet file (gains must be complete).
+
+    Raises
+    ------
+    ValueError
+        If a gain is missing or a link is not 0/1.
+    """
+    g = fleet.gains
+    if g.alpha is None or g.beta is None or g.T is None:
+        raise ValueError("the gains alpha, beta and T are needed for a certificate")
+    tops = []
+    for t in fleet.topologies:
+        b = [float(x) for x in t.leader_links]
+        a = [[float(x) for x in row] for row in t.adjacency]
+        if any(x not in (0.0, 1.0) for x in b) or any(x not in (0.0, 1.0) for r in a for x in r):
+            raise ValueError(f"topology {t.name!r}: links must be 0 or 1")
+        tops.append(
+            TopologyData(
+                t.name, tuple(int(x) for x in b), tuple(tuple(int(x) for x in r) for r in a)
+            )
+        )
+    d = fleet.delay
+    return FleetData(
+        followers=fleet.followers,
+        topologies=tuple(tops),
+        alpha=_exact(g.alpha),
+        beta=_exact(g.beta),
+        T=_exact(g.T),
+        delay=None if d is None else (d.min, d.max, bool(d.varying)),
+        dwell=fleet.switching.dwell if fleet.switching is not None else None,
+        name=fleet.name,
+    )
+
+
+def _canonical(data: FleetData) -> dict[str, Any]:
+    return {
+        "hash": "auvform-fleet-v1",
+        "followers": data.followers,
+        "topologies": [
+            {"name": t.name, "leader_links": list(t.leader_links), "adjacency": list(t.adjacency)}
+            for t in data.topologies
+        ],
+        # p/q: one spelling per number, whatever the file wrote (0.068, 6.8e-2, 0.0680)
+        "gains": {"alpha": str(data.alpha), "beta": str(data.beta), "T": str(data.T)},
+        "delay": None
+        if data.delay is None
+        else {"min": data.delay[0], "max": data.delay[1], "varying": data.delay[2]},
+        "dwell": data.dwell,
+    }
+
+
+def fleet_hash(data: FleetData) -> str:
+    """SHA-256 of the canonical fleet data (sorted keys, no spaces, gains as p/q)."""
+    text = json.dumps(_canonical(data), sort_keys=True, separators=(",", ":"))
+    return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def decimal_text(x: Fraction) -> str:
+    """Exact decimal text of a Fraction whose denominator is 2^a 5^b, else ``p/q``."""
+    den = x.denominator
+    k2 = k5 = 0
+    while den % 2 == 0:
+        den //= 2
+        k2 += 1
+    while den % 5 == 0:
+        den //= 5
+        k5 += 1
+    if den != 1:
+        return str(x)
+    k = max(k2, k5)
+    v = x * 10**k
+    assert v.denominator == 1
+    sign, digits = ("-" if v < 0 else ""), str(abs(v.numerator)).rjust(k + 1, "0")
+    if k == 0:
+        return sign + digits
+    text = (digits[:-k] + "." + digits[-k:]).rstrip("0").rstrip(".")
+    return sign + text
+
+
+def round_up(x: float, digits: int = GAMMA_DIGITS) -> Fraction:
+    """The smallest multiple of 10^−digits that is ≥ x (exactly, from the float's value)."""
+    q = 10**digits
+    return Fraction(math.ceil(Fraction(x) * q), q)
+
+
+def _matrix_doc(M: RationalMatrix) -> dict[str, Any]:
+    return {"denominator": M.denominator, "rows": [list(r) for r in M.rows]}
+
+
+def _record_doc(r: CertificateRecord) -> dict[str, Any]:
+    return {
+        "kind": r.kind,
+        "modes": [{"topology": m.topology, "delay": m.delay} for m in r.modes],
+        "d_max": r.d_max,
+        "gammas": [decimal_text(g) for g in r.gammas],
+        "dwell": r.dwell,
+        "matrices": [_matrix_doc(M) for M in r.matrices],
+    }
+
+
+def dumps(cert: Certificate) -> str:
+    """The certificate as JSON text (docs/certificates.md)."""
+    f = cert.fleet
+    doc = {
+        "format": FORMAT,
+        "version": VERSION,
+        "created_by": cert.created_by,
+        "fleet_hash": cert.fleet_hash,
+        "rate": None if cert.rate is None else decimal_text(cert.rate),
+        "fleet": {
+            "name": f.name,
+            "followers": f.followers,
+            "topologies": [
+                {
+                    "name": t.name,
+                    "leader_links": list(t.leader_links),
+                    "adjacency": [list(r) for r in t.adjacency],
+                }
+                for t in f.topologies
+            ],
+            "gains": {
+                "alpha": decimal_text(f.alpha),
+                "beta": decimal_text(f.beta),
+                "T": decimal_text(f.T),
+            },
+            "delay": None
+            if f.delay is None
+            else {"min": f.delay[0], "max": f.delay[1], "varying": f.delay[2]},
+            "dwell": f.dwell,
+        },
+        "records": [_record_doc(r) for r in cert.records],
+    }
+    # matrices one row per line: readable diffs, still plain JSON
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def write(cert: Certificate, path: str | Any) -> None:
+    """Write the certificate to ``path`` (UTF-8 JSON)."""
+    from pathlib import Path
+
+    Path(path).write_text(dumps(cert), encoding="utf-8")
+
+
+# --------------------------------------------------------------------------- reading
+
+
+class _Reader:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, where: str, message: str) -> CertificateError:
+        return CertificateError(f"{self.source}: {where}: {message}")
+
+    def obj(self, v: Any, where: str, keys: Iterable[str]) -> Mapping[str, Any]:
+        if not isinstance(v, dict):
+            raise self.fail(where, f"expected an object, got {type(v).__name__}")
+        missing = [k for k in keys if k not in v]
+        if missing:
+            raise self.fail(where, f"missing key {missing[0]!r}")
+        return v
+
+    def seq(self, v: Any, where: str, length: int | None = None) -> list[Any]:
+        if not isinstance(v, list):
+            raise self.fail(where, f"expected a list, got {type(v).__name__}")
+        if length is not None and len(v) != length:
+            raise self.fail(where, f"expected {length} entries, got {len(v)}")
+        return v
+
+    def integer(self, v: Any, where: str, lo: int | None = None, hi: int | None = None) -> int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.fail(where, f"expected an integer, got {type(v).__name__}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise self.fail(where, f"{v} out of range")
+        return v
+
+    def opt_int(self, v: Any, where: str, lo: int = 0, hi: int | None = None) -> int | None:
+        return None if v is None else self.integer(v, where, lo, hi)
+
+    def number(self, v: Any, where: str, positive: bool = True) -> Fraction:
+        if not isinstance(v, str):
+            raise self.fail(where, 'expected an exact decimal as a string, e.g. "0.068"')
+        try:
+            x = Fraction(v.strip())
+        except (ValueError, ZeroDivisionError):
+            raise self.fail(where, f"not an exact decimal or p/q: {v[:40]!r}") from None
+        if positive and x <= 0:
+            raise self.fail(where, f"must be positive, got {v[:40]!r}")
+        if len(v) > 200:
+            raise self.fail(where, "number too long")
+        return x
+
+    def name(self, v: Any, where: str) -> str:
+        if not isinstance(v, str) or not v or len(v) > 200:
+            raise self.fail(where, "expected a non-empty name")
+        return v
+
+
+MAX_CERT_DIMENSION = 1200
+MAX_RECORDS = 1000
+
+
+def _matrix(rd: _Reader, v: Any, where: str) -> RationalMatrix:
+    m = rd.obj(v, where, ("denominator", "rows"))
+    den = rd.integer(m["denominator"], f"{where}.denominator", 1)
+    rows = rd.seq(m["rows"], f"{where}.rows")
+    if not 0 < len(rows) <= MAX_CERT_DIMENSION:
+        raise rd.fail(f"{where}.rows", f"expected 1 to {MAX_CERT_DIMENSION} rows")
+    N = len(rows)
+    out = []
+    for i, row in enumerate(rows):
+        row = rd.seq(row, f"{where}.rows[{i}]", N)
+        out.append(tuple(rd.integer(x, f"{where}.rows[{i}]") for x in row))
+    return RationalMatrix(den, tuple(out))
+
+
+def _fleet(rd: _Reader, v: Any) -> FleetData:
+    f = rd.obj(v, "fleet", ("followers", "topologies", "gains", "delay", "dwell"))
+    n = rd.integer(f["followers"], "fleet.followers", 1, 1000)
+    tops = []
+    for i, t in enumerate(rd.seq(f["topologies"], "fleet.topologies")):
+        w = f"fleet.topologies[{i}]"
+        t = rd.obj(t, w, ("name", "leader_links", "adjacency"))
+        b = tuple(
+            rd.integer(x, f"{w}.leader_links", 0, 1)
+            for x in rd.seq(t["leader_links"], f"{w}.leader_links", n)
+        )
+        a = tuple(
+            tuple(rd.integer(x, f"{w}.adjacency", 0, 1) for x in rd.seq(r, f"{w}.adjacency", n))
+            for r in rd.seq(t["adjacency"], f"{w}.adjacency", n)
+        )
+        if any(a[k][k] for k in range(n)):
+            raise rd.fail(f"{w}.adjacency", "a follower cannot receive from itself")
+        tops.append(TopologyData(rd.name(t["name"], f"{w}.name"), b, a))
+    if not tops:
+        raise rd.fail("fleet.topologies", "at least one topology")
+    if len({t.name for t in tops}) != len(tops):
+        raise rd.fail("fleet.topologies", "duplicate topology names")
+    g = rd.obj(f["gains"], "fleet.gains", ("alpha", "beta", "T"))
+    delay = None
+    if f["delay"] is not None:
+        d = rd.obj(f["delay"], "fleet.delay", ("min", "max", "varying"))
+        lo = rd.integer(d["min"], "fleet.delay.min", 0, 1000)
+        hi = rd.integer(d["max"], "fleet.delay.max", lo, 1000)
+        if not isinstance(d["varying"], bool):
+            raise rd.fail("fleet.delay.varying", "expected true or false")
+        delay = (lo, hi, d["varying"])
+    name = f.get("name", "")
+    return FleetData(
+        followers=n,
+        topologies=tuple(tops),
+        alpha=rd.number(g["alpha"], "fleet.gains.alpha"),
+        beta=rd.number(g["beta"], "fleet.gains.beta"),
+        T=rd.number(g["T"], "fleet.gains.T"),
+        delay=delay,
+        dwell=rd.opt_int(f["dwell"], "fleet.dwell", 1),
+        name=name if isinstance(name, str) else "",
+    )
+
+
+def _record(rd: _Reader, v: Any, i: int) -> CertificateRecord:
+    w = f"records[{i}]"
+    r = rd.obj(v, w, ("kind", "modes", "d_max", "gammas", "matrices"))
+    kind = r["kind"]
+    if kind not in KINDS:
+        raise rd.fail(
+            f"{w}.kind",
+            f"unknown kind {str(kind)[:40]!r} (this auvform reads {', '.join(KINDS)})",
+        )
+    modes = []
+    for j, m in enumerate(rd.seq(r["modes"], f"{w}.modes")):
+        m = rd.obj(m, f"{w}.modes[{j}]", ("topology", "delay"))
+        modes.append(
+            ModeRef(
+                rd.name(m["topology"], f"{w}.modes[{j}].topology"),
+                rd.opt_int(m["delay"], f"{w}.modes[{j}].delay", 0, 1000),
+            )
+        )
+    if not modes:
+        raise rd.fail(f"{w}.modes", "at least one mode")
+    d_max = rd.opt_int(r["d_max"], f"{w}.d_max", 0, 1000)
+    gammas = tuple(
+        rd.number(g, f"{w}.gammas[{j}]") for j, g in enumerate(rd.seq(r["gammas"], f"{w}.gammas"))
+    )
+    mats = tuple(
+        _matrix(rd, M, f"{w}.matrices[{j}]")
+        for j, M in enumerate(rd.seq(r["matrices"], f"{w}.matrices"))
+    )
+    dwell = rd.opt_int(r.get("dwell"), f"{w}.dwell", 1)
+    rec = CertificateRecord(kind, tuple(modes), d_max, gammas, mats, dwell)
+    need = {
+        "quadratic": (1, 1),
+        "per-mode": (len(modes), len(modes)),
+        "dwell": (len(rec.topologies), 1),
+    }
+    if kind in need:
+        nm, ng = need[kind]
+        if len(mats) != nm:
+            raise rd.fail(f"{w}.matrices", f"a {kind} record needs {nm} matrices, got {len(mats)}")
+        if len(gammas) != ng:
+            raise rd.fail(f"{w}.gammas", f"a {kind} record needs {ng} rates, got {len(gammas)}")
+    elif mats or len(gammas) > 1:
+        raise rd.fail(w, "an exact-schur record has no matrices and at most one rate")
+    if kind == "dwell" and dwell is None:
+        raise rd.fail(f"{w}.dwell", "a dwell record needs its dwell time")
+    return rec
+
+
+def loads(text: str, source: str = "<certificate>") -> Certificate:
+    """Parse a certificate; raises `CertificateError` (one line) on anything malformed."""
+    rd = _Reader(source)
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CertificateError(
+            f"{source}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}"
+        ) from None
+    except RecursionError:
+        raise CertificateError(f"{source}: JSON nested too deeply") from None
+    top = rd.obj(doc, "document", ("format", "version", "fleet", "fleet_hash", "records"))
+    if top["format"] != FORMAT:
+        raise rd.fail("format", f"expected {FORMAT!r}: not an auvform certificate")
+    if top["version"] != VERSION:
+        raise rd.fail("version", f"unsupported version {top['version']!r} (this auvform reads 1)")
+    h = top["fleet_hash"]
+    if not isinstance(h, str) or not h.startswith("sha256:"):
+        raise rd.fail("fleet_hash", "expected 'sha256:<hex>'")
+    recs = rd.seq(top["records"], "records")
+    if len(recs) > MAX_RECORDS:
+        raise rd.fail("records", f"at most {MAX_RECORDS} records")
+    created = top.get("created_by", "")
+    return Certificate(
+        fleet=_fleet(rd, top["fleet"]),
+        fleet_hash=h,
+        records=tuple(_record(rd, r, i) for i, r in enumerate(recs)),
+        created_by=created if isinstance(created, str) else "",
+    )
+
+
+MAX_FILE_BYTES = 64 << 20
+
+
+def read(path: str | Any) -> Certificate:
+    """Read a certificate file; `CertificateError` (one line) if unreadable or malformed."""
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise CertificateError(f"{p}: larger than {MAX_FILE_BYTES >> 20} MiB")
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise CertificateError(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CertificateError(f"{p}: cannot read: {type(exc).__name__}") from None
+    return loads(text, str(p))
+
+
+# --------------------------------------------------------------------------- from certify
+
+
+def _all_modes(data: FleetData) -> list[ModeRef]:
+    """Every mode of the fleet, in the order `auvform.certify` builds them."""
+    delays: Sequence[int | None] = (
+        [None] if data.delay is None else list(range(data.delay[0], data.delay[1] + 1))
+    )
+    return [ModeRef(t.name, d) for t in data.topologies for d in delays]
+
+
+def _scaled(mats: Sequence[np.ndarray]) -> tuple[RationalMatrix, ...]:
+    """One common scale for the matrices of a record (a dwell record's P_i compare to each other)."""
+    import numpy as np
+
+    scale = max(float(np.max(np.abs(M))) for M in mats)
+    return tuple(RationalMatrix.from_floats(M, scale) for M in mats)
+
+
+def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | None:
+    """Adapter from today's ``CertifyResult.certificates`` (label, QuadraticCertificate, modes).
+
+    Labels: ``"all"`` is every mode; ``"delay d"`` every topology at delay d; a topology name
+    or ``"delay-d"`` is one mode with its own Lyapunov function (collected into one
+    ``per-mode`` record). Modes certified by the exact Schur test (the ``exact`` check) become
+    an ``exact-schur`` record. Returns None if the result is not certified or holds nothing.
+    """
+    if getattr(result, "verdict", None) != "certified":
+        return None
+    from auvform._version import __version__
+
+    data = fleet_data(fleet)
+    every = _all_modes(data)
+    d_max = None if data.delay is None else data.delay[1]
+    top0 = data.topologies[0].name
+    records: list[CertificateRecord] = []
+    singles: list[tuple[ModeRef, Any]] = []
+    for label, cert, _mats in getattr(result, "certificates", ()):
+        if label == "all":
+            modes = every
+        elif isinstance(label, str) and label.startswith("delay ") and data.delay is not None:
+            d = int(label.split()[1])
+            modes = [m for m in every if m.delay == d]
+        elif isinstance(label, str) and label.startswith("delay-") and data.delay is not None:
+            singles.append((ModeRef(top0, int(label[6:])), cert))
+            continue
+        else:
+            singles.append((ModeRef(str(label), None), cert))
+            continue
+        records.append(
+            CertificateRecord(
+                "quadratic", tuple(modes), d_max, (round_up(cert.gamma),), _scaled([cert.P])
+            )
+        )
+    if singles:
+        records.append(
+            CertificateRecord(
+                "per-mode",
+                tuple(m for m, _ in singles),
+                d_max,
+                tuple(round_up(c.gamma) for _, c in singles),
+                tuple(_scaled([c.P])[0] for _, c in singles),
+            )
+        )
+    exact = result.check("exact") if hasattr(result, "check") else None
+    if exact is not None and exact.holds:
+        labels = list(exact.data.get("modes", []))
+        modes = []
+        for lab in labels:
+            if data.delay is not None and str(lab).startswith("delay-"):
+                modes.append(ModeRef(top0, int(str(lab)[6:])))
+            else:
+                modes.append(ModeRef(str(lab), None))
+        if modes:
+            records.append(CertificateRecord("exact-schur", tuple(modes), d_max, ()))
+    if not records:
+        return None
+    return Certificate(data, fleet_hash(data), tuple(records), f"auvform {__version__}")

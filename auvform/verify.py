@@ -1,0 +1,692 @@
+"""Independent re-check of a certificate file: exact rational arithmetic, or a rigorous float bound.
+
+`verify_certificate` rebuilds every mode from the fleet's exact rational data (gains are
+decimals, so every closed-loop matrix is rational) with its own builder, `mode_matrix`, written
+from the loop equations (paper (7), (9), (17); docs/certificates.md, "The modes") and sharing no
+code with `auvform.spectra` or the solver, so a bug in one is caught by the other (the tests
+compare the two). It then proves, per record kind:
+
+* ``quadratic``: P ≻ 0 and γ²P − AᵢᵀPAᵢ ≻ 0 for every mode Aᵢ, so ‖Aᵢ‖_P < γ;
+* ``per-mode``: the same with Pᵢ, γᵢ per mode;
+* ``dwell``: Pᵢ ≻ 0, γ²Pᵢ − AᵀPᵢA ≻ 0 for every mode A of topology i, and
+  γ^{2τ}Pᵢ − ΠᵀPⱼΠ ≻ 0 for every product Π of τ modes of topology i and every j ≠ i;
+* ``exact-schur``: every root of det(zI − A) in |z| < γ (|z| < 1 without γ), by Schur–Cohn on
+  the exact characteristic polynomial.
+
+Positive definiteness is decided exactly (fraction-free LU of the integer-scaled matrix: the
+pivots are its leading principal minors, Sylvester's criterion) up to `EXACT_MAX_DIMENSION`,
+and above it by a rigorous floating-point test: an entrywise bound on the rounding error of
+forming the matrix, then a Cholesky factorization of a shifted matrix with Demmel's backward
+error bound (docs/certificates.md, "Rigorous floating point"). The floating-point numbers
+reported beside a failure (‖A‖_P, λ_min) are estimates for the message only; verdicts come from
+the exact or rigorous tests.
+
+Finally the records must *cover* what the fleet needs (a fixed mode, a switched mode set, a
+dwell time no longer than the fleet's), see `claims`.
+
+Example
+-------
+>>> from fractions import Fraction as F
+>>> from auvform.certificate import FleetData, TopologyData
+>>> data = FleetData(1, (TopologyData("solo", (1,), ((0,),)),), F(1, 4), F(23, 25), F(1, 5),
+...                  None, None)
+>>> mode_matrix(data, "solo", None, None).tolist()
+[[1, 1/5], [-1/20, 204/125]]
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+from auvform.certificate import (
+    Certificate,
+    CertificateRecord,
+    FleetData,
+    ModeRef,
+    RationalMatrix,
+    decimal_text,
+    fleet_hash,
+)
+
+__all__ = [
+    "EXACT_MAX_DIMENSION",
+    "Claim",
+    "ModeCheck",
+    "RecordCheck",
+    "VerifyResult",
+    "claims",
+    "exact_positive_definite",
+    "float_positive_definite",
+    "mode_matrix",
+    "schur_stable",
+    "verify_certificate",
+]
+
+EXACT_MAX_DIMENSION = 64
+"""Largest matrix whose positive definiteness is decided in exact rational arithmetic."""
+MAX_DWELL_PRODUCTS = 4096
+"""Most products Π of τ modes a dwell record may require per topology."""
+
+
+def _flint() -> Any:
+    try:
+        import flint
+    except ImportError as exc:  # pragma: no cover - a base dependency
+        raise RuntimeError("auvform verify needs python-flint (pip install python-flint)") from exc
+    return flint
+
+
+# --------------------------------------------------------------------------- the modes
+
+
+def _q(x: Fraction | int) -> Any:
+    f = Fraction(x)
+    return _flint().fmpq(f.numerator, f.denominator)
+
+
+def mode_matrix(data: FleetData, topology: str, delay: int | None, d_max: int | None) -> Any:
+    """The closed-loop matrix of one mode as an exact ``flint.fmpq_mat``.
+
+    Delay-free (``delay`` None): state [E, F], E(k+1) = E + T F,
+    F(k+1) = F − αT M E − βT M F with M = B + D − A: P of (10).
+
+    Delay d ≤ d_max (controller (17), design of docs/certificates.md): the reduced state
+    r(k) = [E(k), F(k), E(k−1), …, E(k−d_max)] and, with K = B + D,
+    F(k+1) = F(k) + T[−αK E(k) − βK F(k) + αA E(k−d) + (βA + αdTK) F(k−d)],
+    where a past velocity error is read off the positions, F(k−j) = (E(k−j+1) − E(k−j))/T for
+    j ≥ 1 (because E(k+1) = E(k) + T F(k)). The shift rows carry E(k−j) to E(k+1−j).
+
+    Raises
+    ------
+    KeyError
+        If the fleet has no topology of that name.
+    ValueError
+        If the delay and the lift do not fit (d > d_max, or a delay without a lift).
+    """
+    flint = _flint()
+    top = data.topology(topology)
+    if top is None:
+        raise KeyError(topology)
+    n = data.followers
+    alpha, beta, T = data.alpha, data.beta, data.T
+    if delay is None:
+        lags, d = 0, 0
+    else:
+        if d_max is None or not 0 <= delay <= d_max:
+            raise ValueError(f"delay {delay} does not fit the lift d_max = {d_max}")
+        lags, d = d_max, delay
+    blocks = lags + 2  # 0: E(k), 1: F(k), j + 1: E(k − j)
+    N = n * blocks
+
+    # each signal is a combination of state blocks: {block: coefficient}
+    def pos(j: int) -> dict[int, Fraction]:  # E(k − j)
+        return {0 if j == 0 else j + 1: Fraction(1)}
+
+    def vel(j: int) -> dict[int, Fraction]:  # F(k − j)
+        if j == 0:
+            return {1: Fraction(1)}
+        out: dict[int, Fraction] = {}
+        for b, c in ((0 if j == 1 else j, 1 / T), (j + 1, -1 / T)):
+            out[b] = out.get(b, Fraction(0)) + c
+        return out
+
+    adj = [[Fraction(top.adjacency[i][k]) for k in range(n)] for i in range(n)]
+    kdeg = [Fraction(top.leader_links[i] + sum(top.adjacency[i])) for i in range(n)]
+    R = [[Fraction(0)] * N for _ in range(N)]
+
+    def add(row_block: int, gain: list[list[Fraction]], signal: dict[int, Fraction]) -> None:
+        for b, c in signal.items():
+            for i in range(n):
+                for k in range(n):
+                    if gain[i][k]:
+                        R[row_block * n + i][b * n + k] += c * gain[i][k]
+
+    ident = [[Fraction(int(i == k)) for k in range(n)] for i in range(n)]
+    K = [[kdeg[i] if i == k else Fraction(0) for k in range(n)] for i in range(n)]
+
+    def lin(*terms: tuple[Fraction, list[list[Fraction]]]) -> list[list[Fraction]]:
+        return [
+            [sum((c * X[i][k] for c, X in terms), Fraction(0)) for k in range(n)] for i in range(n)
+        ]
+
+    # E(k+1) = E(k) + T F(k)
+    add(0, ident, pos(0))
+    add(0, lin((T, ident)), vel(0))
+    # F(k+1)
+    add(1, ident, vel(0))
+    add(1, lin((-alpha * T, K)), pos(0))
+    add(1, lin((-beta * T, K)), vel(0))
+    add(1, lin((alpha * T, adj)), pos(d))
+    add(1, lin((T * beta, adj), (T * alpha * d * T, K)), vel(d))
+    # shift register: E((k+1) − j) = E(k − (j − 1))
+    for j in range(1, lags + 1):
+        add(j + 1, ident, pos(j - 1))
+    return flint.fmpq_mat([[_q(x) for x in row] for row in R])
+
+
+def _rational(M: RationalMatrix) -> Any:
+    flint = _flint()
+    num = flint.fmpz_mat([list(r) for r in M.rows])
+    S = flint.fmpq_mat(num) / M.denominator
+    return (S + S.transpose()) / 2  # the quadratic form xᵀPx only sees the symmetric part
+
+
+# --------------------------------------------------------------------------- positive definiteness
+
+
+def _ldl_pivots(S: Any) -> tuple[bool, int | None, Fraction | None]:
+    """Symmetric Gaussian elimination without pivoting in fmpq (slow path, exact)."""
+    n = S.nrows()
+    a = [[S[i, j] for j in range(n)] for i in range(n)]
+    for k in range(n):
+        p = a[k][k]
+        if p <= 0:
+            return False, k, Fraction(int(p.p), int(p.q))
+        for i in range(k + 1, n):
+            f = a[i][k] / p
+            if f != 0:
+                for j in range(k + 1, n):
+                    a[i][j] -= f * a[k][j]
+    return True, None, None
+
+
+def exact_positive_definite(S: Any) -> tuple[bool, int | None, Fraction | None]:
+    """Decide S ≻ 0 exactly for a symmetric ``fmpq_mat``: (holds, first bad pivot, its value).
+
+    S = Z / q with Z integer; the fraction-free LU of Z without row exchanges has the leading
+    principal minors Δ₁, …, Δ_N of Z on its diagonal, and S ≻ 0 ⇔ every Δ_k > 0 (Sylvester).
+    If flint exchanged rows (a zero leading minor), the exact elimination decides instead.
+    The returned value is the LDLᵀ pivot Δ_k / Δ_{k−1} of S.
+    """
+    n = S.nrows()
+    if n == 0:
+        return True, None, None
+    Z, q = S.numer_denom()
+    Pm, _L, _D, U = Z.fflu()
+    if not Pm.is_one():
+        return _ldl_pivots(S)
+    prev = 1
+    for k in range(n):
+        m = int(U[k, k])
+        if m <= 0:
+            return False, k, Fraction(m, prev) / int(q)
+        prev = m
+    return True, None, None
+
+
+_U = 2.0**-53  # unit roundoff of IEEE binary64, round to nearest
+
+
+def _gam(k: int) -> float:
+    """γ_k = k u / (1 − k u), padded upward for the rounding of this very expression."""
+    return k * _U / (1.0 - k * _U) * (1.0 + 4.0 * _U)
+
+
+def _to_float(S: Any) -> Any:
+    """Correctly rounded float copy of an fmpq_mat (Python's int / int division is)."""
+    import numpy as np
+
+    n, m = S.nrows(), S.ncols()
+    return np.array(
+        [[int(S[i, j].p) / int(S[i, j].q) for j in range(m)] for i in range(n)], dtype=float
+    )
+
+
+def float_positive_definite(c: Fraction, P: Any, Q: Any, Pi: Any) -> tuple[bool, float]:
+    """Rigorous test of S = c·P − ΠᵀQΠ ≻ 0 in IEEE double precision (P, Q symmetric fmpq_mat).
+
+    1. Round the inputs (correctly), form Ŝ = fl(c̃P̃ − Π̃ᵀ(Q̃Π̃)) and the entrywise bound
+       |S − Ŝ| ≤ E = 2γ_{2N+8}(|Π̃|ᵀ|Q̃||Π̃| + c̃|P̃| + |Ŝ|) (standard bounds for rounded inputs and
+       dot products, Higham 2002 §3.5; the factor 2 covers the O(u²) terms and E's own rounding),
+       so λ_min(S) ≥ λ_min(Ŝ) − ‖E‖_∞.
+    2. Shift: H = fl(Ŝ − sI). If floating-point Cholesky of H completes, RᵀR = H + ΔH with
+       |ΔH| ≤ γ_{N+1}|Rᵀ||R| (Demmel; Higham Thm 10.3), so ‖ΔH‖₂ ≤ γ_{N+1}‖R‖_F² and
+       ‖R‖_F² = tr(H + ΔH) ≤ tr(H)/(1 − γ_{N+1}); hence λ_min(H) ≥ −γ_{N+1}tr(H)/(1 − γ_{N+1}).
+    3. λ_min(S) ≥ s − γ_{N+1}tr(H)/(1 − γ_{N+1}) − u·max|H_ii| − ‖E‖_∞ − (underflow) > 0.
+
+    Assumes IEEE binary64 with round to nearest and conventional (not Strassen) BLAS.
+    Returns (proved, the lower bound on λ_min(S)).
+    """
+    import numpy as np
+
+    N = P.nrows()
+    Pf, Qf, Af = _to_float(P), _to_float(Q), _to_float(Pi)
+    cf = c.numerator / c.denominator
+    if not (np.all(np.isfinite(Pf)) and np.all(np.isfinite(Qf)) and np.all(np.isfinite(Af))):
+        return False, -math.inf
+    S = cf * Pf - Af.T @ (Qf @ Af)
+    S = (S + S.T) / 2.0  # symmetrizing: each entry moves by at most u|Ŝ|, inside E's |Ŝ| term
+    E = (
+        2.0
+        * _gam(2 * N + 8)
+        * (np.abs(Af).T @ (np.abs(Qf) @ np.abs(Af)) + abs(cf) * np.abs(Pf) + np.abs(S))
+    )
+    e_inf = float(np.max(np.sum(E, axis=1))) * (1.0 + _gam(N + 1))
+    g1 = _gam(N + 1)
+    tr_guess = float(np.sum(np.abs(np.diag(S))))
+    shift = 2.0 * (e_inf + g1 * tr_guess / (1.0 - g1)) + N * 2.0**-1000
+    H = S - shift * np.eye(N)
+    try:
+        np.linalg.cholesky(H)
+    except np.linalg.LinAlgError:
+        return False, -math.inf
+    trH = float(np.sum(np.diag(H))) * (1.0 + _gam(N + 1))
+    diag_err = _U * float(np.max(np.abs(np.diag(H)))) * (1.0 + 2 * _U)
+    underflow = 4.0 * N * (2 * N + 2) * 2.0**-1074 * 2.0**30  # generous: Demmel's η terms
+    lower = shift * (1.0 - 2 * _U) - (g1 * trH / (1.0 - g1) + diag_err + e_inf) * (1.0 + 8 * _U)
+    lower -= underflow
+    return bool(lower > 0.0), lower
+
+
+def _pd(c: Fraction, P: Any, Q: Any | None = None, Pi: Any | None = None) -> tuple[bool, str, str]:
+    """c·P − ΠᵀQΠ ≻ 0 (or P ≻ 0 when Q is None): (holds, method, detail)."""
+    flint = _flint()
+    N = P.nrows()
+    if N <= EXACT_MAX_DIMENSION:
+        S = P * _q(c) if Q is None or Pi is None else P * _q(c) - Pi.transpose() * Q * Pi
+        ok, k, piv = exact_positive_definite(S)
+        detail = (
+            "" if ok else f"LDLᵀ pivot {k + 1 if k is not None else '?'} is {float(piv or 0):.3g}"
+        )
+        return ok, "exact", detail
+    if Q is None:
+        Q, Pi = flint.fmpq_mat(N, N), flint.fmpq_mat(N, N)
+    if Pi is None:  # pragma: no cover - callers pass both or neither
+        raise ValueError("need Π with Q")
+    ok, _lower = float_positive_definite(c, P, Q, Pi)
+    return ok, "interval", "" if ok else "the rigorous floating-point bound is not positive"
+
+
+# --------------------------------------------------------------------------- Schur–Cohn
+
+
+def schur_stable(coeffs: Sequence[Fraction], radius: Fraction = Fraction(1)) -> bool:
+    """Every root of the real polynomial (coefficients lowest degree first) in |z| < radius.
+
+    With q(z) = p(radius · z) (coefficient c_k radius^k): Schur–Cohn on q, |q_0| < |q_N| and
+    (q_N q(z) − q_0 q*(z)) / z Schur stable, where q*(z) = z^N q(1/z); made monic each step.
+    """
+    c = [Fraction(x) * radius**k for k, x in enumerate(coeffs)]
+    while c and c[-1] == 0:
+        c.pop()
+    if not c:
+        return False
+    while len(c) > 1:
+        lead, const = c[-1], c[0]
+        if abs(const) >= abs(lead):
+            return False
+        # (lead·q(z) − const·q*(z)) / z, lowest first: coefficient k is lead c_{k+1} − const c_{N−k−1}
+        N = len(c) - 1
+        c = [lead * c[k + 1] - const * c[N - k - 1] for k in range(N)]
+        top = c[-1]
+        c = [x / top for x in c]
+    return True
+
+
+def _charpoly(A: Any) -> list[Fraction]:
+    p = A.charpoly()  # det(zI − A) as fmpq_poly
+    return [Fraction(int(x.p), int(x.q)) for x in p.coeffs()]
+
+
+# --------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class ModeCheck:
+    """One inequality of a record: which mode(s), whether it holds, by how much (estimate)."""
+
+    label: str
+    condition: str
+    holds: bool
+    method: str  # "exact" or "interval"
+    estimate: float | None  # ‖A‖_P, (‖Π‖ P_i→P_j)^{1/τ} or ρ(A): floating point, for messages
+    bound: float | None  # the stated γ (or 1)
+    detail: str = ""
+
+    @property
+    def message(self) -> str:
+        s = f"{self.label}: {self.condition} does not hold"
+        if self.detail:
+            s += f" ({self.detail})"
+        if self.estimate is not None and self.bound is not None:
+            gap = self.estimate - self.bound
+            s += (
+                f"; estimate {self.estimate:.7f} exceeds the stated {self.bound:.7f} by {gap:.2e}"
+                if gap > 0
+                else f"; estimate {self.estimate:.7f} is within rounding of {self.bound:.7f}"
+            )
+        return s
+
+
+@dataclass(frozen=True)
+class RecordCheck:
+    """A record's verdict."""
+
+    index: int
+    kind: str
+    verified: bool
+    checks: tuple[ModeCheck, ...]
+    problem: str = ""  # why the record could not be checked at all
+
+    @property
+    def method(self) -> str:
+        ms = {c.method for c in self.checks}
+        return (
+            "exact" if ms <= {"exact"} else ("interval" if ms == {"interval"} else "exact+interval")
+        )
+
+
+@dataclass(frozen=True)
+class Claim:
+    """What the fleet needs proven: stability of ``modes`` under ``switching``.
+
+    ``switching``: "fixed" (one mode), "arbitrary" (any sequence of the modes) or "dwell"
+    (topology changes at least ``dwell`` samples apart, delay changes arbitrary).
+    """
+
+    description: str
+    modes: tuple[ModeRef, ...]
+    switching: str
+    dwell: int | None = None
+
+
+@dataclass(frozen=True)
+class VerifyResult:
+    """The verdict on a certificate: verified, or the problems that stop it."""
+
+    verified: bool
+    hash_matches: bool
+    records: tuple[RecordCheck, ...]
+    claims: tuple[tuple[Claim, int | None], ...]  # (claim, index of the covering record)
+    problems: tuple[str, ...]
+    rate: Fraction | None
+
+    @property
+    def method(self) -> str:
+        ms = {r.method for r in self.records if r.checks}
+        if not ms:
+            return "none"
+        return ms.pop() if len(ms) == 1 else "exact+interval"
+
+
+# --------------------------------------------------------------------------- claims
+
+
+def claims(data: FleetData) -> tuple[Claim, ...]:
+    """What a certified verdict for this fleet asserts, as claims to cover."""
+    tops = [t.name for t in data.topologies]
+    if data.delay is None:
+        if len(tops) == 1:
+            return (Claim(f"topology {tops[0]}", (ModeRef(tops[0], None),), "fixed"),)
+        modes = tuple(ModeRef(t, None) for t in tops)
+        if data.dwell is not None:
+            return (
+                Claim(
+                    f"switching among {len(tops)} topologies, dwell ≥ {data.dwell}",
+                    modes,
+                    "dwell",
+                    data.dwell,
+                ),
+            )
+        return (Claim(f"arbitrary switching among {len(tops)} topologies", modes, "arbitrary"),)
+    lo, hi, varying = data.delay
+    ds = range(lo, hi + 1)
+    if varying:
+        modes = tuple(ModeRef(t, d) for t in tops for d in ds)
+        what = f"time-varying delay {lo}..{hi}"
+        if len(tops) == 1:
+            return (Claim(f"{what} on {tops[0]}", modes, "arbitrary"),)
+        if data.dwell is not None:
+            return (Claim(f"{what}, topology dwell ≥ {data.dwell}", modes, "dwell", data.dwell),)
+        return (Claim(f"{what}, arbitrary topology switching", modes, "arbitrary"),)
+    out = []
+    for d in ds:
+        if len(tops) == 1:
+            out.append(Claim(f"constant delay {d} on {tops[0]}", (ModeRef(tops[0], d),), "fixed"))
+        else:
+            modes = tuple(ModeRef(t, d) for t in tops)
+            if data.dwell is not None:
+                out.append(
+                    Claim(f"constant delay {d}, dwell ≥ {data.dwell}", modes, "dwell", data.dwell)
+                )
+            else:
+                out.append(Claim(f"constant delay {d}, arbitrary switching", modes, "arbitrary"))
+    return tuple(out)
+
+
+def _covers(rec: CertificateRecord, claim: Claim) -> bool:
+    """Does a verified record prove the claim? (docs/certificates.md, "Coverage")."""
+    have = set(rec.modes)
+    need = set(claim.modes)
+    if rec.kind in ("per-mode", "exact-schur"):
+        return len(need) == 1 and need <= have
+    if not need <= have:
+        return False
+    if rec.kind == "quadratic":
+        return True
+    # dwell: within one topology the common P_i covers arbitrary (delay) switching
+    if len({m.topology for m in need}) == 1:
+        return True
+    return (
+        claim.switching == "dwell"
+        and rec.dwell is not None
+        and claim.dwell is not None
+        and (claim.dwell >= rec.dwell)
+    )
+
+
+# --------------------------------------------------------------------------- verification
+
+
+def _norm_estimate(A: Any, P: Any, Q: Any | None = None, power: int = 1) -> float | None:
+    """(λ_max of (AᵀQA, P))^{1/(2 power)} in floating point: the P→Q gain, for messages."""
+    import numpy as np
+
+    try:
+        Pf, Af = _to_float(P), _to_float(A)
+        Qf = Pf if Q is None else _to_float(Q)
+        L = np.linalg.cholesky(Pf)
+        Li = np.linalg.inv(L)
+        X = Li @ Af.T @ Qf @ Af @ Li.T
+        lam = float(np.max(np.linalg.eigvalsh((X + X.T) / 2)))
+        return float(max(lam, 0.0) ** (1.0 / (2 * power)))
+    except (np.linalg.LinAlgError, ValueError, OverflowError):
+        return None
+
+
+def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> RecordCheck:
+    flint = _flint()
+    n = data.followers
+    # the modes must exist in this fleet and fit the lift
+    for m in rec.modes:
+        if data.topology(m.topology) is None:
+            return RecordCheck(
+                index,
+                rec.kind,
+                False,
+                (),
+                f"names topology {m.topology!r}, which the fleet does not have",
+            )
+        if (m.delay is None) != (data.delay is None):
+            return RecordCheck(
+                index,
+                rec.kind,
+                False,
+                (),
+                f"mode {m.label} {'has' if m.delay is not None else 'lacks'} a delay, the fleet "
+                f"{'has none' if data.delay is None else 'has one'}",
+            )
+        if m.delay is not None and (rec.d_max is None or m.delay > rec.d_max):
+            return RecordCheck(
+                index, rec.kind, False, (), f"mode {m.label} exceeds the lift d_max = {rec.d_max}"
+            )
+    N = 2 * n if data.delay is None else n * ((rec.d_max or 0) + 2)
+    for M in rec.matrices:
+        if M.shape != (N, N):
+            return RecordCheck(
+                index,
+                rec.kind,
+                False,
+                (),
+                f"a matrix is {M.shape[0]}×{M.shape[1]}, the modes are {N}×{N}",
+            )
+    checks: list[ModeCheck] = []
+
+    def pd_check(label: str, P: Any) -> None:
+        ok, method, detail = _pd(Fraction(1), P)
+        checks.append(ModeCheck(label, "P ≻ 0", ok, method, None, None, detail))
+
+    def decrease(
+        label: str, A: Any, P: Any, g: Fraction, Q: Any | None = None, power: int = 1
+    ) -> None:
+        c = g ** (2 * power)
+        ok, method, detail = _pd(c, P, P if Q is None else Q, A)
+        est = None if ok else _norm_estimate(A, P, Q, power)
+        cond = "γ²P − AᵀPA ≻ 0" if Q is None else f"γ^{2 * power}·P_i − ΠᵀP_jΠ ≻ 0"
+        checks.append(ModeCheck(label, cond, ok, method, est, float(g), detail))
+
+    if rec.kind == "exact-schur":
+        radius = rec.gamma if rec.gamma is not None else Fraction(1)
+        for m in rec.modes:
+            # states E(k − j), j > d, are never read: the lift only adds zero roots
+            A = mode_matrix(data, m.topology, m.delay, m.delay)
+            ok = schur_stable(_charpoly(A), radius)
+            est = None
+            if not ok:
+                import numpy as np
+
+                est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
+            checks.append(
+                ModeCheck(
+                    m.label,
+                    f"every root of det(zI − A) in |z| < {decimal_text(radius)}",
+                    ok,
+                    "exact",
+                    est,
+                    float(radius),
+                    "" if ok else "Schur–Cohn fails",
+                )
+            )
+    elif rec.kind in ("quadratic", "per-mode"):
+        Ps = [_rational(M) for M in rec.matrices]
+        if rec.kind == "quadratic":
+            pd_check("P", Ps[0])
+            for m in rec.modes:
+                decrease(
+                    m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), Ps[0], rec.gammas[0]
+                )
+        else:
+            for m, P, g in zip(rec.modes, Ps, rec.gammas):
+                pd_check(f"P of {m.label}", P)
+                decrease(m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), P, g)
+    elif rec.kind == "dwell":
+        tau = rec.dwell or 1
+        g = rec.gammas[0]
+        names = rec.topologies
+        Pd = dict(zip(names, (_rational(M) for M in rec.matrices)))
+        sets = {
+            t: [
+                mode_matrix(data, m.topology, m.delay, rec.d_max)
+                for m in rec.modes
+                if m.topology == t
+            ]
+            for t in names
+        }
+        labels = {t: [m.label for m in rec.modes if m.topology == t] for t in names}
+        for t in names:
+            pd_check(f"P of {t}", Pd[t])
+            for A, lab in zip(sets[t], labels[t]):
+                decrease(lab, A, Pd[t], g)
+        for i in names:
+            count = len(sets[i]) ** tau
+            if len(names) > 1 and count > MAX_DWELL_PRODUCTS:
+                return RecordCheck(
+                    index,
+                    rec.kind,
+                    False,
+                    tuple(checks),
+                    f"topology {i} has {count} products of {tau} modes (at most {MAX_DWELL_PRODUCTS})",
+                )
+            for seq in itertools.product(range(len(sets[i])), repeat=tau) if len(names) > 1 else ():
+                Pi = flint.fmpq_mat(N, N)
+                for r in range(N):
+                    Pi[r, r] = 1
+                for s in seq:  # time order: s_1 acts first
+                    Pi = sets[i][s] * Pi
+                for j in names:
+                    if j == i:
+                        continue
+                    lab = f"{i}→{j} after {tau} samples" + (
+                        "" if len(sets[i]) == 1 else f" ({', '.join(labels[i][s] for s in seq)})"
+                    )
+                    decrease(lab, Pi, Pd[i], g, Pd[j], tau)
+    verified = bool(checks) and all(c.holds for c in checks)
+    return RecordCheck(index, rec.kind, verified, tuple(checks))
+
+
+def verify_certificate(
+    cert: Certificate, fleet: FleetData | None = None, *, check_hash: bool = True
+) -> VerifyResult:
+    """Verify ``cert`` against ``fleet`` (default: the fleet data stored in the certificate).
+
+    Verified means: the fleet's hash matches (unless ``check_hash`` is False), every record's
+    inequalities hold exactly (or by the rigorous floating-point test above
+    `EXACT_MAX_DIMENSION`), every stated rate is below 1, and the records cover every claim of
+    `claims`.
+    """
+    problems: list[str] = []
+    own = fleet_hash(cert.fleet)
+    if own != cert.fleet_hash:
+        problems.append(
+            "the certificate's own fleet data does not match its fleet_hash (edited after writing?)"
+        )
+    data = cert.fleet if fleet is None else fleet
+    hash_ok = fleet_hash(data) == cert.fleet_hash
+    if not hash_ok and fleet is not None and check_hash:
+        problems.append(
+            f"made for a different fleet: the file hashes to {fleet_hash(data)[:19]}…, the "
+            f"certificate is for {cert.fleet_hash[:19]}… (topologies, gains, delay or dwell changed)"
+        )
+        return VerifyResult(False, False, (), (), tuple(problems), None)
+    recs = tuple(_check_record(data, r, i) for i, r in enumerate(cert.records))
+    for rc, rec in zip(recs, cert.records):
+        if rc.problem:
+            problems.append(f"record {rc.index} ({rc.kind}): {rc.problem}")
+        for c in rc.checks:
+            if not c.holds:
+                problems.append(f"record {rc.index} ({rc.kind}): {c.message}")
+        if rec.gamma is not None and not rec.gamma < 1:
+            problems.append(
+                f"record {rc.index} ({rc.kind}): the stated rate {decimal_text(rec.gamma)} is not below 1"
+            )
+    covered: list[tuple[Claim, int | None]] = []
+    rates: list[Fraction | None] = []
+    for cl in claims(data):
+        idx = [
+            i
+            for i, (rc, rec) in enumerate(zip(recs, cert.records))
+            if rc.verified and _covers(rec, cl)
+        ]
+        if not idx:
+            covered.append((cl, None))
+            problems.append(f"nothing in the certificate proves {cl.description}")
+            continue
+
+        def rate_of(i: int) -> Fraction:
+            g = cert.records[i].gamma
+            return Fraction(1) if g is None else g
+
+        best = min(idx, key=rate_of)
+        covered.append((cl, best))
+        rates.append(cert.records[best].gamma)
+    rate = (
+        None
+        if not rates or any(r is None for r in rates)
+        else max(r for r in rates if r is not None)
+    )
+    return VerifyResult(not problems, hash_ok, recs, tuple(covered), tuple(problems), rate)
