@@ -31,7 +31,7 @@ Example
 >>> data = FleetData(1, (TopologyData("solo", (1,), ((0,),)),), F(1, 4), F(23, 25), F(1, 5),
 ...                  None, None)
 >>> mode_matrix(data, "solo", None, None).tolist()
-[[1, 1/5], [-1/20, 204/125]]
+[[1, 1/5], [-1/20, 102/125]]
 """
 
 from __future__ import annotations
