@@ -140,7 +140,18 @@ def certify(
     ] = 20.0,
     save_certificate: Annotated[
         Path | None,
-        typer.Option(help="Write the verified Lyapunov matrices and modes to this .npz file."),
+        typer.Option(
+            help="Write the verified certificate of one fleet file to this file "
+            "(JSON, see `auvform verify`; a .npz name keeps the old array dump)."
+        ),
+    ] = None,
+    certificates: Annotated[
+        Path | None,
+        typer.Option(
+            "--certificates",
+            help="Folder of stored certificates DIR/<stem>.cert.json: reuse each one that "
+            "still verifies against its file, solve (and store) the others.",
+        ),
     ] = None,
 ) -> None:
     """Certify that each fleet holds formation: certified, rejected (with a witness) or inconclusive.
@@ -156,12 +167,25 @@ def certify(
     if not files:
         err.print("auvform: error: no *.yaml or *.yml files found in " + ", ".join(map(str, paths)))
         raise typer.Exit(2)
+    if save_certificate is not None and len(files) != 1:
+        err.print("auvform: error: --save-certificate takes one fleet file; use --certificates DIR")
+        raise typer.Exit(2)
     opts = CertifyOptions(simulate=simulate, search_depth=search_depth, time_budget=time_budget)
     results = []
+    fleets: dict[int, FleetConfig] = {}  # result index -> fleet, for --save-certificate
+    stored: dict[int, str] = {}  # result index -> "reused" | "solved" | "re-solved"
     for f in files:
         try:
             fleet = _load(f).with_gains(alpha, beta, T)
-            results.append(run_certify(fleet, opts))
+            fleets[len(results)] = fleet
+            if certificates is not None:
+                from auvform.gate import certify_with_store
+
+                outcome = certify_with_store(fleet, certificates, opts)
+                stored[len(results)] = outcome.status
+                results.append(outcome.result)
+            else:
+                results.append(run_certify(fleet, opts))
         except ConfigError as exc:
             results.append(invalid_result(exc))
             err.print(f"auvform: error: {exc}", markup=False, highlight=False, soft_wrap=True)
@@ -172,9 +196,19 @@ def certify(
                 markup=False,
                 soft_wrap=True,
             )
-    _render(results, fmt, output)
+    if certificates is not None and fmt is Format.json:
+        import json
+
+        from auvform import report
+
+        doc = json.loads(report.results_to_json(results))
+        for i, r in enumerate(doc["results"]):
+            r["certificate"] = stored.get(i)
+        _emit(json.dumps(doc, indent=2), output)
+    else:
+        _render(results, fmt, output)
     if save_certificate is not None:
-        _save_certificates(results, save_certificate)
+        _save_certificates(results, save_certificate, fleets)
     counts = {
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
@@ -209,7 +243,18 @@ def _render(results, fmt: Format, output: Path | None) -> None:
             report.render_text(results, out)
 
 
-def _save_certificates(results, path: Path) -> None:
+def _save_certificates(results, path: Path, fleets: dict[int, FleetConfig]) -> None:
+    if path.suffix != ".npz":
+        from auvform.gate import save_certificate
+
+        if 0 not in fleets:
+            return
+        written, why = save_certificate(results[0], fleets[0], path)
+        if written:
+            err.print(f"auvform: wrote the certificate {path}", markup=False)
+        else:
+            err.print(f"auvform: no certificate written: {why}", markup=False, soft_wrap=True)
+        return
     import numpy as np
 
     arrays = {}
@@ -844,3 +889,119 @@ def _render_sweep(doc: dict) -> None:
             f"file's gains: α = {fg['alpha']:g}, β = {fg['beta']:g}, T = {fg['T']:g}, ρ = {fg['rho']:.6f}"
             + (f", rank {fg['rank']} of {doc['feasible']} feasible points" if "rank" in fg else "")
         )
+
+
+@app.command()
+def verify(
+    certificate: Annotated[Path, typer.Argument(help="A certificate file (*.cert.json).")],
+    fleet_file: Annotated[
+        Path | None,
+        typer.Argument(
+            metavar="[FLEET]",
+            help="The fleet file to check it against (default: the fleet data inside it).",
+        ),
+    ] = None,
+    ignore_hash: Annotated[
+        bool,
+        typer.Option(
+            "--ignore-hash",
+            help="Check the mathematics against FLEET even if its hash differs.",
+        ),
+    ] = False,
+    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+) -> None:
+    """Re-check a certificate independently of the solver, in exact rational arithmetic.
+
+    Exit 0 verified, 1 not verified (which mode, by how much), 2 invalid input.
+
+    Example: auvform verify certs/paper-example-3.cert.json configs/paper-example-3.yaml
+    """
+    import json
+    import time
+
+    from auvform.certificate import CertificateError, decimal_text, fleet_data, read
+    from auvform.verify import verify_certificate
+
+    t0 = time.perf_counter()
+    try:
+        cert = read(certificate)
+        data = None
+        if fleet_file is not None:
+            fleet = _load(str(fleet_file))
+            try:
+                data = fleet_data(fleet)
+            except ValueError as exc:
+                raise ConfigError(fleet.path, fleet.line_of("gains"), "gains", str(exc)) from None
+    except (CertificateError, ConfigError) as exc:
+        _invalid(exc, format)
+    try:
+        vr = verify_certificate(cert, data, check_hash=not ignore_hash)
+    except Exception as exc:  # a bug: never verified, never a traceback
+        err.print(
+            f"auvform: internal error (please report): {type(exc).__name__}: {exc}",
+            markup=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(1) from None
+    seconds = time.perf_counter() - t0
+
+    def safe(text: str) -> str:  # names come from the file: no control characters on a terminal
+        return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+    if format is Format.json:
+        doc = {
+            "certificate": str(certificate),
+            "fleet": None if fleet_file is None else str(fleet_file),
+            "verified": vr.verified,
+            "hash_matches": vr.hash_matches,
+            "method": vr.method,
+            "rate": None if vr.rate is None else decimal_text(vr.rate),
+            "proves": [
+                {"claim": c.description, "record": i} for c, i in vr.claims if i is not None
+            ],
+            "problems": list(vr.problems),
+            "records": [
+                {
+                    "index": r.index,
+                    "kind": r.kind,
+                    "verified": r.verified,
+                    "method": r.method,
+                    "problem": r.problem or None,
+                    "checks": [
+                        {
+                            "mode": c.label,
+                            "condition": c.condition,
+                            "holds": c.holds,
+                            "method": c.method,
+                            "estimate": c.estimate,
+                            "bound": c.bound,
+                        }
+                        for c in r.checks
+                    ],
+                }
+                for r in vr.records
+            ],
+            "seconds": round(seconds, 4),
+        }
+        _emit(json.dumps(doc, indent=2), None)
+    else:
+        head = "[bold green]VERIFIED[/]" if vr.verified else "[bold red]NOT VERIFIED[/]"
+        against = "its own fleet data" if fleet_file is None else str(fleet_file)
+        out.print(f"{head}  ", end="")
+        out.print(f"{safe(str(certificate))} against {safe(against)}", markup=False, soft_wrap=True)
+        for r in vr.records:
+            n = len(r.checks)
+            ok = sum(c.holds for c in r.checks)
+            out.print(
+                f"  record {r.index} {r.kind}: {ok} of {n} inequalities hold ({r.method})",
+                markup=False,
+            )
+        for c, i in vr.claims:
+            if i is not None:
+                out.print(f"  proves: {safe(c.description)} (record {i})", markup=False)
+        if vr.rate is not None and vr.verified:
+            out.print(f"  rate: ‖x(k)‖ ≤ C·{decimal_text(vr.rate)}^k", markup=False)
+        for p in vr.problems:
+            out.print(f"  - {safe(p)}", markup=False, soft_wrap=True)
+        err.print(f"verified in {seconds:.3f} s ({vr.method})" if vr.verified else "not verified")
+    raise typer.Exit(0 if vr.verified else 1)

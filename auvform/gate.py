@@ -1,0 +1,161 @@
+"""The gate's fast path: re-verify a stored certificate instead of re-solving.
+
+``auvform certify --certificates DIR`` looks for ``DIR/<stem>.cert.json`` per fleet file. If it
+verifies against the file (`auvform.verify`: hash of the fleet data, then the inequalities in
+exact arithmetic) the verdict is "certified" without any solve; otherwise the fleet is certified
+as usual and, when certified, its new certificate is verified and written. The verdict never
+depends on which path ran: a reused verdict rests on a proof re-checked from the file, and a
+solved one on the usual verified certificate.
+
+Example
+-------
+>>> certificate_path(Path("certs"), "configs/paper-example-3.yaml").as_posix()
+'certs/paper-example-3.cert.json'
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from auvform.certificate import (
+    CertificateError,
+    certificate_from_result,
+    decimal_text,
+    fleet_data,
+    read,
+    write,
+)
+from auvform.verify import VerifyResult, verify_certificate
+
+if TYPE_CHECKING:  # pragma: no cover
+    from auvform.certify import CertifyOptions, CertifyResult
+    from auvform.config import FleetConfig
+
+__all__ = ["GateOutcome", "certificate_path", "certify_with_store", "save_certificate"]
+
+
+@dataclass(frozen=True, eq=False)
+class GateOutcome:
+    """One fleet through the gate: the result, and what happened to its certificate.
+
+    ``status``: "reused" (the stored certificate verified, nothing solved), "solved" (none was
+    stored) or "re-solved" (one was stored but did not verify; ``reason`` says why).
+    """
+
+    result: CertifyResult
+    status: str
+    path: Path
+    written: bool
+    reason: str = ""
+    verify_seconds: float | None = None
+
+
+def certificate_path(directory: Path, fleet_file: str) -> Path:
+    """Where the certificate of ``fleet_file`` is stored: ``directory/<stem>.cert.json``."""
+    return directory / f"{Path(fleet_file).stem}.cert.json"
+
+
+def _describe(vr: VerifyResult) -> str:
+    parts = [c.description for c, _ in vr.claims]
+    return "; ".join(parts)
+
+
+def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) -> CertifyResult:
+    from auvform.certify import CertifyResult, Check
+
+    rate = None if vr.rate is None else decimal_text(vr.rate)
+    summary = (
+        f"stored certificate {path} verified ({vr.method} arithmetic, {seconds:.3f} s)"
+        + (f", rate ≤ {rate}" if rate else "")
+        + "; not re-solved"
+    )
+    check = Check(
+        "certificate",
+        True,
+        summary,
+        {
+            "certificate": "reused",
+            "certificate_file": str(path),
+            "method": vr.method,
+            "rate": rate,
+            "verify_seconds": round(seconds, 4),
+        },
+    )
+    return CertifyResult(
+        file=fleet.path,
+        name=fleet.name,
+        verdict="certified",
+        checks=(check,),
+        witness=None,
+        message=f"{_describe(vr)}: proven by the stored certificate (verified exactly from the "
+        f"fleet data{'' if vr.method == 'exact' else ', rigorous floating point for large modes'})",
+        line=fleet.line_of("gains"),
+        key="gains",
+        rate=None if vr.rate is None else float(vr.rate),
+        T=fleet.gains.T,
+    )
+
+
+def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> tuple[bool, str]:
+    """Write the certificate of a certified result, after verifying it; (written, why not)."""
+    cert = certificate_from_result(result, fleet)
+    if cert is None:
+        why = (
+            "not certified"
+            if result.verdict != "certified"
+            else "certified without a storable certificate (e.g. by a dwell-time bound)"
+        )
+        return False, why
+    vr = verify_certificate(cert, fleet_data(fleet))
+    if not vr.verified:
+        return False, f"the certificate did not verify after rounding: {vr.problems[0]}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write(cert, path)
+    return True, ""
+
+
+def certify_with_store(
+    fleet: FleetConfig, directory: Path, options: CertifyOptions | None = None
+) -> GateOutcome:
+    """Reuse ``directory``'s certificate for ``fleet`` if it verifies, else certify and store."""
+    from auvform.certify import Check
+    from auvform.certify import certify as run_certify
+
+    path = certificate_path(directory, fleet.path)
+    status, reason = "solved", "no stored certificate"
+    if path.exists() and fleet.gains.complete():
+        status = "re-solved"
+        t0 = time.perf_counter()
+        try:
+            vr = verify_certificate(read(path), fleet_data(fleet))
+        except CertificateError as exc:
+            reason = str(exc)
+        else:
+            seconds = time.perf_counter() - t0
+            if vr.verified:
+                return GateOutcome(
+                    _reused(fleet, vr, path, seconds), "reused", path, False, "", seconds
+                )
+            reason = vr.problems[0]
+    result = run_certify(fleet, options)
+    written, why = save_certificate(result, fleet, path)
+    summary = (
+        f"{'no stored certificate' if status == 'solved' else 'stored certificate stale: ' + reason}; "
+        + ("solved and wrote " + str(path) if written else f"solved, nothing written ({why})")
+    )
+    check = Check(
+        "certificate",
+        None,
+        summary,
+        {
+            "certificate": status,
+            "certificate_file": str(path) if written else None,
+            "reason": reason,
+        },
+    )
+    return GateOutcome(
+        replace(result, checks=(*result.checks, check)), status, path, written, reason
+    )
