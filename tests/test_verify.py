@@ -1,0 +1,390 @@
+"""The independent verifier: its mode builder against spectra's, exact and rigorous PD tests,
+Schur–Cohn, and certificates that must fail (lowered γ, edited P, changed gain, thin coverage)."""
+
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+import flint
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from hypothesis import given
+from hypothesis import strategies as st
+
+import auvform.verify as V
+from auvform.certificate import (
+    Certificate,
+    CertificateRecord,
+    FleetData,
+    ModeRef,
+    RationalMatrix,
+    TopologyData,
+    fleet_data,
+    fleet_hash,
+    read,
+)
+from auvform.config import load
+from auvform.exact import schur_stable as exact_py_schur_stable
+from auvform.spectra import closed_loop_matrix, reduced_delay_matrix
+from auvform.topology import Topology
+
+from .conftest import CONFIGS, ROOT, topologies
+
+CERTS = ROOT / "certs"
+EX = ROOT / "examples"
+
+
+def _data(top: Topology, alpha: float, beta: float, T: float, delay=None, dwell=None) -> FleetData:
+    return FleetData(
+        followers=top.n,
+        topologies=(
+            TopologyData(
+                top.name,
+                tuple(int(x) for x in top.leader_links),
+                tuple(tuple(int(x) for x in r) for r in top.adjacency),
+            ),
+        ),
+        alpha=Fraction(repr(alpha)),
+        beta=Fraction(repr(beta)),
+        T=Fraction(repr(T)),
+        delay=delay,
+        dwell=dwell,
+    )
+
+
+def _fractions(M) -> list[list[Fraction]]:
+    return [[Fraction(int(x.p), int(x.q)) for x in row] for row in M.table()]
+
+
+decimals = st.integers(1, 2000).map(lambda k: k / 1000)
+
+
+# --------------------------------------------------------------------------- the two builders
+
+
+@given(
+    topologies(n_max=4),
+    decimals,
+    decimals,
+    st.integers(1, 500).map(lambda k: k / 1000),
+    st.integers(0, 3),
+    st.data(),
+)
+def test_mode_builder_agrees_with_spectra_exactly(top, alpha, beta, T, d_max, data):
+    d = data.draw(st.integers(0, d_max))
+    fd = _data(top, alpha, beta, T, delay=(0, d_max, True))
+    mine = _fractions(V.mode_matrix(fd, top.name, d, d_max))
+    theirs = reduced_delay_matrix(top, alpha, beta, T, d, d_max, exact=True).tolist()
+    assert mine == theirs
+
+
+@given(topologies(n_max=5), decimals, decimals, st.integers(1, 500).map(lambda k: k / 1000))
+def test_delay_free_mode_is_P_of_10(top, alpha, beta, T):
+    fd = _data(top, alpha, beta, T)
+    mine = np.array(_fractions(V.mode_matrix(fd, top.name, None, None)), dtype=float)
+    np.testing.assert_allclose(mine, closed_loop_matrix(top.M, alpha, beta, T), atol=1e-12)
+    exact = reduced_delay_matrix(top, alpha, beta, T, 0, 0, exact=True).tolist()
+    assert _fractions(V.mode_matrix(fd, top.name, None, None)) == exact
+
+
+# --------------------------------------------------------------------------- positive definiteness
+
+
+def _qmat(rows) -> flint.fmpq_mat:
+    return flint.fmpq_mat(
+        [[flint.fmpq(Fraction(x).numerator, Fraction(x).denominator) for x in r] for r in rows]
+    )
+
+
+sym_ints = st.integers(1, 6).flatmap(
+    lambda n: st.lists(st.integers(-4, 4), min_size=n * n, max_size=n * n).map(
+        lambda v: np.array(v).reshape(n, n) + np.array(v).reshape(n, n).T
+    )
+)
+
+
+@given(sym_ints, st.integers(-3, 12))
+def test_exact_pd_agrees_with_eigenvalues(M, shift):
+    S = M + shift * np.eye(M.shape[0], dtype=int)
+    ok, k, piv = V.exact_positive_definite(_qmat(S.tolist()))
+    lam = np.linalg.eigvalsh(S.astype(float))[0]
+    if abs(lam) > 1e-9:
+        assert ok == (lam > 0)
+    assert V._ldl_pivots(_qmat(S.tolist()))[0] == ok
+    if not ok:
+        assert k is not None and piv is not None and piv <= 0
+
+
+@pytest.mark.parametrize(
+    "rows",
+    [[[0, 1], [1, 0]], [[0, 0], [0, 1]], [[1, 1], [1, 1]], [[1, 2, 0], [2, 4, 0], [0, 0, 1]]],
+)
+def test_exact_pd_rejects_singular_leading_minors(rows):
+    assert not V.exact_positive_definite(_qmat(rows))[0]
+
+
+@given(sym_ints, st.integers(-40, 40))
+def test_rigorous_float_pd_never_claims_what_exact_denies(M, e):
+    """S = MᵀM − 2^e... close to singular: the float test may say no, never a false yes."""
+    n = M.shape[0]
+    G = M.T @ M
+    eps = Fraction(e, 2**50)  # a tiny shift either way across the boundary
+    P = _qmat(
+        [[Fraction(int(G[i, j])) + (eps if i == j else 0) for j in range(n)] for i in range(n)]
+    )
+    Z = flint.fmpq_mat(n, n)
+    ok_float, lower = V.float_positive_definite(Fraction(1), P, Z, Z)
+    ok_exact = V.exact_positive_definite(P)[0]
+    assert not (ok_float and not ok_exact)
+    if ok_float:
+        assert lower > 0
+
+
+def test_rigorous_float_pd_proves_well_conditioned():
+    rng = np.random.default_rng(1)
+    X = rng.integers(-3, 4, size=(30, 30))
+    P = _qmat((X.T @ X + 30 * np.eye(30, dtype=int)).tolist())
+    Z = flint.fmpq_mat(30, 30)
+    assert V.float_positive_definite(Fraction(1), P, Z, Z)[0]
+
+
+# --------------------------------------------------------------------------- Schur–Cohn
+
+
+@given(st.lists(st.tuples(st.floats(-1.5, 1.5), st.floats(0, 1.5)), min_size=1, max_size=4))
+def test_schur_cohn_matches_roots(pairs):
+    roots = []
+    for re, im in pairs:  # real polynomials: conjugate pairs or real roots
+        re, im = Fraction(re).limit_denominator(64), Fraction(im).limit_denominator(64)
+        roots += [complex(re, im), complex(re, -im)] if im else [complex(re)]
+    coeffs = np.poly(roots).real  # highest first
+    frac = [Fraction(c).limit_denominator(1 << 20) for c in coeffs]
+    rho = max(abs(np.roots([float(c) for c in frac])))
+    stable = V.schur_stable(frac[::-1])
+    assert stable == exact_py_schur_stable(frac)
+    if abs(rho - 1) > 1e-6:
+        assert stable == (rho < 1)
+    # with a radius: roots in |z| < r
+    r = Fraction(3, 2)
+    if abs(rho - 1.5) > 1e-6:
+        assert V.schur_stable(frac[::-1], r) == (rho < 1.5)
+
+
+# --------------------------------------------------------------------------- Example 3
+
+
+@pytest.fixture(scope="module")
+def ex3() -> Certificate:
+    return read(CERTS / "paper-example-3.cert.json")
+
+
+@pytest.fixture(scope="module")
+def ex3_fleet() -> FleetData:
+    return fleet_data(load(CONFIGS / "paper-example-3.yaml"))
+
+
+def test_example_3_verifies_exactly(ex3, ex3_fleet):
+    v = V.verify_certificate(ex3, ex3_fleet)
+    assert v.verified and v.hash_matches and v.method == "exact", v.problems
+    assert v.rate is not None and v.rate < 1
+    assert [c.description for c, _ in v.claims] == ["time-varying delay 1..4 on degraded"]
+    # every d in 1..4 and P itself
+    assert len(v.records[0].checks) == 5 and all(c.holds for c in v.records[0].checks)
+
+
+def test_example_3_verifies_by_rigorous_floating_point(ex3, monkeypatch):
+    monkeypatch.setattr(V, "EXACT_MAX_DIMENSION", 0)
+    v = V.verify_certificate(ex3)
+    assert v.verified and v.method == "interval", v.problems
+
+
+def _with_record(cert: Certificate, **changes) -> Certificate:
+    return dataclasses.replace(cert, records=(dataclasses.replace(cert.records[0], **changes),))
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_lowered_gamma_fails_and_names_the_mode(ex3, monkeypatch, exact):
+    if not exact:
+        monkeypatch.setattr(V, "EXACT_MAX_DIMENSION", 0)
+    g = ex3.records[0].gammas[0]
+    v = V.verify_certificate(_with_record(ex3, gammas=(g - Fraction(1, 1000),)))
+    assert not v.verified
+    assert any("degraded@d=" in p and "exceeds the stated" in p for p in v.problems)
+    assert any("nothing in the certificate proves" in p for p in v.problems)
+
+
+def test_gamma_just_above_the_proof_still_verifies_and_just_below_fails(ex3):
+    """The verifier decides at the true ‖A‖_P, not at a tolerance: bisect it to 1e-6."""
+    P = ex3.records[0].matrices[0].to_float()
+    L = np.linalg.cholesky(P)
+    est = 0.0
+    for m in ex3.records[0].modes:
+        A = np.array(_fractions(V.mode_matrix(ex3.fleet, m.topology, m.delay, 4)), dtype=float)
+        G = sla.solve_triangular(L, (L.T @ A).T, lower=True).T
+        est = max(est, float(np.linalg.norm(G, 2)))
+    above = Fraction(est) + Fraction(1, 10**6)
+    below = Fraction(est) - Fraction(1, 10**6)
+    assert V.verify_certificate(_with_record(ex3, gammas=(above,))).verified
+    assert not V.verify_certificate(_with_record(ex3, gammas=(below,))).verified
+
+
+def test_edited_P_fails_on_the_modes(ex3):
+    """Raise one diagonal entry of P by 10⁻³ (of max |P| = 1): still positive definite (P plus
+    a semidefinite term), but V = xᵀPx no longer decreases along the modes."""
+    M = ex3.records[0].matrices[0]
+    rows = [list(r) for r in M.rows]
+    rows[0][0] += M.denominator // 1000
+    bad = _with_record(ex3, matrices=(RationalMatrix(M.denominator, tuple(map(tuple, rows))),))
+    v = V.verify_certificate(bad)
+    assert not v.verified
+    checks = v.records[0].checks
+    assert checks[0].condition == "P ≻ 0" and checks[0].holds  # P itself is fine
+    failing = [c.label for c in checks if not c.holds]
+    assert failing and all(lab.startswith("degraded@d=") for lab in failing)
+
+
+def test_changed_gain_fails_by_hash_and_by_the_mathematics(ex3, ex3_fleet):
+    changed = dataclasses.replace(ex3_fleet, alpha=Fraction("0.07"))
+    v = V.verify_certificate(ex3, changed)
+    assert not v.verified and not v.hash_matches and "different fleet" in v.problems[0]
+    v = V.verify_certificate(ex3, changed, check_hash=False)
+    assert not v.verified and any("exceeds the stated" in p for p in v.problems)
+
+
+def test_formatting_of_the_fleet_does_not_change_the_hash(ex3, write):
+    text = (CONFIGS / "paper-example-3.yaml").read_text()
+    text = "# a new comment\n" + text.replace("alpha: 0.068", "alpha: 6.80e-2")
+    fleet = load(write(text))
+    assert fleet_hash(fleet_data(fleet)) == ex3.fleet_hash
+    assert V.verify_certificate(ex3, fleet_data(fleet)).verified
+
+
+def test_edited_embedded_fleet_data_is_caught(ex3):
+    tampered = dataclasses.replace(ex3, fleet=dataclasses.replace(ex3.fleet, T=Fraction("0.21")))
+    v = V.verify_certificate(tampered)
+    assert not v.verified and "does not match its fleet_hash" in v.problems[0]
+
+
+def test_per_mode_proofs_do_not_cover_a_varying_delay(ex3):
+    """Four Lyapunov functions, one per delay, prove nothing about switching among them."""
+    P = ex3.records[0].matrices[0]
+    rec = CertificateRecord(
+        "per-mode", ex3.records[0].modes, 4, (ex3.records[0].gammas[0],) * 4, (P,) * 4
+    )
+    v = V.verify_certificate(dataclasses.replace(ex3, records=(rec,)))
+    assert v.records[0].verified  # each inequality holds...
+    assert not v.verified  # ...but the claim is about every delay sequence
+    assert v.problems == ("nothing in the certificate proves time-varying delay 1..4 on degraded",)
+
+
+def test_exact_schur_record(ex3_fleet):
+    """Constant delay on one topology: an exact Schur test per delay covers each claim."""
+    data = dataclasses.replace(ex3_fleet, delay=(1, 4, False))
+    modes = tuple(ModeRef("degraded", d) for d in range(1, 5))
+    cert = Certificate(data, fleet_hash(data), (CertificateRecord("exact-schur", modes, 4, ()),))
+    v = V.verify_certificate(cert)
+    assert v.verified and len(v.claims) == 4
+    # a radius below ρ(Φ_4) = 0.99346 fails for d = 4 only
+    tight = Certificate(
+        data,
+        fleet_hash(data),
+        (CertificateRecord("exact-schur", modes, 4, (Fraction("0.9933"),)),),
+    )
+    v = V.verify_certificate(tight)
+    assert not v.verified
+    assert [c.label for c in v.records[0].checks if not c.holds] == ["degraded@d=4"]
+
+
+def test_exact_schur_rejects_an_unstable_mode(ex3_fleet):
+    data = dataclasses.replace(
+        ex3_fleet,
+        delay=(1, 4, False),
+        alpha=Fraction("0.1728"),
+        beta=Fraction("1.4487"),
+        T=Fraction("0.5"),
+    )
+    modes = tuple(ModeRef("degraded", d) for d in range(1, 5))
+    v = V.verify_certificate(
+        Certificate(data, fleet_hash(data), (CertificateRecord("exact-schur", modes, 4, ()),))
+    )
+    # design notes §3: ρ(Φ_3) = 1.0194, ρ(Φ_4) = 1.0155
+    assert [c.label for c in v.records[0].checks if not c.holds] == ["degraded@d=3", "degraded@d=4"]
+
+
+def test_unknown_topology_and_wrong_dimension(ex3):
+    rec = dataclasses.replace(ex3.records[0], modes=(ModeRef("nope", 1),))
+    v = V.verify_certificate(dataclasses.replace(ex3, records=(rec,)))
+    assert not v.verified and "which the fleet does not have" in v.problems[0]
+    rec = dataclasses.replace(ex3.records[0], d_max=3, modes=ex3.records[0].modes[:3])
+    v = V.verify_certificate(dataclasses.replace(ex3, records=(rec,)))
+    assert not v.verified and "the modes are 20×20" in v.problems[0]
+
+
+# --------------------------------------------------------------------------- dwell
+
+
+def _dwell_certificate(data: FleetData, tau: int) -> tuple[Certificate, float]:
+    """Per-topology Lyapunov functions and the smallest γ they prove for dwell τ (floats)."""
+    names = [t.name for t in data.topologies]
+    As = [np.array(_fractions(V.mode_matrix(data, t, None, None)), dtype=float) for t in names]
+    Ps = []
+    for A in As:
+        r = max(abs(np.linalg.eigvals(A)))
+        s = r + 0.3 * (1 - r)
+        Ps.append(sla.solve_discrete_lyapunov((A / s).T, np.eye(A.shape[0])))
+    scale = max(float(np.abs(P).max()) for P in Ps)
+    Rs = tuple(RationalMatrix.from_floats(P, scale) for P in Ps)
+    Pf = [R.to_float() for R in Rs]
+    g = 0.0
+    for i, A in enumerate(As):
+        g = max(g, float(sla.eigh(A.T @ Pf[i] @ A, Pf[i], eigvals_only=True)[-1]) ** 0.5)
+        Ak = np.linalg.matrix_power(A, tau)
+        for j in range(len(As)):
+            if j != i:
+                mu = float(sla.eigh(Ak.T @ Pf[j] @ Ak, Pf[i], eigvals_only=True)[-1])
+                g = max(g, mu ** (1 / (2 * tau)))
+    modes = tuple(ModeRef(t, None) for t in names)
+    gam = Fraction(g) + Fraction(1, 10**6)
+    rec = CertificateRecord("dwell", modes, None, (gam,), Rs, tau)
+    return Certificate(data, fleet_hash(data), (rec,)), g
+
+
+def test_dwell_certificate_verifies_and_its_limits():
+    data = fleet_data(load(EX / "switching-with-dwell.yaml"))  # dwell 40, arbitrary diverges
+    cert, g = _dwell_certificate(data, 40)
+    assert g < 1
+    v = V.verify_certificate(cert)
+    assert v.verified, v.problems
+    assert v.claims[0][0].description == "switching among 2 topologies, dwell ≥ 40"
+    # the same certificate says nothing about a fleet that switches faster (hash bypassed)
+    faster = dataclasses.replace(data, dwell=20)
+    v = V.verify_certificate(cert, faster, check_hash=False)
+    assert not v.verified and "nothing in the certificate proves" in v.problems[-1]
+    # ... nor about arbitrary switching
+    v = V.verify_certificate(cert, dataclasses.replace(data, dwell=None), check_hash=False)
+    assert not v.verified
+    # a stated γ below what the switch inequalities allow fails on a switch
+    low = dataclasses.replace(
+        cert,
+        records=(dataclasses.replace(cert.records[0], gammas=(Fraction(g) - Fraction(1, 10**5),)),),
+    )
+    v = V.verify_certificate(low)
+    assert not v.verified and any("→" in p or "γ²P" in p for p in v.problems)
+
+
+def test_dwell_too_short_cannot_be_proven():
+    """At dwell 1 the modes switch arbitrarily; the known witness (design notes §4) diverges, so
+    no γ < 1 passes: the switch inequality must fail."""
+    data = fleet_data(load(EX / "switching-with-dwell.yaml"))
+    cert, g = _dwell_certificate(data, 1)
+    assert g > 1
+    rec = dataclasses.replace(cert.records[0], gammas=(Fraction("0.999"),))
+    v = V.verify_certificate(
+        dataclasses.replace(cert, records=(rec,)),
+        dataclasses.replace(data, dwell=1),
+        check_hash=False,
+    )
+    assert not v.verified
+    assert any("after 1 samples" in c.label for c in v.records[0].checks if not c.holds)
