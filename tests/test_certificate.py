@@ -1,0 +1,269 @@
+"""Certificate files: format round trip, canonical hash, malformed files, and the CLI
+(`auvform verify`, `certify --save-certificate`, `certify --certificates DIR`)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import shutil
+from fractions import Fraction
+
+import pytest
+from typer.testing import CliRunner
+
+from auvform.certificate import (
+    CertificateError,
+    decimal_text,
+    dumps,
+    fleet_data,
+    fleet_hash,
+    loads,
+    read,
+    round_up,
+)
+from auvform.cli import app
+from auvform.config import load
+
+from .conftest import CONFIGS, ROOT
+
+CERTS = ROOT / "certs"
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+# --------------------------------------------------------------------------- format
+
+
+@pytest.mark.parametrize("stem", ["paper-example-1", "paper-example-2", "paper-example-3"])
+def test_round_trip_and_hash_of_the_shipped_certificates(stem):
+    cert = read(CERTS / f"{stem}.cert.json")
+    assert loads(dumps(cert)) == cert
+    assert cert.fleet_hash == fleet_hash(fleet_data(load(CONFIGS / f"{stem}.yaml")))
+
+
+@pytest.mark.parametrize(
+    ("x", "text"),
+    [
+        (Fraction(17, 250), "0.068"),
+        (Fraction(1, 5), "0.2"),
+        (Fraction(-3, 8), "-0.375"),
+        (Fraction(7), "7"),
+        (Fraction(1, 3), "1/3"),
+        (Fraction(9967531, 10**7), "0.9967531"),
+    ],
+)
+def test_decimal_text_is_exact(x, text):
+    assert decimal_text(x) == text and Fraction(text) == x
+
+
+@pytest.mark.parametrize("x", [0.1, 0.9967530269699357, 0.5, 1e-9])
+def test_round_up_never_rounds_down(x):
+    r = round_up(x)
+    assert r >= Fraction(x) and r - Fraction(x) < Fraction(1, 10**7)
+
+
+BASE = """
+version: 1
+followers: 3
+topologies:
+  - {name: a, leader: [1], edges: [[2, 1], [3, 2]]}
+gains: {alpha: 0.1, beta: 0.5, T: 0.2}
+delay: {min: 1, max: 2, varying: true}
+"""
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "same"),
+    [
+        ("alpha: 0.1", "alpha: 1.0e-1", True),
+        ("version: 1", "# comment\nversion: 1", True),
+        ("followers: 3", "name: renamed\nfollowers: 3", True),
+        ("alpha: 0.1", "alpha: 0.11", False),
+        ("T: 0.2", "T: 0.25", False),
+        ("[3, 2]", "[3, 1]", False),
+        ("leader: [1]", "leader: [1, 2]", False),
+        ("max: 2", "max: 3", False),
+        ("varying: true", "varying: false", False),
+        ("{name: a,", "{name: b,", False),
+    ],
+)
+def test_hash_is_canonical(write, old, new, same):
+    a = fleet_hash(fleet_data(load(write(BASE, "a.yaml"))))
+    b = fleet_hash(fleet_data(load(write(BASE.replace(old, new), "b.yaml"))))
+    assert (a == b) is same
+
+
+def test_hash_covers_dwell(write):
+    text = (
+        "version: 1\nfollowers: 3\ntopologies:\n"
+        "  - {name: a, leader: [1], edges: [[2, 1], [3, 2]]}\n"
+        "  - {name: b, leader: [1, 2], edges: [[3, 1]]}\n"
+        "gains: {alpha: 0.1, beta: 0.5, T: 0.2}\n"
+    )
+    h = [
+        fleet_hash(fleet_data(load(write(text + extra, f"d{i}.yaml"))))
+        for i, extra in enumerate(["", "switching: {dwell: 5}\n", "switching: {dwell: 6}\n"])
+    ]
+    assert len(set(h)) == 3
+
+
+def _cert_text() -> str:
+    return (CERTS / "paper-example-2.cert.json").read_text()
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda t: t[:-30], "not valid JSON"),
+        (lambda t: t.replace('"auvform-certificate"', '"other"'), "not an auvform certificate"),
+        (lambda t: t.replace('"version": 1', '"version": 7'), "unsupported version 7"),
+        (lambda t: t.replace('"kind": "per-mode"', '"kind": "magic"'), "unknown kind 'magic'"),
+        (lambda t: t.replace('"alpha": "0.25"', '"alpha": 0.25'), "exact decimal as a string"),
+        (lambda t: t.replace('"alpha": "0.25"', '"alpha": "-1"'), "must be positive"),
+        (lambda t: t.replace('"alpha": "0.25"', '"alpha": "abc"'), "not an exact decimal"),
+        (lambda t: t.replace('"gammas": [', '"gammas": ["0.5", '), "needs 1 rates"),
+        (lambda t: t.replace('"fleet_hash": "sha256:', '"fleet_hash": "md5:'), "sha256"),
+    ],
+)
+def test_malformed_certificates_are_one_line_errors(edit, message):
+    text = edit(_cert_text())
+    assert text != _cert_text()
+    with pytest.raises(CertificateError) as exc:
+        loads(text, "c.json")
+    assert message in str(exc.value) and "\n" not in str(exc.value)
+    assert str(exc.value).startswith("c.json")
+
+
+# --------------------------------------------------------------------------- auvform verify
+
+
+def test_verify_cli_exact_on_example_3():
+    r = invoke("verify", CERTS / "paper-example-3.cert.json", CONFIGS / "paper-example-3.yaml")
+    assert r.exit_code == 0, r.output
+    assert "VERIFIED" in r.stdout and "time-varying delay 1..4 on degraded" in r.stdout
+
+
+def test_verify_cli_json_without_fleet():
+    r = invoke("verify", CERTS / "paper-example-3.cert.json", "-f", "json")
+    assert r.exit_code == 0
+    doc = json.loads(r.stdout)
+    assert doc["verified"] and doc["method"] == "exact" and doc["hash_matches"]
+    assert Fraction(doc["rate"]) < 1
+    assert len(doc["records"][0]["checks"]) == 5
+
+
+def test_verify_cli_lowered_gamma_exit_1(tmp_path):
+    cert = json.loads((CERTS / "paper-example-3.cert.json").read_text())
+    cert["records"][0]["gammas"] = ["0.995"]
+    p = tmp_path / "low.cert.json"
+    p.write_text(json.dumps(cert))
+    r = invoke("verify", p)
+    assert r.exit_code == 1
+    assert "NOT VERIFIED" in r.stdout and "degraded@d=1" in r.stdout
+    assert "exceeds the stated 0.9950000" in r.stdout
+
+
+def test_verify_cli_changed_gain(tmp_path):
+    fleet = tmp_path / "ex3.yaml"
+    fleet.write_text((CONFIGS / "paper-example-3.yaml").read_text().replace("0.068", "0.07"))
+    cert = CERTS / "paper-example-3.cert.json"
+    r = invoke("verify", cert, fleet)
+    assert r.exit_code == 1 and "made for a different fleet" in r.stdout
+    r = invoke("verify", cert, fleet, "--ignore-hash")
+    assert r.exit_code == 1 and "exceeds the stated" in r.stdout
+
+
+@pytest.mark.parametrize("content", ["{not json", '{"format": "auvform-certificate"}', None])
+def test_verify_cli_invalid_is_one_line_exit_2(tmp_path, content):
+    p = tmp_path / "bad.cert.json"
+    if content is not None:
+        p.write_text(content)
+    r = invoke("verify", p)
+    assert r.exit_code == 2
+    assert "Traceback" not in r.output
+    assert len(r.stderr.strip().splitlines()) == 1 and str(p) in r.stderr
+
+
+def test_verify_cli_invalid_fleet_exit_2(tmp_path):
+    fleet = tmp_path / "f.yaml"
+    fleet.write_text("version: 1\nfollowers: [\n")
+    r = invoke("verify", CERTS / "paper-example-3.cert.json", fleet)
+    assert r.exit_code == 2 and "Traceback" not in r.output
+
+
+def test_verify_cli_escapes_control_characters(tmp_path):
+    cert = json.loads((CERTS / "paper-example-2.cert.json").read_text())
+    cert["records"][0]["modes"][0]["topology"] = "evil\x1b[31m"
+    p = tmp_path / "evil.cert.json"
+    p.write_text(json.dumps(cert))
+    r = invoke("verify", p)
+    assert r.exit_code == 1 and "\x1b" not in r.stdout and "\\x1b" in r.stdout
+
+
+# --------------------------------------------------------------------------- certify and the gate
+
+
+def test_save_certificate_json_then_verify(tmp_path):
+    out = tmp_path / "ex2.cert.json"
+    r = invoke(
+        "certify", CONFIGS / "paper-example-2.yaml", "--no-simulate", "--save-certificate", out
+    )
+    assert r.exit_code == 0 and "wrote the certificate" in r.stderr
+    assert read(out).records[0].kind == "per-mode"
+    r = invoke("verify", out, CONFIGS / "paper-example-2.yaml")
+    assert r.exit_code == 0
+
+
+def test_save_certificate_needs_one_file(tmp_path):
+    r = invoke("certify", CONFIGS, "--no-simulate", "--save-certificate", tmp_path / "x.json")
+    assert r.exit_code == 2 and "--certificates" in r.stderr
+
+
+def test_gate_reuses_stored_certificates_without_solving(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("the solver ran")
+
+    monkeypatch.setattr(importlib.import_module("auvform.certify"), "certify", boom)
+    r = invoke("certify", CONFIGS, "--certificates", CERTS, "-f", "json")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert [x["certificate"] for x in doc["results"]] == ["reused"] * 3
+    assert all(x["verdict"] == "certified" for x in doc["results"])
+    assert doc["results"][2]["checks"][0]["method"] == "exact"
+
+
+def test_gate_solves_writes_reuses_and_resolves(tmp_path):
+    fleets = tmp_path / "fleets"
+    fleets.mkdir()
+    for stem in ("paper-example-1", "paper-example-2"):
+        shutil.copy(CONFIGS / f"{stem}.yaml", fleets)
+    store = tmp_path / "store"
+
+    def run():
+        r = invoke("certify", fleets, "--certificates", store, "--no-simulate", "-f", "json")
+        assert r.exit_code == 0, r.output
+        return [x["certificate"] for x in json.loads(r.stdout)["results"]]
+
+    assert run() == ["solved", "solved"]
+    assert sorted(p.name for p in store.iterdir()) == [
+        "paper-example-1.cert.json",
+        "paper-example-2.cert.json",
+    ]
+    assert run() == ["reused", "reused"]
+    # a changed gain: the stored certificate no longer verifies, so it is solved again
+    f = fleets / "paper-example-2.yaml"
+    f.write_text(f.read_text().replace("beta: 0.92", "beta: 0.9"))
+    assert run() == ["reused", "re-solved"]
+    assert run() == ["reused", "reused"]
+    # a corrupt store file is not fatal: re-solved and rewritten
+    (store / "paper-example-1.cert.json").write_text("garbage")
+    assert run() == ["re-solved", "reused"]
+
+
+def test_gate_text_output_names_the_certificate():
+    r = invoke("certify", CONFIGS / "paper-example-3.yaml", "--certificates", CERTS)
+    text = " ".join(r.stdout.split())
+    assert r.exit_code == 0 and "stored certificate" in text and "not re-solved" in text
