@@ -636,6 +636,67 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
                 modes.append(ModeRef(str(lab), None))
         if modes:
             records.append(CertificateRecord("exact-schur", tuple(modes), d_max, ()))
+    dwell = result.check("dwell") if hasattr(result, "check") else None
+    if not records and dwell is not None and dwell.holds and data.dwell and data.delay is None:
+        rec = dwell_record(fleet, data.dwell)
+        if rec is not None:
+            records.append(rec)
     if not records:
         return None
     return Certificate(data, fleet_hash(data), tuple(records), f"auvform {__version__}")
+
+
+def dwell_record(fleet: FleetConfig, tau: int) -> CertificateRecord | None:
+    """Multiple Lyapunov functions for topology switching with dwell ≥ τ (no delay), or None.
+
+    Per topology P_i solves (A_i/r)ᵀP_i(A_i/r) − P_i = −I for r between ρ(A_i) and 1; the rate
+    is the larger of max_i ‖A_i‖_{P_i} and max_{i≠j} (gain of A_i^τ from P_i to P_j)^{1/τ}
+    (docs/certificates.md, "dwell"), computed in floating point on the rounded P_i; the best of
+    a few r is returned if its rate is below 1. `auvform.verify` then proves it.
+    """
+    import numpy as np
+    import scipy.linalg as sla  # type: ignore[import-untyped]
+
+    from auvform.spectra import closed_loop_matrix
+
+    g = fleet.gains
+    assert g.alpha is not None and g.beta is not None and g.T is not None
+    As = [closed_loop_matrix(t.M, g.alpha, g.beta, g.T) for t in fleet.topologies]
+    rhos = [float(np.max(np.abs(np.linalg.eigvals(A)))) for A in As]
+    if len(As) < 2 or any(not r < 1 for r in rhos):
+        return None
+    powers = [np.linalg.matrix_power(A, tau) for A in As]
+    best: tuple[float, tuple[RationalMatrix, ...]] | None = None
+    for f in (0.1, 0.3, 0.5, 0.7, 0.9):
+        Ps = []
+        for A, rho in zip(As, rhos):
+            r = rho + f * (1.0 - rho)
+            try:
+                X = sla.solve_discrete_lyapunov((A / r).T, np.eye(A.shape[0]))
+            except (np.linalg.LinAlgError, ValueError):
+                break
+            Ps.append((X + X.T) / 2.0)
+        if len(Ps) != len(As) or not all(np.all(np.isfinite(P)) for P in Ps):
+            continue
+        Rs = _scaled(Ps)
+        Pf = [R.to_float() for R in Rs]
+        try:
+            rate = 0.0
+            for i, (A, Ak) in enumerate(zip(As, powers)):
+                lam = sla.eigh(A.T @ Pf[i] @ A, Pf[i], eigvals_only=True)[-1]
+                rate = max(rate, float(lam) ** 0.5)
+                for j in range(len(As)):
+                    if j != i:
+                        mu = sla.eigh(Ak.T @ Pf[j] @ Ak, Pf[i], eigvals_only=True)[-1]
+                        rate = max(rate, float(max(mu, 0.0)) ** (1.0 / (2 * tau)))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        if best is None or rate < best[0]:
+            best = (rate, Rs)
+    if best is None or not best[0] * (1 + 1e-9) < 1:
+        return None
+    modes = tuple(ModeRef(t.name, None) for t in fleet.topologies)
+    gamma = round_up(best[0] * (1 + 1e-9) + 1e-9)
+    if not gamma < 1:
+        return None
+    return CertificateRecord("dwell", modes, None, (gamma,), best[1], tau)

@@ -267,3 +267,15 @@ def test_gate_text_output_names_the_certificate():
     r = invoke("certify", CONFIGS / "paper-example-3.yaml", "--certificates", CERTS)
     text = " ".join(r.stdout.split())
     assert r.exit_code == 0 and "stored certificate" in text and "not re-solved" in text
+
+
+def test_dwell_verdict_gets_a_dwell_certificate(tmp_path):
+    fleet = ROOT / "examples" / "switching-with-dwell.yaml"
+    out = tmp_path / "dwell.cert.json"
+    r = invoke("certify", fleet, "--no-simulate", "--save-certificate", out)
+    assert r.exit_code == 0 and "wrote the certificate" in r.stderr
+    cert = read(out)
+    assert [(x.kind, x.dwell) for x in cert.records] == [("dwell", 40)]
+    r = invoke("verify", out, fleet, "-f", "json")
+    assert r.exit_code == 0
+    assert json.loads(r.stdout)["proves"][0]["claim"] == "switching among 2 topologies, dwell ≥ 40"
