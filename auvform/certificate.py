@@ -67,8 +67,8 @@ __all__ = [
 
 FORMAT = "auvform-certificate"
 VERSION = 1
-KINDS = ("quadratic", "per-mode", "dwell", "exact-schur")
-"""Record kinds this version reads. Reserved for later versions: ``lyapunov-krasovskii``,
+KINDS = ("quadratic", "per-mode", "dwell", "exact-schur", "witness")
+"""Record kinds this version reads (``witness``: a rejection, the others prove stability). Reserved for later versions: ``lyapunov-krasovskii``,
 ``product-bound``."""
 GRID_BITS = 40
 """Matrices are rounded to multiples of 2⁻⁴⁰ after scaling to max |entry| = 1: numerators stay
@@ -186,7 +186,13 @@ class Certificate:
     created_by: str = ""
 
     @property
+    def verdict(self) -> str:
+        """ "rejected" for a witness certificate, else "certified"."""
+        return "rejected" if any(r.kind == "witness" for r in self.records) else "certified"
+
+    @property
     def rate(self) -> Fraction | None:
+        """The largest rate γ over the records (for a witness: its growth per step)."""
         g = [r.gamma for r in self.records]
         return None if not g or any(x is None for x in g) else max(x for x in g if x is not None)
 
@@ -503,6 +509,9 @@ def _record(rd: _Reader, v: Any, i: int) -> CertificateRecord:
             raise rd.fail(f"{w}.matrices", f"a {kind} record needs {nm} matrices, got {len(mats)}")
         if len(gammas) != ng:
             raise rd.fail(f"{w}.gammas", f"a {kind} record needs {ng} rates, got {len(gammas)}")
+    elif kind == "witness":
+        if mats or len(gammas) != 1:
+            raise rd.fail(w, "a witness record has no matrices and one growth rate")
     elif mats or len(gammas) > 1:
         raise rd.fail(w, "an exact-schur record has no matrices and at most one rate")
     if kind == "dwell" and dwell is None:
@@ -533,6 +542,9 @@ def loads(text: str, source: str = "<certificate>") -> Certificate:
     if len(recs) > MAX_RECORDS:
         raise rd.fail("records", f"at most {MAX_RECORDS} records")
     created = top.get("created_by", "")
+    kinds = {r.get("kind") for r in recs if isinstance(r, dict)}
+    if "witness" in kinds and len(recs) != 1:
+        raise rd.fail("records", "a rejection holds exactly one witness record")
     return Certificate(
         fleet=_fleet(rd, top["fleet"]),
         fleet_hash=h,
@@ -588,6 +600,8 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     ``per-mode`` record). Modes certified by the exact Schur test (the ``exact`` check) become
     an ``exact-schur`` record. Returns None if the result is not certified or holds nothing.
     """
+    if getattr(result, "verdict", None) == "rejected":
+        return _witness_certificate(result, fleet)
     if getattr(result, "verdict", None) != "certified":
         return None
     from auvform._version import __version__
@@ -644,6 +658,47 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     if not records:
         return None
     return Certificate(data, fleet_hash(data), tuple(records), f"auvform {__version__}")
+
+
+def round_down(x: float, digits: int = GAMMA_DIGITS) -> Fraction:
+    """The largest multiple of 10^−digits that is ≤ x."""
+    q = 10**digits
+    return Fraction(math.floor(Fraction(x) * q), q)
+
+
+def _witness_certificate(result: Any, fleet: FleetConfig) -> Certificate | None:
+    """A rejection: the witness as a mode sequence (time order) and a growth g ≥ 1 per step.
+
+    ``unreachable``: the topology held (ρ ≥ 1 exactly, g = 1); ``eigenvalue``: the topology held,
+    g = ρ rounded down; ``delay`` / ``switching`` / ``switching-delay``: the periodic sequence,
+    g = ρ(Π)^{1/k} rounded down (at least 1). `auvform.verify` proves ρ(Π) ≥ g^k exactly.
+    """
+    from auvform._version import __version__
+
+    w = getattr(result, "witness", None)
+    if not isinstance(w, Mapping):
+        return None
+    data = fleet_data(fleet)
+    d_max = None if data.delay is None else data.delay[1]
+    top0 = data.topologies[0].name
+    kind = w.get("kind")
+    if kind in ("unreachable", "eigenvalue"):
+        seq = [ModeRef(str(w["topology"]), d_max)]
+        growth = Fraction(1) if kind == "unreachable" else round_down(float(w["rho"]))
+    elif kind == "delay":
+        seq = [ModeRef(str(w.get("topology", top0)), int(d)) for d in w["sequence"]]
+        growth = round_down(float(w.get("growth", w.get("rho", 1.0))))
+    elif kind == "switching":
+        seq = [ModeRef(str(t), None) for t in w["sequence"]]
+        growth = round_down(float(w["growth"]))
+    elif kind == "switching-delay":
+        seq = [ModeRef(str(x["topology"]), int(x["delay"])) for x in w["sequence"]]
+        growth = round_down(float(w["growth"]))
+    else:
+        return None
+    growth = max(growth, Fraction(1))
+    rec = CertificateRecord("witness", tuple(seq), d_max, (growth,))
+    return Certificate(data, fleet_hash(data), (rec,), f"auvform {__version__}")
 
 
 def dwell_record(fleet: FleetConfig, tau: int) -> CertificateRecord | None:

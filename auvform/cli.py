@@ -953,10 +953,11 @@ def verify(
             "certificate": str(certificate),
             "fleet": None if fleet_file is None else str(fleet_file),
             "verified": vr.verified,
+            "verdict": vr.verdict,
             "hash_matches": vr.hash_matches,
             "method": vr.method,
             "rate": None if vr.rate is None else decimal_text(vr.rate),
-            "proves": [
+            ("disproves" if vr.verdict == "rejected" else "proves"): [
                 {"claim": c.description, "record": i} for c, i in vr.claims if i is not None
             ],
             "problems": list(vr.problems),
@@ -985,7 +986,10 @@ def verify(
         }
         _emit(json.dumps(doc, indent=2), None)
     else:
+        rejection = vr.verdict == "rejected"
         head = "[bold green]VERIFIED[/]" if vr.verified else "[bold red]NOT VERIFIED[/]"
+        if rejection:
+            head += " (a rejection)"
         against = "its own fleet data" if fleet_file is None else str(fleet_file)
         out.print(f"{head}  ", end="")
         out.print(f"{safe(str(certificate))} against {safe(against)}", markup=False, soft_wrap=True)
@@ -998,9 +1002,16 @@ def verify(
             )
         for c, i in vr.claims:
             if i is not None:
-                out.print(f"  proves: {safe(c.description)} (record {i})", markup=False)
+                what = "disproves" if rejection else "proves"
+                out.print(f"  {what}: {safe(c.description)} (record {i})", markup=False)
         if vr.rate is not None and vr.verified:
-            out.print(f"  rate: ‖x(k)‖ ≤ C·{decimal_text(vr.rate)}^k", markup=False)
+            rate = decimal_text(vr.rate)
+            out.print(
+                f"  growth: some ‖x(k)‖ ≥ c·{rate}^k"
+                if rejection
+                else f"  rate: ‖x(k)‖ ≤ C·{rate}^k",
+                markup=False,
+            )
         for p in vr.problems:
             out.print(f"  - {safe(p)}", markup=False, soft_wrap=True)
         err.print(f"verified in {seconds:.3f} s ({vr.method})" if vr.verified else "not verified")

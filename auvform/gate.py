@@ -66,10 +66,12 @@ def _describe(vr: VerifyResult) -> str:
 def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) -> CertifyResult:
     from auvform.certify import CertifyResult, Check
 
+    rejected = vr.verdict == "rejected"
     rate = None if vr.rate is None else decimal_text(vr.rate)
     summary = (
-        f"stored certificate {path} verified ({vr.method} arithmetic, {seconds:.3f} s)"
-        + (f", rate ≤ {rate}" if rate else "")
+        f"stored {'witness' if rejected else 'certificate'} {path} verified "
+        f"({vr.method} arithmetic, {seconds:.3f} s)"
+        + (f", {'growth ≥' if rejected else 'rate ≤'} {rate}" if rate else "")
         + "; not re-solved"
     )
     check = Check(
@@ -80,33 +82,46 @@ def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) ->
             "certificate": "reused",
             "certificate_file": str(path),
             "method": vr.method,
-            "rate": rate,
+            "rate": None if rejected else rate,
+            "growth": rate if rejected else None,
             "verify_seconds": round(seconds, 4),
         },
     )
+    arith = "exactly" if vr.method == "exact" else "rigorously"
+    witness = None
+    if rejected:
+        rec = vr.records[0]
+        label = rec.checks[0].label if rec.checks else ""
+        witness = {"kind": "product", "sequence": label, "growth": float(vr.rate or 1)}
+        grows = "never decays" if vr.rate == 1 else f"grows at least ×{rate} per step"
+        message = (
+            f"{_describe(vr)} is false: the stored witness ({label}, repeated, {grows}) "
+            f"verified {arith} from the fleet data"
+        )
+    else:
+        message = f"{_describe(vr)}: proven by the stored certificate (verified {arith} from the fleet data)"
     return CertifyResult(
         file=fleet.path,
         name=fleet.name,
-        verdict="certified",
+        verdict="rejected" if rejected else "certified",
         checks=(check,),
-        witness=None,
-        message=f"{_describe(vr)}: proven by the stored certificate (verified exactly from the "
-        f"fleet data{'' if vr.method == 'exact' else ', rigorous floating point for large modes'})",
+        witness=witness,
+        message=message,
         line=fleet.line_of("gains"),
         key="gains",
-        rate=None if vr.rate is None else float(vr.rate),
+        rate=None if vr.rate is None or rejected else float(vr.rate),
         T=fleet.gains.T,
     )
 
 
 def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> tuple[bool, str]:
-    """Write the certificate of a certified result, after verifying it; (written, why not)."""
+    """Write the certificate of a certified or rejected result after verifying it; (written, why not)."""
     cert = certificate_from_result(result, fleet)
     if cert is None:
         why = (
-            "not certified"
-            if result.verdict != "certified"
-            else "certified without a storable certificate (e.g. by a dwell-time bound)"
+            f"{result.verdict}: no certificate or witness to store"
+            if result.verdict not in ("certified", "rejected")
+            else f"{result.verdict} without a storable certificate"
         )
         return False, why
     vr = verify_certificate(cert, fleet_data(fleet))

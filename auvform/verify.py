@@ -69,6 +69,11 @@ __all__ = [
 
 EXACT_MAX_DIMENSION = 64
 """Largest matrix whose positive definiteness is decided in exact rational arithmetic."""
+MAX_EXACT_BITS = 2048
+"""Largest entry (bits, integer form) decided exactly for a 24×24 matrix, scaled by 24/N; above
+it the rigorous floating-point test runs."""
+MAX_DWELL = 100_000
+"""Longest dwell τ a dwell record may state."""
 MAX_DWELL_PRODUCTS = 4096
 """Most products Π of τ modes a dwell record may require per topology."""
 
@@ -167,6 +172,13 @@ def mode_matrix(data: FleetData, topology: str, delay: int | None, d_max: int | 
     for j in range(1, lags + 1):
         add(j + 1, ident, pos(j - 1))
     return flint.fmpq_mat([[_q(x) for x in row] for row in R])
+
+
+def _identity(N: int) -> Any:
+    I = _flint().fmpq_mat(N, N)
+    for r in range(N):
+        I[r, r] = 1
+    return I
 
 
 def _rational(M: RationalMatrix) -> Any:
@@ -284,20 +296,30 @@ def float_positive_definite(c: Fraction, P: Any, Q: Any, Pi: Any) -> tuple[bool,
 
 
 def _pd(c: Fraction, P: Any, Q: Any | None = None, Pi: Any | None = None) -> tuple[bool, str, str]:
-    """c·P − ΠᵀQΠ ≻ 0 (or P ≻ 0 when Q is None): (holds, method, detail)."""
+    """c·P − ΠᵀQΠ ≻ 0 (or P ≻ 0 when Q is None): (holds, method, detail).
+
+    Exact when the matrix is at most `EXACT_MAX_DIMENSION` wide and its integer form has entries
+    of at most `MAX_EXACT_BITS`·24/N bits (long dwell products grow them); rigorous floating
+    point otherwise.
+    """
     flint = _flint()
     N = P.nrows()
     if N <= EXACT_MAX_DIMENSION:
         S = P * _q(c) if Q is None or Pi is None else P * _q(c) - Pi.transpose() * Q * Pi
-        ok, k, piv = exact_positive_definite(S)
-        detail = (
-            "" if ok else f"LDLᵀ pivot {k + 1 if k is not None else '?'} is {float(piv or 0):.3g}"
-        )
-        return ok, "exact", detail
-    if Q is None:
+        Z, q = S.numer_denom()
+        bits = max(int(q).bit_length(), max(abs(int(x)).bit_length() for x in Z.entries()))
+        if bits * N <= MAX_EXACT_BITS * 24:
+            ok, k, piv = exact_positive_definite(S)
+            detail = (
+                ""
+                if ok
+                else f"LDLᵀ pivot {k + 1 if k is not None else '?'} is {float(piv or 0):.3g}"
+            )
+            return ok, "exact", detail
+    if Q is None or Pi is None:
         Q, Pi = flint.fmpq_mat(N, N), flint.fmpq_mat(N, N)
-    if Pi is None:  # pragma: no cover - callers pass both or neither
-        raise ValueError("need Π with Q")
+    if not float(c) > 1e-250:
+        return False, "interval", "γ^(2τ) underflows floating point"
     ok, _lower = float_positive_definite(c, P, Q, Pi)
     return ok, "interval", "" if ok else "the rigorous floating-point bound is not positive"
 
@@ -405,6 +427,7 @@ class VerifyResult:
     claims: tuple[tuple[Claim, int | None], ...]  # (claim, index of the covering record)
     problems: tuple[str, ...]
     rate: Fraction | None
+    verdict: str = "certified"  # what a verified certificate establishes: or "rejected"
 
     @property
     def method(self) -> str:
@@ -480,6 +503,32 @@ def _covers(rec: CertificateRecord, claim: Claim) -> bool:
     )
 
 
+def _admits(rec: CertificateRecord, claim: Claim) -> bool:
+    """Is a witness's periodic sequence a switching signal the claim allows?"""
+    if not set(rec.modes) <= set(claim.modes):
+        return False
+    if claim.switching == "fixed":
+        return len(set(rec.modes)) == 1
+    if claim.switching == "arbitrary":
+        return True
+    tops = [m.topology for m in rec.modes]
+    if len(set(tops)) == 1:
+        return True
+    # cyclic runs of one topology, repeated forever: each at least the dwell
+    k = len(tops)
+    start = next(i for i in range(k) if tops[i] != tops[i - 1])
+    rot = tops[start:] + tops[:start]
+    runs, length = [], 1
+    for a, b in itertools.pairwise(rot):
+        if a == b:
+            length += 1
+        else:
+            runs.append(length)
+            length = 1
+    runs.append(length)
+    return claim.dwell is not None and min(runs) >= claim.dwell
+
+
 # --------------------------------------------------------------------------- verification
 
 
@@ -500,7 +549,6 @@ def _norm_estimate(A: Any, P: Any, Q: Any | None = None, power: int = 1) -> floa
 
 
 def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> RecordCheck:
-    flint = _flint()
     n = data.followers
     # the modes must exist in this fleet and fit the lift
     for m in rec.modes:
@@ -584,6 +632,34 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
             for m, P, g in zip(rec.modes, Ps, rec.gammas):
                 pd_check(f"P of {m.label}", P)
                 decrease(m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), P, g)
+    elif rec.kind == "witness":
+        g = rec.gammas[0]
+        k = len(rec.modes)
+        Pi = _identity(N)
+        for m in rec.modes:  # time order: the first mode acts first
+            Pi = mode_matrix(data, m.topology, m.delay, rec.d_max) * Pi
+        # ρ(Π) ≥ g^k ⇔ not every root of det(zI − Π) lies in |z| < g^k
+        ok = not schur_stable(_charpoly(Pi), g**k)
+        detail = ""
+        if not ok:
+            import numpy as np
+
+            rho = float(np.max(np.abs(np.linalg.eigvals(_to_float(Pi)))))
+            detail = (
+                f"ρ(Π)^(1/{k}) ≈ {rho ** (1 / k):.7f} is below the stated growth {float(g):.7f}"
+            )
+        shown = ", ".join(m.label for m in rec.modes[:8]) + (", …" if k > 8 else "")
+        checks.append(
+            ModeCheck(
+                f"sequence {shown}",
+                f"a root of det(zI − Π) with |z| ≥ {decimal_text(g)}^{k}",
+                ok,
+                "exact",
+                None,
+                None,
+                detail,
+            )
+        )
     elif rec.kind == "dwell":
         tau = rec.dwell or 1
         g = rec.gammas[0]
@@ -602,8 +678,12 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
             pd_check(f"P of {t}", Pd[t])
             for A, lab in zip(sets[t], labels[t]):
                 decrease(lab, A, Pd[t], g)
+        if tau > MAX_DWELL:
+            return RecordCheck(
+                index, rec.kind, False, tuple(checks), f"dwell {tau} exceeds {MAX_DWELL}"
+            )
         for i in names:
-            count = len(sets[i]) ** tau
+            count = len(sets[i]) ** tau if len(sets[i]) > 1 else 1
             if len(names) > 1 and count > MAX_DWELL_PRODUCTS:
                 return RecordCheck(
                     index,
@@ -613,11 +693,12 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
                     f"topology {i} has {count} products of {tau} modes (at most {MAX_DWELL_PRODUCTS})",
                 )
             for seq in itertools.product(range(len(sets[i])), repeat=tau) if len(names) > 1 else ():
-                Pi = flint.fmpq_mat(N, N)
-                for r in range(N):
-                    Pi[r, r] = 1
-                for s in seq:  # time order: s_1 acts first
-                    Pi = sets[i][s] * Pi
+                if len(sets[i]) == 1:
+                    Pi = sets[i][0] ** tau  # repeated squaring
+                else:
+                    Pi = _identity(N)
+                    for s in seq:  # time order: s_1 acts first
+                        Pi = sets[i][s] * Pi
                 for j in names:
                     if j == i:
                         continue
@@ -654,6 +735,8 @@ def verify_certificate(
         )
         return VerifyResult(False, False, (), (), tuple(problems), None)
     recs = tuple(_check_record(data, r, i) for i, r in enumerate(cert.records))
+    if cert.verdict == "rejected":
+        return _verify_rejection(cert, data, recs, problems, hash_ok)
     for rc, rec in zip(recs, cert.records):
         if rc.problem:
             problems.append(f"record {rc.index} ({rc.kind}): {rc.problem}")
@@ -690,3 +773,36 @@ def verify_certificate(
         else max(r for r in rates if r is not None)
     )
     return VerifyResult(not problems, hash_ok, recs, tuple(covered), tuple(problems), rate)
+
+
+def _verify_rejection(
+    cert: Certificate,
+    data: FleetData,
+    recs: tuple[RecordCheck, ...],
+    problems: list[str],
+    hash_ok: bool,
+) -> VerifyResult:
+    """A witness certificate: the growth is proven and the sequence is one the fleet allows.
+
+    ρ(Π) ≥ g^k for the product Π of one period means an eigenvector of Π grows by at least
+    g^k per period under the repeated sequence: for g > 1 the loop diverges, for g = 1 it does
+    not converge. Either way the claim it is admissible for is false.
+    """
+    rc, rec = recs[0], cert.records[0]
+    if rc.problem:
+        problems.append(f"record 0 (witness): {rc.problem}")
+    for c in rc.checks:
+        if not c.holds:
+            problems.append(f"record 0 (witness): {c.message}")
+    disproved = [(cl, 0) for cl in claims(data) if _admits(rec, cl)]
+    if not disproved:
+        problems.append("the witness sequence is not a switching signal this fleet allows")
+    return VerifyResult(
+        not problems and rc.verified,
+        hash_ok,
+        recs,
+        tuple((cl, i) for cl, i in disproved),
+        tuple(problems),
+        rec.gamma,
+        "rejected",
+    )

@@ -279,3 +279,40 @@ def test_dwell_verdict_gets_a_dwell_certificate(tmp_path):
     r = invoke("verify", out, fleet, "-f", "json")
     assert r.exit_code == 0
     assert json.loads(r.stdout)["proves"][0]["claim"] == "switching among 2 topologies, dwell ≥ 40"
+
+
+def test_gate_reuses_rejections_too(tmp_path, monkeypatch):
+    fleets = tmp_path / "fleets"
+    fleets.mkdir()
+    shutil.copy(ROOT / "examples" / "theorem2-counterexample.yaml", fleets)
+    store = tmp_path / "store"
+    r = invoke("certify", fleets, "--certificates", store, "--no-simulate", "-f", "json")
+    assert r.exit_code == 1 and json.loads(r.stdout)["results"][0]["certificate"] == "solved"
+    assert read(store / "theorem2-counterexample.cert.json").verdict == "rejected"
+
+    def boom(*a, **k):
+        raise AssertionError("the solver ran")
+
+    monkeypatch.setattr(importlib.import_module("auvform.certify"), "certify", boom)
+    r = invoke("certify", fleets, "--certificates", store, "-f", "json")
+    assert r.exit_code == 1
+    res = json.loads(r.stdout)["results"][0]
+    assert res["verdict"] == "rejected" and res["certificate"] == "reused"
+    assert res["witness"]["growth"] > 1.019
+    r = invoke("verify", store / "theorem2-counterexample.cert.json")
+    assert r.exit_code == 0 and "VERIFIED (a rejection)" in r.stdout and "disproves" in r.stdout
+
+
+def test_reader_refuses_a_witness_mixed_with_proofs():
+    doc = json.loads((CERTS / "paper-example-3.cert.json").read_text())
+    doc["records"].append(
+        {
+            "kind": "witness",
+            "modes": [{"topology": "degraded", "delay": 1}],
+            "d_max": 4,
+            "gammas": ["1"],
+            "matrices": [],
+        }
+    )
+    with pytest.raises(CertificateError, match="exactly one witness"):
+        loads(json.dumps(doc), "m.json")

@@ -388,3 +388,81 @@ def test_dwell_too_short_cannot_be_proven():
     )
     assert not v.verified
     assert any("after 1 samples" in c.label for c in v.records[0].checks if not c.holds)
+
+
+# --------------------------------------------------------------------------- rejections
+
+
+@pytest.fixture(scope="module")
+def witnesses(tmp_path_factory):
+    """Witness certificates of the rejected examples, through certify and the adapter."""
+    from auvform.certificate import certificate_from_result
+    from auvform.certify import CertifyOptions, certify
+
+    out = {}
+    for stem in ("switching-counterexample", "theorem2-counterexample", "unreachable"):
+        fleet = load(EX / f"{stem}.yaml")
+        result = certify(fleet, CertifyOptions(simulate=False))
+        assert result.verdict == "rejected"
+        out[stem] = certificate_from_result(result, fleet)
+    return out
+
+
+@pytest.mark.parametrize(
+    "stem", ["switching-counterexample", "theorem2-counterexample", "unreachable"]
+)
+def test_witnesses_verify_exactly(witnesses, stem):
+    v = V.verify_certificate(witnesses[stem])
+    assert v.verified and v.verdict == "rejected" and v.method == "exact", v.problems
+    assert v.rate is not None and v.rate >= 1
+
+
+def test_theorem2_witness_is_the_constant_delay_3(witnesses):
+    """Design notes §3: ρ(Φ_3) = 1.0194 for α = 0.1728, β = 1.4487, T = 0.5."""
+    cert = witnesses["theorem2-counterexample"]
+    assert [m.delay for m in cert.records[0].modes] == [3]
+    assert Fraction("1.0193") < cert.records[0].gammas[0] <= Fraction("1.0195")
+
+
+def test_overstated_growth_fails(witnesses):
+    cert = witnesses["switching-counterexample"]
+    g = cert.records[0].gammas[0]
+    v = V.verify_certificate(_with_record(cert, gammas=(g + Fraction(1, 10**4),)))
+    assert not v.verified and "is below the stated growth" in v.problems[0]
+    unreachable = witnesses["unreachable"]
+    assert unreachable.records[0].gammas == (Fraction(1),)
+    v = V.verify_certificate(_with_record(unreachable, gammas=(Fraction("1.000001"),)))
+    assert not v.verified
+
+
+def test_witness_must_respect_the_dwell(witnesses):
+    """The destabilizing sequence (ring ×5, star ×2) is no signal for a fleet that dwells 40."""
+    cert = witnesses["switching-counterexample"]
+    dwell_fleet = fleet_data(load(EX / "switching-with-dwell.yaml"))
+    assert dwell_fleet.topologies == cert.fleet.topologies and dwell_fleet.alpha == cert.fleet.alpha
+    v = V.verify_certificate(cert, dwell_fleet, check_hash=False)
+    assert v.records[0].verified  # the growth is real...
+    assert not v.verified  # ...but not for switching this slow
+    assert v.problems == ("the witness sequence is not a switching signal this fleet allows",)
+    # a dwell of 2 admits runs of 5 and 2
+    v = V.verify_certificate(cert, dataclasses.replace(dwell_fleet, dwell=2), check_hash=False)
+    assert v.verified and v.verdict == "rejected"
+
+
+@given(st.lists(st.sampled_from("ab"), min_size=1, max_size=12), st.integers(1, 6))
+def test_admissible_runs_match_a_direct_count(seq, dwell):
+    rec = CertificateRecord("witness", tuple(ModeRef(t, None) for t in seq), None, (Fraction(1),))
+    claim = V.Claim("c", (ModeRef("a", None), ModeRef("b", None)), "dwell", dwell)
+    # direct: every maximal cyclic run of the doubled sequence, excluding a single-topology cycle
+    if len(set(seq)) == 1:
+        expected = True
+    else:
+        runs, k = [], len(seq)
+        for i in range(k):
+            if seq[i] != seq[i - 1]:
+                j = 0
+                while seq[(i + j) % k] == seq[i]:
+                    j += 1
+                runs.append(j)
+        expected = min(runs) >= dwell
+    assert V._admits(rec, claim) == expected
