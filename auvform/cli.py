@@ -167,6 +167,12 @@ def certify(
     if not files:
         err.print("auvform: error: no *.yaml or *.yml files found in " + ", ".join(map(str, paths)))
         raise typer.Exit(2)
+    if certificates is not None and (alpha, beta, T) != (None, None, None):
+        err.print(
+            "auvform: error: --certificates cannot be combined with --alpha/--beta/--T "
+            "(the store is keyed by file)"
+        )
+        raise typer.Exit(2)
     if save_certificate is not None and len(files) != 1:
         err.print("auvform: error: --save-certificate takes one fleet file; use --certificates DIR")
         raise typer.Exit(2)

@@ -316,3 +316,8 @@ def test_reader_refuses_a_witness_mixed_with_proofs():
     )
     with pytest.raises(CertificateError, match="exactly one witness"):
         loads(json.dumps(doc), "m.json")
+
+
+def test_certificates_refuse_gain_overrides(tmp_path):
+    r = invoke("certify", CONFIGS, "--certificates", tmp_path, "--alpha", "0.1")
+    assert r.exit_code == 2 and "--certificates cannot be combined" in r.stderr

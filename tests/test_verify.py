@@ -10,7 +10,7 @@ import flint
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from hypothesis import given
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import auvform.verify as V
@@ -30,7 +30,7 @@ from auvform.exact import schur_stable as exact_py_schur_stable
 from auvform.spectra import closed_loop_matrix, reduced_delay_matrix
 from auvform.topology import Topology
 
-from .conftest import CONFIGS, ROOT, topologies
+from .conftest import CONFIGS, EX2, ROOT, topologies
 
 CERTS = ROOT / "certs"
 EX = ROOT / "examples"
@@ -466,3 +466,45 @@ def test_admissible_runs_match_a_direct_count(seq, dwell):
                 runs.append(j)
         expected = min(runs) >= dwell
     assert V._admits(rec, claim) == expected
+
+
+# --------------------------------------------------------------------------- solver vs verifier
+
+
+@given(
+    topologies(n_max=3, reachable=True),
+    st.integers(5, 60).map(lambda k: k / 100),
+    st.integers(20, 150).map(lambda k: k / 100),
+    st.integers(5, 40).map(lambda k: k / 100),
+    st.sampled_from([None, (1, 2, False)]),
+)
+@example(EX2, 0.25, 0.92, 0.2, None)  # certified (Example 2)
+@example(EX2, 0.6, 0.2, 0.4, None)  # rejected: β < αT
+@example(EX2, 0.1728, 1.4487, 0.5, (1, 4, False))  # rejected at d = 3 (design notes §3)
+@settings(max_examples=20)
+def test_every_certify_verdict_gets_a_certificate_that_verifies(top, alpha, beta, T, delay):
+    """Random one-topology fleets: whatever certify decides, its certificate (Lyapunov, exact
+    Schur or witness) verifies independently, and says the same thing."""
+    from auvform.certificate import certificate_from_result
+    from auvform.certify import CertifyOptions, certify
+    from auvform.config import Delay, FleetConfig, Gains
+
+    fleet = FleetConfig(
+        path="random.yaml",
+        name="random",
+        followers=top.n,
+        topologies=(top,),
+        gains=Gains(alpha, beta, T),
+        delay=None if delay is None else Delay(*delay),
+    )
+    result = certify(fleet, CertifyOptions(simulate=False))
+    cert = certificate_from_result(result, fleet)
+    expected = {0.25: "certified", 0.6: "rejected", 0.1728: "rejected"}
+    if top is EX2 and alpha in expected:
+        assert result.verdict == expected[alpha]
+    if result.verdict not in ("certified", "rejected"):
+        assert cert is None
+        return
+    assert cert is not None and cert.verdict == result.verdict
+    v = V.verify_certificate(cert, fleet_data(fleet))
+    assert v.verified, (result.verdict, result.message, v.problems)
