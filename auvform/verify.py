@@ -11,11 +11,13 @@ compare the two). It then proves, per record kind:
 * ``dwell``: Pᵢ ≻ 0, γ²Pᵢ − AᵀPᵢA ≻ 0 for every mode A of topology i, and
   γ^{2τ}Pᵢ − ΠᵀPⱼΠ ≻ 0 for every product Π of τ modes of topology i and every j ≠ i;
 * ``exact-schur``: every root of det(zI − A) in |z| < γ (|z| < 1 without γ), by Schur–Cohn on
-  the exact characteristic polynomial.
+  the exact characteristic polynomial;
+* ``witness`` (a rejection): the product Π of one period of the sequence has an eigenvalue with
+  |λ| ≥ g^k (Schur–Cohn fails for radius g^k), and the sequence is a signal the fleet allows.
 
 Positive definiteness is decided exactly (fraction-free LU of the integer-scaled matrix: the
-pivots are its leading principal minors, Sylvester's criterion) up to `EXACT_MAX_DIMENSION`,
-and above it by a rigorous floating-point test: an entrywise bound on the rounding error of
+pivots are its leading principal minors, Sylvester's criterion) up to `EXACT_MAX_DIMENSION`
+(and `MAX_EXACT_BITS`), and above it by a rigorous floating-point test: an entrywise bound on the rounding error of
 forming the matrix, then a Cholesky factorization of a shifted matrix with Demmel's backward
 error bound (docs/certificates.md, "Rigorous floating point"). The floating-point numbers
 reported beside a failure (‖A‖_P, λ_min) are estimates for the message only; verdicts come from
