@@ -542,13 +542,14 @@ def loads(text: str, source: str = "<certificate>") -> Certificate:
     if len(recs) > MAX_RECORDS:
         raise rd.fail("records", f"at most {MAX_RECORDS} records")
     created = top.get("created_by", "")
-    kinds = {r.get("kind") for r in recs if isinstance(r, dict)}
-    if "witness" in kinds and len(recs) != 1:
+    fleet = _fleet(rd, top["fleet"])
+    records = tuple(_record(rd, r, i) for i, r in enumerate(recs))
+    if any(r.kind == "witness" for r in records) and len(records) != 1:
         raise rd.fail("records", "a rejection holds exactly one witness record")
     return Certificate(
-        fleet=_fleet(rd, top["fleet"]),
+        fleet=fleet,
         fleet_hash=h,
-        records=tuple(_record(rd, r, i) for i, r in enumerate(recs)),
+        records=records,
         created_by=created if isinstance(created, str) else "",
     )
 

@@ -148,6 +148,8 @@ def certify_with_store(
             vr = verify_certificate(read(path), fleet_data(fleet))
         except CertificateError as exc:
             reason = str(exc)
+        except Exception as exc:  # a verifier bug must not stop the gate: solve instead
+            reason = f"the verifier failed ({type(exc).__name__}: {exc}); please report"
         else:
             seconds = time.perf_counter() - t0
             if vr.verified:

@@ -76,6 +76,12 @@ MAX_EXACT_BITS = 2048
 it the rigorous floating-point test runs."""
 MAX_DWELL = 100_000
 """Longest dwell τ a dwell record may state."""
+MAX_DIMENSION = 1200
+"""Largest mode a record may be about (the largest lifted loop a fleet file allows)."""
+MAX_SCHUR_DIMENSION = 200
+"""Largest mode whose characteristic polynomial is computed exactly (exact-schur, witness)."""
+MAX_WITNESS_LENGTH = 1000
+"""Longest witness sequence."""
 MAX_DWELL_PRODUCTS = 4096
 """Most products Π of τ modes a dwell record may require per topology."""
 
@@ -269,7 +275,10 @@ def float_positive_definite(c: Fraction, P: Any, Q: Any, Pi: Any) -> tuple[bool,
     import numpy as np
 
     N = P.nrows()
-    Pf, Qf, Af = _to_float(P), _to_float(Q), _to_float(Pi)
+    try:
+        Pf, Qf, Af = _to_float(P), _to_float(Q), _to_float(Pi)
+    except OverflowError:
+        return False, -math.inf
     cf = c.numerator / c.denominator
     if not (np.all(np.isfinite(Pf)) and np.all(np.isfinite(Qf)) and np.all(np.isfinite(Af))):
         return False, -math.inf
@@ -575,7 +584,18 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
             return RecordCheck(
                 index, rec.kind, False, (), f"mode {m.label} exceeds the lift d_max = {rec.d_max}"
             )
+    if data.delay is None and rec.d_max is not None:
+        return RecordCheck(index, rec.kind, False, (), "a lift d_max for delay-free modes")
     N = 2 * n if data.delay is None else n * ((rec.d_max or 0) + 2)
+    limit = MAX_SCHUR_DIMENSION if rec.kind in ("exact-schur", "witness") else MAX_DIMENSION
+    if N > limit:
+        return RecordCheck(
+            index, rec.kind, False, (), f"modes of {N}×{N} exceed this kind's limit {limit}"
+        )
+    if rec.kind == "witness" and len(rec.modes) > MAX_WITNESS_LENGTH:
+        return RecordCheck(
+            index, rec.kind, False, (), f"a witness longer than {MAX_WITNESS_LENGTH} modes"
+        )
     for M in rec.matrices:
         if M.shape != (N, N):
             return RecordCheck(
@@ -610,7 +630,10 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
             if not ok:
                 import numpy as np
 
-                est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
+                try:
+                    est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
+                except (OverflowError, np.linalg.LinAlgError):
+                    est = None
             checks.append(
                 ModeCheck(
                     m.label,
@@ -646,10 +669,13 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
         if not ok:
             import numpy as np
 
-            rho = float(np.max(np.abs(np.linalg.eigvals(_to_float(Pi)))))
-            detail = (
-                f"ρ(Π)^(1/{k}) ≈ {rho ** (1 / k):.7f} is below the stated growth {float(g):.7f}"
-            )
+            try:
+                rho = float(np.max(np.abs(np.linalg.eigvals(_to_float(Pi)))))
+                detail = (
+                    f"ρ(Π)^(1/{k}) ≈ {rho ** (1 / k):.7f} is below the stated growth {float(g):.7f}"
+                )
+            except (OverflowError, np.linalg.LinAlgError):
+                detail = f"ρ(Π)^(1/{k}) is below the stated growth {float(g):.7f}"
         shown = ", ".join(m.label for m in rec.modes[:8]) + (", …" if k > 8 else "")
         checks.append(
             ModeCheck(

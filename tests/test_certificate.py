@@ -9,6 +9,8 @@ import shutil
 from fractions import Fraction
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from auvform.certificate import (
@@ -321,3 +323,72 @@ def test_reader_refuses_a_witness_mixed_with_proofs():
 def test_certificates_refuse_gain_overrides(tmp_path):
     r = invoke("certify", CONFIGS, "--certificates", tmp_path, "--alpha", "0.1")
     assert r.exit_code == 2 and "--certificates cannot be combined" in r.stderr
+
+
+# --------------------------------------------------------------------------- fuzz
+
+
+json_values = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-3, 10**6)
+    | st.floats(allow_nan=False)
+    | st.text(max_size=8),
+    lambda inner: (
+        st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=6,
+)
+
+
+def _paths(doc, prefix=()):
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield (*prefix, k)
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc[:3]):
+            yield (*prefix, i)
+            yield from _paths(v, (*prefix, i))
+
+
+_DOC = json.loads((CERTS / "paper-example-2.cert.json").read_text())
+_PATHS = list(_paths(_DOC))
+
+
+@given(st.sampled_from(_PATHS), json_values)
+@settings(max_examples=150)
+def test_mutated_certificates_never_crash(path, value):
+    """Any edit is either a one-line CertificateError or a certificate the verifier judges."""
+    import copy
+
+    from auvform.verify import verify_certificate
+
+    doc = copy.deepcopy(_DOC)
+    node = doc
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    try:
+        cert = loads(json.dumps(doc), "fuzz.json")
+    except CertificateError as exc:
+        assert "\n" not in str(exc)
+        return
+    fleet = load(CONFIGS / "paper-example-2.yaml")
+    v = verify_certificate(cert, fleet_data(fleet))
+    if v.verified:  # then an independent floating-point look must agree it is a proof
+        import numpy as np
+        import scipy.linalg as sla
+
+        from auvform.spectra import closed_loop_matrix
+
+        g = fleet.gains
+        A = closed_loop_matrix(fleet.topologies[0].M, g.alpha, g.beta, g.T)
+        assert cert.records and all(r.kind == "per-mode" for r in cert.records)
+        for r in cert.records:
+            for P, gamma in zip(r.matrices, r.gammas):
+                Pf = P.to_float()
+                Pf = (Pf + Pf.T) / 2
+                assert np.linalg.eigvalsh(Pf)[0] > 0
+                lam = sla.eigh(A.T @ Pf @ A, Pf, eigvals_only=True)[-1]
+                assert lam**0.5 < float(gamma) * (1 + 1e-9) and gamma < 1
