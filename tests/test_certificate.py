@@ -352,19 +352,28 @@ def _paths(doc, prefix=()):
             yield from _paths(v, (*prefix, i))
 
 
-_DOC = json.loads((CERTS / "paper-example-2.cert.json").read_text())
-_PATHS = list(_paths(_DOC))
+_DOCS = {
+    stem: json.loads((CERTS / f"{stem}.cert.json").read_text())
+    for stem in ("paper-example-2", "paper-example-3")
+}
+_PATHS = [(stem, p) for stem, doc in _DOCS.items() for p in _paths(doc)]
 
 
 @given(st.sampled_from(_PATHS), json_values)
-@settings(max_examples=150)
-def test_mutated_certificates_never_crash(path, value):
-    """Any edit is either a one-line CertificateError or a certificate the verifier judges."""
+@settings(max_examples=200)
+def test_mutated_certificates_never_crash(where, value):
+    """Any edit is either a one-line CertificateError or a certificate the verifier judges;
+    what it still verifies, an independent floating-point look (spectra's modes) confirms."""
     import copy
 
+    import numpy as np
+    import scipy.linalg as sla
+
+    from auvform.spectra import closed_loop_matrix, reduced_delay_matrix
     from auvform.verify import verify_certificate
 
-    doc = copy.deepcopy(_DOC)
+    stem, path = where
+    doc = copy.deepcopy(_DOCS[stem])
     node = doc
     for k in path[:-1]:
         node = node[k]
@@ -374,21 +383,23 @@ def test_mutated_certificates_never_crash(path, value):
     except CertificateError as exc:
         assert "\n" not in str(exc)
         return
-    fleet = load(CONFIGS / "paper-example-2.yaml")
+    fleet = load(CONFIGS / f"{stem}.yaml")
     v = verify_certificate(cert, fleet_data(fleet))
-    if v.verified:  # then an independent floating-point look must agree it is a proof
-        import numpy as np
-        import scipy.linalg as sla
-
-        from auvform.spectra import closed_loop_matrix
-
-        g = fleet.gains
-        A = closed_loop_matrix(fleet.topologies[0].M, g.alpha, g.beta, g.T)
-        assert cert.records and all(r.kind == "per-mode" for r in cert.records)
-        for r in cert.records:
-            for P, gamma in zip(r.matrices, r.gammas):
-                Pf = P.to_float()
-                Pf = (Pf + Pf.T) / 2
-                assert np.linalg.eigvalsh(Pf)[0] > 0
-                lam = sla.eigh(A.T @ Pf @ A, Pf, eigvals_only=True)[-1]
-                assert lam**0.5 < float(gamma) * (1 + 1e-9) and gamma < 1
+    if not v.verified:
+        return
+    g, top = fleet.gains, fleet.topologies[0]
+    assert cert.records and all(r.kind in ("per-mode", "quadratic") for r in cert.records)
+    for r in cert.records:
+        Ps = r.matrices if r.kind == "per-mode" else r.matrices * len(r.modes)
+        gs = r.gammas if r.kind == "per-mode" else r.gammas * len(r.modes)
+        for m, P, gamma in zip(r.modes, Ps, gs):
+            A = (
+                closed_loop_matrix(top.M, g.alpha, g.beta, g.T)
+                if m.delay is None
+                else reduced_delay_matrix(top, g.alpha, g.beta, g.T, m.delay, r.d_max)
+            )
+            Pf = P.to_float()
+            Pf = (Pf + Pf.T) / 2
+            assert np.linalg.eigvalsh(Pf)[0] > 0
+            lam = sla.eigh(A.T @ Pf @ A, Pf, eigvals_only=True)[-1]
+            assert lam**0.5 < float(gamma) * (1 + 1e-9) and gamma < 1
