@@ -170,11 +170,22 @@ def certify(
     if certificates is not None and (alpha, beta, T) != (None, None, None):
         err.print(
             "auvform: error: --certificates cannot be combined with --alpha/--beta/--T "
-            "(the store is keyed by file)"
+            "(the store is keyed by file)",
+            soft_wrap=True,
+        )
+        raise typer.Exit(2)
+    if certificates is not None and certificates.exists() and not certificates.is_dir():
+        err.print(
+            f"auvform: error: --certificates: {certificates} is not a folder",
+            markup=False,
+            soft_wrap=True,
         )
         raise typer.Exit(2)
     if save_certificate is not None and len(files) != 1:
-        err.print("auvform: error: --save-certificate takes one fleet file; use --certificates DIR")
+        err.print(
+            "auvform: error: --save-certificate takes one fleet file; use --certificates DIR",
+            soft_wrap=True,
+        )
         raise typer.Exit(2)
     opts = CertifyOptions(simulate=simulate, search_depth=search_depth, time_budget=time_budget)
     results = []
@@ -257,7 +268,7 @@ def _save_certificates(results, path: Path, fleets: dict[int, FleetConfig]) -> N
             return
         written, why = save_certificate(results[0], fleets[0], path)
         if written:
-            err.print(f"auvform: wrote the certificate {path}", markup=False)
+            err.print(f"auvform: wrote the certificate {path}", markup=False, soft_wrap=True)
         else:
             err.print(f"auvform: no certificate written: {why}", markup=False, soft_wrap=True)
         return

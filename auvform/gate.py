@@ -127,8 +127,11 @@ def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> t
     vr = verify_certificate(cert, fleet_data(fleet))
     if not vr.verified:
         return False, f"the certificate did not verify after rounding: {vr.problems[0]}"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write(cert, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write(cert, path)
+    except OSError as exc:
+        return False, f"cannot write {path}: {exc.strerror or type(exc).__name__}"
     return True, ""
 
 

@@ -403,3 +403,20 @@ def test_mutated_certificates_never_crash(where, value):
             assert np.linalg.eigvalsh(Pf)[0] > 0
             lam = sla.eigh(A.T @ Pf @ A, Pf, eigvals_only=True)[-1]
             assert lam**0.5 < float(gamma) * (1 + 1e-9) and gamma < 1
+
+
+def test_certificates_must_be_a_folder(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    r = invoke("certify", CONFIGS / "paper-example-2.yaml", "--certificates", f)
+    assert r.exit_code == 2 and "is not a folder" in r.stderr
+
+
+def test_unwritable_certificate_is_reported_not_a_traceback(tmp_path):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("x")  # a file where a folder should be
+    out = blocker / "sub" / "ex2.cert.json"
+    r = invoke(
+        "certify", CONFIGS / "paper-example-2.yaml", "--no-simulate", "--save-certificate", out
+    )
+    assert r.exit_code == 0 and "cannot write" in r.stderr and "Traceback" not in r.output
