@@ -936,8 +936,8 @@ def verify(
     import json
     import time
 
-    from auvform.certificate import CertificateError, decimal_text, fleet_data, read
-    from auvform.verify import verify_certificate
+    from auvform.certificate import CertificateError, fleet_data, read
+    from auvform.verify import result_document, result_lines, verify_certificate
 
     t0 = time.perf_counter()
     try:
@@ -969,67 +969,21 @@ def verify(
         doc = {
             "certificate": str(certificate),
             "fleet": None if fleet_file is None else str(fleet_file),
-            "verified": vr.verified,
-            "verdict": vr.verdict,
-            "hash_matches": vr.hash_matches,
-            "method": vr.method,
-            "rate": None if vr.rate is None else decimal_text(vr.rate),
-            ("disproves" if vr.verdict == "rejected" else "proves"): [
-                {"claim": c.description, "record": i} for c, i in vr.claims if i is not None
-            ],
-            "problems": list(vr.problems),
-            "records": [
-                {
-                    "index": r.index,
-                    "kind": r.kind,
-                    "verified": r.verified,
-                    "method": r.method,
-                    "problem": r.problem or None,
-                    "checks": [
-                        {
-                            "mode": c.label,
-                            "condition": c.condition,
-                            "holds": c.holds,
-                            "method": c.method,
-                            "estimate": c.estimate,
-                            "bound": c.bound,
-                        }
-                        for c in r.checks
-                    ],
-                }
-                for r in vr.records
-            ],
+            **result_document(vr),
             "seconds": round(seconds, 4),
         }
         _emit(json.dumps(doc, indent=2), None)
     else:
-        rejection = vr.verdict == "rejected"
         head = "[bold green]VERIFIED[/]" if vr.verified else "[bold red]NOT VERIFIED[/]"
-        if rejection:
-            head += " (a rejection)"
         against = "its own fleet data" if fleet_file is None else str(fleet_file)
         out.print(f"{head}  ", end="")
-        out.print(f"{safe(str(certificate))} against {safe(against)}", markup=False, soft_wrap=True)
-        for r in vr.records:
-            n = len(r.checks)
-            ok = sum(c.holds for c in r.checks)
-            out.print(
-                f"  record {r.index} {r.kind}: {ok} of {n} inequalities hold ({r.method})",
-                markup=False,
-            )
-        for c, i in vr.claims:
-            if i is not None:
-                what = "disproves" if rejection else "proves"
-                out.print(f"  {what}: {safe(c.description)} (record {i})", markup=False)
-        if vr.rate is not None and vr.verified:
-            rate = decimal_text(vr.rate)
-            out.print(
-                f"  growth: some ‖x(k)‖ ≥ c·{rate}^k"
-                if rejection
-                else f"  rate: ‖x(k)‖ ≤ C·{rate}^k",
-                markup=False,
-            )
-        for p in vr.problems:
-            out.print(f"  - {safe(p)}", markup=False, soft_wrap=True)
+        out.print(
+            ("(a rejection)  " if vr.verdict == "rejected" else "")
+            + f"{safe(str(certificate))} against {safe(against)}",
+            markup=False,
+            soft_wrap=True,
+        )
+        for line in result_lines(vr):
+            out.print(f"  {safe(line)}", markup=False, soft_wrap=True)
         err.print(f"verified in {seconds:.3f} s ({vr.method})" if vr.verified else "not verified")
     raise typer.Exit(0 if vr.verified else 1)

@@ -65,6 +65,8 @@ __all__ = [
     "exact_positive_definite",
     "float_positive_definite",
     "mode_matrix",
+    "result_document",
+    "result_lines",
     "schur_stable",
     "verify_certificate",
 ]
@@ -834,3 +836,61 @@ def _verify_rejection(
         rec.gamma,
         "rejected",
     )
+
+
+# --------------------------------------------------------------------------- reporting
+
+
+def result_document(vr: VerifyResult) -> dict[str, Any]:
+    """The result as JSON-able data (`auvform verify --format json`)."""
+    return {
+        "verified": vr.verified,
+        "verdict": vr.verdict,
+        "hash_matches": vr.hash_matches,
+        "method": vr.method,
+        "rate": None if vr.rate is None else decimal_text(vr.rate),
+        ("disproves" if vr.verdict == "rejected" else "proves"): [
+            {"claim": c.description, "record": i} for c, i in vr.claims if i is not None
+        ],
+        "problems": list(vr.problems),
+        "records": [
+            {
+                "index": r.index,
+                "kind": r.kind,
+                "verified": r.verified,
+                "method": r.method,
+                "problem": r.problem or None,
+                "checks": [
+                    {
+                        "mode": c.label,
+                        "condition": c.condition,
+                        "holds": c.holds,
+                        "method": c.method,
+                        "estimate": c.estimate,
+                        "bound": c.bound,
+                    }
+                    for c in r.checks
+                ],
+            }
+            for r in vr.records
+        ],
+    }
+
+
+def result_lines(vr: VerifyResult) -> list[str]:
+    """The result as plain text lines (unescaped: names come from the file)."""
+    rejection = vr.verdict == "rejected"
+    lines = [
+        f"record {r.index} {r.kind}: {sum(c.holds for c in r.checks)} of {len(r.checks)} "
+        f"inequalities hold ({r.method})"
+        for r in vr.records
+    ]
+    what = "disproves" if rejection else "proves"
+    lines += [f"{what}: {c.description} (record {i})" for c, i in vr.claims if i is not None]
+    if vr.rate is not None and vr.verified:
+        rate = decimal_text(vr.rate)
+        lines.append(
+            f"growth: some ‖x(k)‖ ≥ c·{rate}^k" if rejection else f"rate: ‖x(k)‖ ≤ C·{rate}^k"
+        )
+    lines += [f"- {p}" for p in vr.problems]
+    return lines

@@ -302,7 +302,7 @@ def test_gate_reuses_rejections_too(tmp_path, monkeypatch):
     assert res["verdict"] == "rejected" and res["certificate"] == "reused"
     assert res["witness"]["growth"] > 1.019
     r = invoke("verify", store / "theorem2-counterexample.cert.json")
-    assert r.exit_code == 0 and "VERIFIED (a rejection)" in r.stdout and "disproves" in r.stdout
+    assert r.exit_code == 0 and "VERIFIED  (a rejection)" in r.stdout and "disproves" in r.stdout
 
 
 def test_reader_refuses_a_witness_mixed_with_proofs():
