@@ -384,6 +384,13 @@ class ModeCheck:
     detail: str = ""
 
     @property
+    def margin(self) -> float | None:
+        """bound − estimate: how much room the inequality has (floating point, informative)."""
+        if self.estimate is None or self.bound is None:
+            return None
+        return self.bound - self.estimate
+
+    @property
     def message(self) -> str:
         s = f"{self.label}: {self.condition} does not hold"
         if self.detail:
@@ -618,7 +625,7 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
     ) -> None:
         c = g ** (2 * power)
         ok, method, detail = _pd(c, P, P if Q is None else Q, A)
-        est = None if ok else _norm_estimate(A, P, Q, power)
+        est = _norm_estimate(A, P, Q, power)
         cond = "γ²P − AᵀPA ≻ 0" if Q is None else f"γ^{2 * power}·P_i − ΠᵀP_jΠ ≻ 0"
         checks.append(ModeCheck(label, cond, ok, method, est, float(g), detail))
 
@@ -628,14 +635,13 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
             # states E(k − j), j > d, are never read: the lift only adds zero roots
             A = mode_matrix(data, m.topology, m.delay, m.delay)
             ok = schur_stable(_charpoly(A), radius)
-            est = None
-            if not ok:
-                import numpy as np
+            import numpy as np
 
-                try:
-                    est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
-                except (OverflowError, np.linalg.LinAlgError):
-                    est = None
+            est: float | None
+            try:
+                est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
+            except (OverflowError, np.linalg.LinAlgError):
+                est = None
             checks.append(
                 ModeCheck(
                     m.label,
@@ -868,6 +874,7 @@ def result_document(vr: VerifyResult) -> dict[str, Any]:
                         "method": c.method,
                         "estimate": c.estimate,
                         "bound": c.bound,
+                        "margin": c.margin,
                     }
                     for c in r.checks
                 ],
