@@ -21,11 +21,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvform.certificate import (
+    Certificate,
     CertificateError,
     certificate_from_result,
     decimal_text,
     fleet_data,
     read,
+    round_up,
     write,
 )
 from auvform.verify import VerifyResult, verify_certificate
@@ -114,6 +116,32 @@ def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) ->
     )
 
 
+def _relaxed(cert: Certificate, vr: VerifyResult) -> Certificate | None:
+    """The certificate with each failing rate raised just above its floating-point estimate
+    (then verified again like any other), or None if nothing can be raised below 1."""
+    records = []
+    changed = False
+    for rec, rc in zip(cert.records, vr.records):
+        if rc.verified or rec.kind not in ("quadratic", "per-mode", "dwell") or rc.problem:
+            records.append(rec)
+            continue
+        est = {c.label: c.estimate for c in rc.checks if c.estimate is not None}
+        if not est:
+            return None
+        if rec.kind == "per-mode":
+            gammas = tuple(
+                max(g, round_up(est[m.label] + 1e-7)) if m.label in est else g
+                for m, g in zip(rec.modes, rec.gammas)
+            )
+        else:
+            gammas = (max(rec.gammas[0], round_up(max(est.values()) + 1e-7)),)
+        if not all(g < 1 for g in gammas):
+            return None
+        changed |= gammas != rec.gammas
+        records.append(replace(rec, gammas=gammas))
+    return replace(cert, records=tuple(records)) if changed else None
+
+
 def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> tuple[bool, str]:
     """Write the certificate of a certified or rejected result after verifying it; (written, why not)."""
     cert = certificate_from_result(result, fleet)
@@ -125,6 +153,10 @@ def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> t
         )
         return False, why
     vr = verify_certificate(cert, fleet_data(fleet))
+    if not vr.verified:  # rounding P to the grid can eat a razor-thin margin: state what holds
+        relaxed = _relaxed(cert, vr)
+        if relaxed is not None:
+            cert, vr = relaxed, verify_certificate(relaxed, fleet_data(fleet))
     if not vr.verified:
         return False, f"the certificate did not verify after rounding: {vr.problems[0]}"
     try:

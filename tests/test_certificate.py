@@ -420,3 +420,24 @@ def test_unwritable_certificate_is_reported_not_a_traceback(tmp_path):
         "certify", CONFIGS / "paper-example-2.yaml", "--no-simulate", "--save-certificate", out
     )
     assert r.exit_code == 0 and "cannot write" in r.stderr and "Traceback" not in r.output
+
+
+def test_relaxing_a_too_tight_rate_restores_a_true_statement():
+    """A γ a hair below what P proves fails; the gate's relaxation states what holds, and the
+    result is verified again from scratch."""
+    import dataclasses
+
+    from auvform.gate import _relaxed
+    from auvform.verify import verify_certificate
+
+    cert = read(CERTS / "paper-example-3.cert.json")
+    g = cert.records[0].gammas[0]
+    tight = dataclasses.replace(
+        cert, records=(dataclasses.replace(cert.records[0], gammas=(g - Fraction(1, 10**5),)),)
+    )
+    vr = verify_certificate(tight)
+    assert not vr.verified
+    fixed = _relaxed(tight, vr)
+    assert fixed is not None
+    assert g - Fraction(1, 10**5) < fixed.records[0].gammas[0] <= g + Fraction(2, 10**7)
+    assert verify_certificate(fixed).verified
