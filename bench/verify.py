@@ -15,6 +15,7 @@ Run: python bench/verify.py [--repeat 3]
 from __future__ import annotations
 
 import argparse
+import resource
 import shutil
 import subprocess
 import sys
@@ -26,16 +27,21 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
 
 
-def run(*args: str) -> float:
+def run(*args: str) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of the child) for one whole process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "auvform", *args], capture_output=True, text=True)
     secs = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     assert r.returncode == 0, r.stdout + r.stderr
-    return secs
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return secs, cpu
 
 
-def best(repeat: int, *args: str) -> float:
-    return min(run(*args) for _ in range(repeat))
+def best(repeat: int, *args: str) -> tuple[float, float]:
+    runs = [run(*args) for _ in range(repeat)]
+    return min(w for w, _ in runs), min(c for _, c in runs)
 
 
 def main() -> None:
@@ -51,17 +57,23 @@ def main() -> None:
         floor = best(a.repeat, "--version")
     finally:
         shutil.rmtree(store)
+    n = len(list(CONFIGS.glob("*.yaml")))
+    print(f"whole process, {n} files in configs/ (best of {a.repeat}; wall s, CPU s):")
+    rows = [
+        ("first gate run (solve + write)", first),
+        ("baseline: solve, simulate", solve_sim),
+        ("baseline: solve, --no-simulate", solve),
+        ("gate: reuse stored certificates", reuse),
+        ("floor: auvform --version", floor),
+    ]
+    for label, (w, c) in rows:
+        print(f"  {label:<36} {w:7.3f}  {c:7.3f}")
+    for label, (w, c) in rows[1:3]:
+        print(f"  speed-up vs {label[10:]:<22} ×{w / reuse[0]:.1f} wall, ×{c / reuse[1]:.1f} CPU")
     print(
-        f"whole process, {len(list(CONFIGS.glob('*.yaml')))} files in configs/ (best of {a.repeat}):"
+        f"  reuse above the process floor: {reuse[0] - floor[0]:.3f} s wall, "
+        f"{reuse[1] - floor[1]:.3f} s CPU"
     )
-    print(f"  first gate run (solve + write)       {first:7.3f} s")
-    print(f"  baseline: solve, simulate             {solve_sim:7.3f} s")
-    print(f"  baseline: solve, --no-simulate        {solve:7.3f} s")
-    print(f"  gate: reuse stored certificates       {reuse:7.3f} s")
-    print(f"  floor: auvform --version              {floor:7.3f} s")
-    print(f"  speed-up vs solve+simulate  ×{solve_sim / reuse:.1f}")
-    print(f"  speed-up vs solve           ×{solve / reuse:.1f}")
-    print(f"  reuse above the process floor: {reuse - floor:.3f} s")
 
     import auvform.verify as V
     from auvform.certificate import certificate_from_result, fleet_data
