@@ -508,3 +508,48 @@ def test_every_certify_verdict_gets_a_certificate_that_verifies(top, alpha, beta
     assert cert is not None and cert.verdict == result.verdict
     v = V.verify_certificate(cert, fleet_data(fleet))
     assert v.verified, (result.verdict, result.message, v.problems)
+
+
+@given(
+    topologies(n_max=3),
+    decimals,
+    decimals,
+    st.integers(1, 500).map(lambda k: k / 1000),
+    st.sampled_from([None, 0, 1, 2]),
+)
+def test_exact_schur_record_agrees_with_the_spectral_radius(top, alpha, beta, T, d):
+    """Oracle: ρ from auvform.spectra (floating point), away from the unit circle."""
+    from auvform.spectra import spectral_radius
+
+    delay = None if d is None else (d, d, False)
+    data = _data(top, alpha, beta, T, delay=delay)
+    rec = CertificateRecord("exact-schur", (ModeRef(top.name, d),), d, ())
+    v = V.verify_certificate(Certificate(data, fleet_hash(data), (rec,)))
+    if d is None:
+        rho = spectral_radius(closed_loop_matrix(top.M, alpha, beta, T))
+    else:
+        rho = spectral_radius(reduced_delay_matrix(top, alpha, beta, T, d, d))
+    if abs(rho - 1) > 1e-6:
+        assert v.verified == (rho < 1)
+
+
+def test_large_modes_switch_to_the_rigorous_floating_point_test():
+    """8 followers, constant delay 7: 72×72 reduced modes, above the exact limit."""
+    top = Topology.from_edges("chain", 8, [1], [(i + 1, i) for i in range(1, 8)])
+    data = _data(top, 0.05, 0.5, 0.1, delay=(7, 7, False))
+    A = np.array(_fractions(V.mode_matrix(data, "chain", 7, 7)), dtype=float)
+    assert A.shape == (72, 72) and 72 > V.EXACT_MAX_DIMENSION
+    rho = max(abs(np.linalg.eigvals(A)))
+    assert rho < 1
+    r = rho + 0.5 * (1 - rho)
+    X = sla.solve_discrete_lyapunov((A / r).T, np.eye(72))
+    P = RationalMatrix.from_floats(X, float(np.abs(X).max()))
+    Pf = P.to_float()
+    est = float(sla.eigh(A.T @ Pf @ A, Pf, eigvals_only=True)[-1]) ** 0.5
+    mode = (ModeRef("chain", 7),)
+    ok = CertificateRecord("per-mode", mode, 7, (Fraction(est) + Fraction(1, 10**4),), (P,))
+    v = V.verify_certificate(Certificate(data, fleet_hash(data), (ok,)))
+    assert v.verified and v.method == "interval", v.problems
+    bad = dataclasses.replace(ok, gammas=(Fraction(est) - Fraction(1, 10**4),))
+    v = V.verify_certificate(Certificate(data, fleet_hash(data), (bad,)))
+    assert not v.verified and "chain@d=7" in v.problems[0]
