@@ -562,3 +562,31 @@ def test_large_modes_switch_to_the_rigorous_floating_point_test():
     bad = dataclasses.replace(ok, gammas=(Fraction(est) - Fraction(1, 10**4),))
     v = V.verify_certificate(Certificate(data, fleet_hash(data), (bad,)))
     assert not v.verified and "chain@d=7" in v.problems[0]
+
+
+def test_the_verifier_imports_nothing_of_the_solver():
+    """Independence is structural: auvform/verify.py reads the certificate format and builds its
+    own modes; it never imports the solver, the spectra or scipy."""
+    import ast
+
+    tree = ast.parse((ROOT / "auvform" / "verify.py").read_text(encoding="utf-8"))
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imported |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            imported.add(node.module or "")
+    forbidden = {
+        "auvform.spectra",
+        "auvform.switching",
+        "auvform.certify",
+        "auvform.exact",
+        "auvform.theorems",
+        "auvform.topology",
+        "auvform.sweep",
+        "scipy",
+        "scipy.linalg",
+        "cvxpy",
+    }
+    assert imported & forbidden == set()
+    assert {m for m in imported if m.startswith("auvform")} == {"auvform.certificate"}
