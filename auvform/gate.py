@@ -192,6 +192,8 @@ def certify_with_store(
                     _reused(fleet, vr, path, seconds), "reused", path, False, "", seconds
                 )
             reason = vr.problems[0]
+    # the reason may quote names from a stored file: no control characters reach a terminal
+    reason = "".join(c if c.isprintable() else repr(c)[1:-1] for c in reason)
     result = run_certify(fleet, options)
     written, why = save_certificate(result, fleet, path)
     summary = (

@@ -441,3 +441,16 @@ def test_relaxing_a_too_tight_rate_restores_a_true_statement():
     assert fixed is not None
     assert g - Fraction(1, 10**5) < fixed.records[0].gammas[0] <= g + Fraction(2, 10**7)
     assert verify_certificate(fixed).verified
+
+
+def test_gate_reason_from_a_hostile_store_is_escaped(tmp_path):
+    fleets = tmp_path / "fleets"
+    fleets.mkdir()
+    shutil.copy(CONFIGS / "paper-example-2.yaml", fleets)
+    store = tmp_path / "store"
+    store.mkdir()
+    doc = json.loads((CERTS / "paper-example-2.cert.json").read_text())
+    doc["records"][0]["modes"][0]["topology"] = "evil\x1b]0;owned\x07"
+    (store / "paper-example-2.cert.json").write_text(json.dumps(doc))
+    r = invoke("certify", fleets, "--certificates", store, "--no-simulate")
+    assert r.exit_code == 0 and "\x1b" not in r.stdout and "\x07" not in r.stdout
