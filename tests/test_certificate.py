@@ -452,5 +452,8 @@ def test_gate_reason_from_a_hostile_store_is_escaped(tmp_path):
     doc = json.loads((CERTS / "paper-example-2.cert.json").read_text())
     doc["records"][0]["modes"][0]["topology"] = "evil\x1b]0;owned\x07"
     (store / "paper-example-2.cert.json").write_text(json.dumps(doc))
-    r = invoke("certify", fleets, "--certificates", store, "--no-simulate")
-    assert r.exit_code == 0 and "\x1b" not in r.stdout and "\x07" not in r.stdout
+    r = invoke("certify", fleets, "--certificates", store, "--no-simulate", "-f", "json")
+    assert r.exit_code == 0
+    check = json.loads(r.stdout)["results"][0]["checks"][-1]
+    assert check["certificate"] == "re-solved"
+    assert "\x1b" not in check["summary"] and "\\x1b]0;owned\\x07" in check["summary"]
