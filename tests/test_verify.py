@@ -590,3 +590,25 @@ def test_the_verifier_imports_nothing_of_the_solver():
     }
     assert imported & forbidden == set()
     assert {m for m in imported if m.startswith("auvform")} == {"auvform.certificate"}
+
+
+def test_the_smallest_breaking_edit_names_the_mode(ex3):
+    """Raise P's first diagonal entry by doubling steps until the certificate breaks: P stays
+    positive definite, and the first modes to fail are named with their excess."""
+    M = ex3.records[0].matrices[0]
+    step = M.denominator // 10**9
+    for _ in range(40):
+        rows = [list(r) for r in M.rows]
+        rows[0][0] += step
+        edited = RationalMatrix(M.denominator, tuple(map(tuple, rows)))
+        v = V.verify_certificate(_with_record(ex3, matrices=(edited,)))
+        if not v.verified:
+            break
+        step *= 2
+    assert not v.verified
+    checks = v.records[0].checks
+    assert checks[0].holds  # P ≻ 0
+    failing = [c for c in checks if not c.holds]
+    assert failing and len(failing) < len(checks) - 1  # some modes still decrease
+    for c in failing:
+        assert any(p.startswith(f"record 0 (quadratic): {c.label}: γ²P") for p in v.problems)
