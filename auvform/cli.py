@@ -910,11 +910,13 @@ def _render_sweep(doc: dict) -> None:
 
 @app.command()
 def verify(
-    certificate: Annotated[Path, typer.Argument(help="A certificate file (*.cert.json).")],
+    certificate: Annotated[
+        Path, typer.Argument(metavar="CERT", help="A certificate file (*.cert.json).")
+    ],
     fleet_file: Annotated[
         Path | None,
         typer.Argument(
-            metavar="[FLEET]",
+            metavar="FLEET",
             help="The fleet file to check it against (default: the fleet data inside it).",
         ),
     ] = None,
@@ -939,6 +941,9 @@ def verify(
     from auvform.certificate import CertificateError, fleet_data, read
     from auvform.verify import result_document, result_lines, verify_certificate
 
+    if format not in (Format.text, Format.json):
+        err.print(f"auvform: error: --format: verify writes text or json, not {format.value}")
+        raise typer.Exit(2)
     t0 = time.perf_counter()
     try:
         cert = read(certificate)
