@@ -599,8 +599,17 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     Labels: ``"all"`` is every mode; ``"delay d"`` every topology at delay d; a topology name
     or ``"delay-d"`` is one mode with its own Lyapunov function (collected into one
     ``per-mode`` record). Modes certified by the exact Schur test (the ``exact`` check) become
-    an ``exact-schur`` record. Returns None if the result is not certified or holds nothing.
+    an ``exact-schur`` record, a dwell-time verdict a ``dwell`` record (`dwell_record`), a
+    rejection a ``witness``. A result with a non-empty ``certificate_records`` attribute (a
+    tuple of `CertificateRecord`, for certify to fill directly) is taken as it is. Returns None
+    if there is nothing to store.
     """
+    direct = getattr(result, "certificate_records", None)
+    if direct:  # certify filled the records itself (the intended end state)
+        from auvform._version import __version__
+
+        data = fleet_data(fleet)
+        return Certificate(data, fleet_hash(data), tuple(direct), f"auvform {__version__}")
     if getattr(result, "verdict", None) == "rejected":
         return _witness_certificate(result, fleet)
     if getattr(result, "verdict", None) != "certified":

@@ -457,3 +457,16 @@ def test_gate_reason_from_a_hostile_store_is_escaped(tmp_path):
     check = json.loads(r.stdout)["results"][0]["checks"][-1]
     assert check["certificate"] == "re-solved"
     assert "\x1b" not in check["summary"] and "\\x1b]0;owned\\x07" in check["summary"]
+
+
+def test_adapter_takes_records_certify_filled_itself():
+    from types import SimpleNamespace
+
+    from auvform.certificate import certificate_from_result
+
+    cert = read(CERTS / "paper-example-3.cert.json")
+    fleet = load(CONFIGS / "paper-example-3.yaml")
+    fake = SimpleNamespace(verdict="certified", certificate_records=cert.records)
+    made = certificate_from_result(fake, fleet)
+    assert made is not None and made.records == cert.records
+    assert made.fleet_hash == cert.fleet_hash
