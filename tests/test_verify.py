@@ -612,3 +612,15 @@ def test_the_smallest_breaking_edit_names_the_mode(ex3):
     assert failing and len(failing) < len(checks) - 1  # some modes still decrease
     for c in failing:
         assert any(p.startswith(f"record 0 (quadratic): {c.label}: γ²P") for p in v.problems)
+
+
+@given(sym_ints)
+def test_fflu_diagonal_is_the_leading_principal_minors(M):
+    """What exact_positive_definite relies on, checked against determinants."""
+    Z = flint.fmpz_mat(M.tolist())
+    Pm, _L, _D, U = Z.fflu()
+    if not Pm.is_one():
+        return  # a row exchange: exact_positive_definite falls back to elimination
+    for k in range(M.shape[0]):
+        minor = flint.fmpz_mat(M[: k + 1, : k + 1].tolist()).det()
+        assert U[k, k] == minor
