@@ -624,3 +624,24 @@ def test_fflu_diagonal_is_the_leading_principal_minors(M):
     for k in range(M.shape[0]):
         minor = flint.fmpz_mat(M[: k + 1, : k + 1].tolist()).det()
         assert U[k, k] == minor
+
+
+@given(
+    topologies(n_max=3),
+    decimals,
+    decimals,
+    st.integers(1, 500).map(lambda k: k / 1000),
+    st.integers(0, 3),
+    st.data(),
+)
+def test_reduced_modes_intertwine_with_the_full_loop(top, alpha, beta, T, d_max, data):
+    """Φ_d V = V R_d (docs/certificates.md §3), with Φ_d the full lifted loop of (17) and R_d
+    from the verifier's own builder: stability and witnesses transfer between the lifts."""
+    from auvform.spectra import lifted_delay_matrix, reduced_basis
+
+    d = data.draw(st.integers(0, d_max))
+    fd = _data(top, alpha, beta, T, delay=(0, d_max, True))
+    R = np.array(_fractions(V.mode_matrix(fd, top.name, d, d_max)), dtype=float)
+    Phi = lifted_delay_matrix(top, alpha, beta, T, d, d_max)
+    Vb = reduced_basis(top.n, T, d_max)
+    np.testing.assert_allclose(Phi @ Vb, Vb @ R, atol=1e-9 * max(1.0, float(np.abs(Vb).max())))
