@@ -4,7 +4,8 @@ In one run, each as a whole `auvform certify` process (imports included), best o
 
 * naive baseline: `auvform certify configs/` (solve every file; with and without simulation);
 * fast path: `auvform certify configs/ --certificates STORE` on an unchanged tree (reuse);
-* process floor: `auvform --version` (interpreter + imports, no work).
+* process floor: `auvform --version` (interpreter + imports, no work);
+* `auvform verify` of Example 3's certificate.
 
 Then in-process: `verify_certificate` on Example 3 (exact arithmetic, and the rigorous
 floating-point path) vs `certify(..., simulate=False)`, the solve it replaces.
@@ -55,6 +56,8 @@ def main() -> None:
         solve = best(a.repeat, "certify", str(CONFIGS), "--no-simulate")
         reuse = best(a.repeat, "certify", str(CONFIGS), "--certificates", str(store))
         floor = best(a.repeat, "--version")
+        ex3 = [str(store / "paper-example-3.cert.json"), str(CONFIGS / "paper-example-3.yaml")]
+        verify = best(a.repeat, "verify", *ex3)
     finally:
         shutil.rmtree(store)
     n = len(list(CONFIGS.glob("*.yaml")))
@@ -65,6 +68,7 @@ def main() -> None:
         ("baseline: solve, --no-simulate", solve),
         ("gate: reuse stored certificates", reuse),
         ("floor: auvform --version", floor),
+        ("auvform verify (Example 3)", verify),
     ]
     for label, (w, c) in rows:
         print(f"  {label:<36} {w:7.3f}  {c:7.3f}")
