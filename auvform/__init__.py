@@ -1,7 +1,7 @@
 """auvform: certify, tune and simulate leader-follower formation control of AUVs.
 
 The public API is small; everything else lives in the submodules (`auvform.topology`,
-`auvform.theorems`, `auvform.spectra`, `auvform.switching`, `auvform.certify`, …).
+`auvform.theorems`, `auvform.spectra`, `auvform.switching`, `auvform.certification`, …).
 
 Example
 -------
@@ -18,7 +18,7 @@ Example
 """
 
 from auvform._version import __version__
-from auvform.certify import CertifyOptions, CertifyResult, Check, certify
+from auvform.certification import CertifyOptions, CertifyResult, Check, certify
 from auvform.config import ConfigError, Delay, FleetConfig, Gains, Switching, load, loads
 from auvform.switching import QuadraticCertificate, SwitchingAnalysis, analyze_switching
 from auvform.theorems import theorem1, theorem2

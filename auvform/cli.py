@@ -135,9 +135,14 @@ def certify(
     search_depth: Annotated[
         int, typer.Option(min=1, max=40, help="Longest switching product searched for a witness.")
     ] = 8,
-    time_budget: Annotated[
-        float, typer.Option(min=0.1, help="Seconds allowed per file for the switching analysis.")
-    ] = 20.0,
+    product_work: Annotated[
+        float,
+        typer.Option(
+            min=1e6,
+            help="Work allowed per product search, in N³ units of matrix work (not seconds: "
+            "verdicts never depend on the machine's speed).",
+        ),
+    ] = 4e9,
     save_certificate: Annotated[
         Path | None,
         typer.Option(help="Write the verified Lyapunov matrices and modes to this .npz file."),
@@ -147,8 +152,8 @@ def certify(
 
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
-    from auvform.certify import CertifyOptions, internal_error_result, invalid_result
-    from auvform.certify import certify as run_certify
+    from auvform.certification import CertifyOptions, internal_error_result, invalid_result
+    from auvform.certification import certify as run_certify
 
     _check_gains(alpha, beta, T)
     fmt = format or (Format.github if os.environ.get("GITHUB_ACTIONS") == "true" else Format.text)
@@ -156,7 +161,7 @@ def certify(
     if not files:
         err.print("auvform: error: no *.yaml or *.yml files found in " + ", ".join(map(str, paths)))
         raise typer.Exit(2)
-    opts = CertifyOptions(simulate=simulate, search_depth=search_depth, time_budget=time_budget)
+    opts = CertifyOptions(simulate=simulate, search_depth=search_depth, product_work=product_work)
     results = []
     for f in files:
         try:
@@ -214,13 +219,17 @@ def _save_certificates(results, path: Path) -> None:
 
     arrays = {}
     for r in results:
-        for i, (label, cert, mats) in enumerate(r.certificates):
-            prefix = f"{r.name}.{label}" if len(results) > 1 else label
-            arrays[f"{prefix}.P"] = cert.P
-            arrays[f"{prefix}.gamma"] = np.array(cert.gamma)
-            for j, A in enumerate(mats):
+        for ev in r.certificates:
+            prefix = f"{r.name}.{ev.label}" if len(results) > 1 else ev.label
+            if ev.quadratic is not None:
+                arrays[f"{prefix}.P"] = ev.quadratic.P
+                arrays[f"{prefix}.gamma"] = np.array(ev.quadratic.gamma)
+            if ev.dwell is not None:
+                for j, P in enumerate(ev.dwell.Ps):
+                    arrays[f"{prefix}.P{j}"] = P
+                arrays[f"{prefix}.dwell"] = np.array(ev.dwell.tau)
+            for j, A in enumerate(ev.matrices):
                 arrays[f"{prefix}.mode{j}"] = A
-            del i
     if not arrays:
         err.print("auvform: no certificate to save (nothing was certified by a Lyapunov function)")
         return
@@ -412,10 +421,10 @@ def simulate(
 
         rate = None
         if fleet.gains.complete():
-            from auvform.certify import CertifyOptions
-            from auvform.certify import certify as run_certify
+            from auvform.certification import CertifyOptions
+            from auvform.certification import certify as run_certify
 
-            verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
+            verdict = run_certify(fleet, CertifyOptions(simulate=False))
             rate = verdict.rate if verdict.verdict == "certified" else None
         written = plot_simulation(result, plot, rate=rate, title=fleet.name)
         if "_inputs" in result.meta:
@@ -461,13 +470,16 @@ def _parse_topology_schedule(text: str):
 
 
 def _witness_for(fleet: FleetConfig) -> list:
-    from auvform.certify import CertifyOptions
-    from auvform.certify import certify as run_certify
+    from auvform.certification import CertifyOptions
+    from auvform.certification import certify as run_certify
 
     res = run_certify(fleet, CertifyOptions(simulate=False))
-    if res.witness is None or "sequence" not in res.witness:
+    from auvform.report.evidence import witness_steps
+
+    steps = witness_steps(res.witness)
+    if steps is None:
         raise ValueError(f"no switching or delay witness to replay (verdict: {res.verdict})")
-    return list(res.witness["sequence"])
+    return steps
 
 
 class _progress:

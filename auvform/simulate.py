@@ -582,14 +582,18 @@ def _topology_rows(
         seq = [names.index(w["topology"] if isinstance(w, dict) else w) for w in spec.witness]
         return np.tile(np.resize(np.array(seq, dtype=np.int64), K), (R, 1))
     dwell = fleet.switching.dwell if fleet.switching and fleet.switching.dwell else 1
-    rows = np.empty((R, K), dtype=np.int64)
-    for r, rng in enumerate(rngs):
-        k = 0
-        while k < K:
-            hold = dwell + int(rng.integers(0, dwell + 1))
-            rows[r, k : k + hold] = rng.integers(0, m)
-            k += hold
-    return rows
+    return np.array([dwell_schedule(rng, m, K, dwell) for rng in rngs], dtype=np.int64)
+
+
+def dwell_schedule(rng: np.random.Generator, m: int, K: int, dwell: int) -> np.ndarray:
+    """K topology indices in [0, m), each drawn topology held for dwell … 2·dwell samples."""
+    row = np.empty(K, dtype=np.int64)
+    k = 0
+    while k < K:
+        hold = dwell + int(rng.integers(0, dwell + 1))
+        row[k : k + hold] = rng.integers(0, m)
+        k += hold
+    return row
 
 
 def _positions_in_parallel(

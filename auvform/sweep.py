@@ -410,7 +410,7 @@ def certify_best(
     the ranking is the honest answer. A point certified without simulation is confirmed with it.
     Returns (ranked candidates with the verdicts found, the best certified point or None, notes).
     """
-    from auvform.certify import CertifyOptions, certify
+    from auvform.certification import CertifyOptions, certify
 
     ranked = ranked_candidates(result)
     notes: list[str] = []
@@ -425,10 +425,10 @@ def certify_best(
             break
         c = ranked[i]
         gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
-        r = certify(gains, CertifyOptions(simulate=False, time_budget=3.0, quick=True))
+        r = certify(gains, CertifyOptions(simulate=False, quick=True))
         c["verdict"] = r.verdict
         if r.verdict == "certified":
-            confirmed = certify(gains, CertifyOptions(simulate=True, time_budget=10.0))
+            confirmed = certify(gains, CertifyOptions(simulate=True))
             c["verdict"] = confirmed.verdict
             c["settling_time"] = confirmed.settling_seconds
             if confirmed.verdict == "certified":

@@ -29,7 +29,6 @@ Example
 from __future__ import annotations
 
 import math
-import time
 import warnings
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
@@ -53,6 +52,8 @@ __all__ = [
 
 EPS = np.finfo(float).eps
 MAX_SDP_DIMENSION = 80  # larger P make the interior-point solve take minutes
+DEFAULT_PRODUCT_WORK = 4e9
+"""Default work budget of a product search, in N³ units (about 2 s of BLAS on one core)."""
 
 
 # --------------------------------------------------------------------------- certificates
@@ -184,7 +185,6 @@ def _precondition(matrices: Sequence[np.ndarray]) -> np.ndarray:
 def sdp_certificate(
     matrices: Sequence[np.ndarray],
     targets: Sequence[float],
-    deadline: float | None = None,
 ) -> tuple[QuadraticCertificate | None, int]:
     """Search a common quadratic Lyapunov function by SDP, for each target γ in turn.
 
@@ -203,8 +203,6 @@ def sdp_certificate(
     best: QuadraticCertificate | None = None
     solves = 0
     for g in targets:
-        if deadline is not None and time.monotonic() > deadline:
-            break
         Pt = cp.Variable((N, N), symmetric=True)
         t = cp.Variable()
         cons = [Pt >> np.eye(N), Pt << t * np.eye(N)]
@@ -305,13 +303,13 @@ class ProductSearch:
     depth: int
     products: int
     complete: bool
-    stopped_by: str  # "depth", "time", "width", "pruned"
+    stopped_by: str  # "depth", "work", "width", "pruned"
 
 
 def search_products(
     matrices: Sequence[np.ndarray],
     max_depth: int = 8,
-    time_budget: float = 5.0,
+    max_work: float = DEFAULT_PRODUCT_WORK,
     norm_matrices: Sequence[np.ndarray] | None = None,
     theta: float | None = None,
     max_width: int = 4096,
@@ -327,11 +325,23 @@ def search_products(
 
     ``norm_matrices`` are the modes in coordinates where the chosen norm is Euclidean (e.g. the
     P-norm of a quadratic certificate); by default the spectral norm of the matrices themselves.
+
+    The budget ``max_work`` counts work, not seconds: each product evaluated costs N³ for
+    N × N matrices, so the result depends only on the inputs (never on the machine's speed).
+    A level that would exceed the budget is not started (``stopped_by`` = "work").
+
+    Soundness of ``upper``: it is lowered only at levels reached while the search is still
+    complete (no survivor discarded by the width limit). Once survivors were discarded, an
+    "everything pruned" level proves nothing about the discarded ones, so ``upper`` keeps the
+    value it had before the truncation.
     """
     m = len(matrices)
     mats = np.asarray(matrices, dtype=float)
     nmats = mats if norm_matrices is None else np.asarray(norm_matrices, dtype=float)
-    deadline = time.monotonic() + time_budget
+    unit = float(mats.shape[1]) ** 3
+    work = 0.0
+    # memory: a level holds width × N² numbers three times over; keep it under ~0.5 GB
+    max_width = max(m, min(max_width, int(2e7 // max(1, mats.shape[1] ** 2))))
     seqs = np.arange(m, dtype=np.int64)[:, None]
     prods = mats.copy()
     nprods = nmats.copy()
@@ -342,26 +352,20 @@ def search_products(
     stopped = "depth"
     depth = 0
     for k in range(1, max_depth + 1):
+        level = prods.shape[0] * unit * 3.0  # eigenvalues of the canonical ones, and norms
+        if work + level > max_work and k > 1:
+            stopped = "work"
+            break
+        work += level
         depth = k
         count += prods.shape[0]
         canon = np.nonzero(_canonical(seqs, m))[0]
         rho = np.zeros(prods.shape[0])
-        # in slices, so that a level of large matrices cannot overrun the time budget
-        step = max(1, int(2e6 // max(1, prods.shape[1] ** 3)))
-        out_of_time = False
-        for c0 in range(0, canon.size, step):
-            sl = canon[c0 : c0 + step]
-            rho[sl] = _batched_rho(prods[sl])
-            if time.monotonic() > deadline and c0 + step < canon.size:
-                out_of_time = True
-                break
+        rho[canon] = _batched_rho(prods[canon])
         grow = rho ** (1.0 / k)
         i = int(np.argmax(grow))
         if grow[i] > lower:
             lower, best_seq = float(grow[i]), tuple(int(s) for s in seqs[i])
-        if out_of_time:
-            complete, stopped = False, "time"
-            break
         nrm = _batched_norm(nprods) ** (1.0 / k)
         th = lower if theta is None else max(theta, lower)
         if complete:
@@ -369,19 +373,17 @@ def search_products(
         keep = nrm > th
         if not keep.any():
             stopped = "pruned"
-            upper = min(upper, th)
+            if complete:  # a proof only when nothing was discarded on the way
+                upper = min(upper, th)
             break
         if k == max_depth:
-            break
-        if time.monotonic() > deadline:
-            stopped = "time"
             break
         seqs, prods, nprods, grow = seqs[keep], prods[keep], nprods[keep], grow[keep]
         if seqs.shape[0] * m > max_width:
             complete = False
             # keep the most promising: largest growth (ρ of rotations is shared; use norms too)
             score = np.maximum(grow, nrm[keep] * 0.999)
-            top = np.argsort(-score)[: max(1, max_width // m)]
+            top = np.argsort(-score, kind="stable")[: max(1, max_width // m)]
             seqs, prods, nprods = seqs[top], prods[top], nprods[top]
         # extend every survivor by every mode (later in time: left multiplication)
         seqs = np.concatenate(
@@ -403,123 +405,460 @@ def search_products(
     )
 
 
+# --------------------------------------------------------------------------- proofs of growth
+
+
+def prove_spectral_radius_above(A: np.ndarray, r: float) -> bool:
+    """True only when ρ(A) ≥ r is proven by a Lyapunov function of the second kind.
+
+    Let B = A / r and X solve Bᵀ X B − X = I. If ρ(B) < 1, the unique solution is
+    X = −Σ_k (Bᵀ)^k B^k ≺ 0. So a computed X for which Bᵀ X B − X ≻ 0 is *verified* (its smallest
+    eigenvalue above a rounding margin) and which has a direction with xᵀ X x > 0 (beyond the
+    same margin) shows ρ(B) ≥ 1, i.e. ρ(A) ≥ r. The margins are first-order bounds on the
+    rounding of forming Bᵀ X B − X and of the symmetric eigenvalue solver, padded ×64, as in
+    `verify_quadratic_certificate`. Near-defective eigenvalues close to r make X huge and the
+    margin with it, so a floating-point artefact (a Jordan block's eigenvalues smeared by
+    ε^(1/n)) is not "proven".
+    """
+    if not (r > 0 and np.all(np.isfinite(A))):
+        return False
+    B = np.asarray(A, dtype=float) / r
+    N = B.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_discrete_lyapunov(B.T, -np.eye(N))
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+    if not np.all(np.isfinite(X)):
+        return False
+    X = (X + X.T) / 2.0
+    S = B.T @ X @ B - X
+    S = (S + S.T) / 2.0
+    nX = float(np.linalg.norm(X, 2))
+    nB = float(np.linalg.norm(B, 2))
+    margin = 64.0 * N * EPS * (nB * nB + 1.0) * nX + 1e-300
+    return bool(np.linalg.eigvalsh(S)[0] > margin and np.linalg.eigvalsh(X)[-1] > margin)
+
+
+def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
+    """A proven lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence``, or None.
+
+    The product is formed with renormalization (its scale kept as a logarithm), its ρ estimated,
+    and ρ(Π) ≥ r proven for r halfway between 1 and the estimate, then for r closer to 1.
+    """
+    k = len(sequence)
+    if k == 0:
+        return None
+    N = matrices[0].shape[0]
+    Pi = np.eye(N)
+    logscale = 0.0
+    for s in sequence:
+        Pi = matrices[s] @ Pi
+        nrm = float(np.linalg.norm(Pi))
+        if nrm == 0.0 or not math.isfinite(nrm):
+            return None
+        Pi /= nrm
+        logscale += math.log(nrm)
+    rho_scaled = float(np.max(np.abs(np.linalg.eigvals(Pi))))
+    if rho_scaled <= 0.0:
+        return None
+    log_rho = math.log(rho_scaled) + logscale
+    if log_rho <= 0.0:
+        return None
+    for f in (0.9, 0.5, 0.1):
+        log_r = f * log_rho
+        if prove_spectral_radius_above(Pi, math.exp(log_r - logscale)):
+            return math.exp(log_r / k)
+    return None
+
+
+# --------------------------------------------------------------------------- beam search
+
+
+def beam_search(
+    blocks: Sequence[np.ndarray],
+    steps: Sequence[int],
+    *,
+    width: int = 48,
+    depth: int = 6,
+    max_work: float = DEFAULT_PRODUCT_WORK,
+) -> tuple[float, tuple[int, ...]]:
+    """Best growth per sample ρ(Π)^(1/Σt) over products of blocks, by a beam search.
+
+    ``blocks`` are matrices that each stand for ``steps`` samples (a run A_i^t has t steps).
+    Every level extends each kept product by every block and keeps the ``width`` best by growth
+    per sample; products are renormalized (their scale kept as a logarithm). A lower-bound
+    search only: whatever it returns must still be proven (`proven_growth`). Deterministic.
+    """
+    nb = len(blocks)
+    if nb == 0:
+        return -1.0, ()
+    mats = np.asarray(blocks, dtype=float)
+    N = mats.shape[1]
+    # memory: one level holds width × blocks products of N² numbers; keep it under ~0.3 GB
+    width = min(width, int(2e7 // (nb * N * N)))
+    if width < 1:
+        return -1.0, ()
+    stp = np.asarray(steps, dtype=float)
+    unit = float(N) ** 3
+    seqs: list[tuple[int, ...]] = [(b,) for b in range(nb)]
+    prods = mats.copy()
+    nrm = np.linalg.norm(prods, axis=(1, 2))
+    nrm[nrm == 0] = 1.0
+    prods /= nrm[:, None, None]
+    logs = np.log(nrm)
+    lens = stp.copy()
+    best, best_seq = -1.0, ()
+    work = 0.0
+    for level in range(depth):
+        rho = np.max(np.abs(np.linalg.eigvals(prods)), axis=-1)
+        with np.errstate(divide="ignore"):
+            g = np.exp((np.log(rho) + logs) / lens)
+        g[~np.isfinite(g)] = 0.0
+        i = int(np.argmax(g))
+        if g[i] > best:
+            best, best_seq = float(g[i]), seqs[i]
+        if level == depth - 1:
+            break
+        order = np.argsort(-g, kind="stable")
+        kept: list[int] = []
+        seen: set[tuple[int, ...]] = set()
+        for j in order:
+            key = min(seqs[j][r:] + seqs[j][:r] for r in range(len(seqs[j])))
+            if key in seen:
+                continue
+            seen.add(key)
+            kept.append(int(j))
+            if len(kept) >= width:
+                break
+        cost = len(kept) * nb * unit * 2.0
+        if work + cost > max_work:
+            break
+        work += cost
+        ks = np.array(kept)
+        new = np.einsum("bij,kjl->bkil", mats, prods[ks]).reshape(-1, N, N)
+        nn = np.linalg.norm(new, axis=(1, 2))
+        nn[nn == 0] = 1.0
+        new /= nn[:, None, None]
+        logs = (np.log(nn).reshape(nb, len(ks)) + logs[ks][None, :]).reshape(-1)
+        lens = (stp[:, None] + lens[ks][None, :]).reshape(-1)
+        seqs = [seqs[k] + (b,) for b in range(nb) for k in kept]
+        prods = new
+    return best, best_seq
+
+
+def _run_lengths(lo: int, hi: int, count: int = 8) -> list[int]:
+    """Up to ``count`` run lengths spread over [lo, hi] (all of them when few)."""
+    if hi - lo + 1 <= count:
+        return list(range(lo, hi + 1))
+    return sorted({lo + round(k * (hi - lo) / (count - 1)) for k in range(count)})
+
+
+def run_witness(
+    groups: Sequence[Sequence[np.ndarray]],
+    min_run: int,
+    *,
+    width: int = 48,
+    depth: int = 6,
+    max_work: float = DEFAULT_PRODUCT_WORK,
+) -> tuple[float, tuple[tuple[int, int, int], ...]] | None:
+    """A proven destabilizing sequence made of runs: (group, member, samples) triples.
+
+    Each run holds one member matrix of one group for ``samples`` ≥ ``min_run`` steps, so the
+    sequence respects a dwell time of ``min_run`` on the groups (consecutive runs of the same
+    group only make a longer run), even when repeated cyclically. Returns the proven growth per
+    step and the runs in time order, or None.
+    """
+    blocks: list[np.ndarray] = []
+    steps: list[int] = []
+    meta: list[tuple[int, int, int]] = []
+    if min_run == 1:  # arbitrary switching: short runs, and a few long ones
+        lengths = [1, 2, 3, 4, 5, 6, 8, 11, 16]
+    else:  # runs of τ … 2τ − 1 samples make every dwell-respecting signal
+        lengths = _run_lengths(min_run, 2 * min_run - 1, 10)
+    for gi, group in enumerate(groups):
+        for mi, A in enumerate(group):
+            for t in lengths:
+                blocks.append(np.linalg.matrix_power(A, t))
+                steps.append(t)
+                meta.append((gi, mi, t))
+    g, seq = beam_search(blocks, steps, width=width, depth=depth, max_work=max_work)
+    if g <= 1.0 or not seq:
+        return None
+    flat = [A for group in groups for A in group]
+    offs = np.cumsum([0] + [len(gp) for gp in groups])
+    expanded = [int(offs[meta[b][0]] + meta[b][1]) for b in seq for _ in range(meta[b][2])]
+    proven = proven_growth(flat, expanded)
+    if proven is None:
+        return None
+    return proven, tuple(meta[b] for b in seq)
+
+
 # --------------------------------------------------------------------------- dwell time
 
 
-@dataclass(frozen=True)
-class DwellResult:
-    """Stability under switching no faster than every ``dwell`` samples."""
+@dataclass(frozen=True, eq=False)
+class DwellCertificate:
+    """Multiple Lyapunov functions proving stability when groups switch no faster than ``tau``.
 
-    requested: int | None
-    certified: bool | None  # None when no dwell was requested
-    smallest_certified: int | None
-    method: str
-    lower: float | None = None  # JSR lower bound of the block set for the requested dwell
-    witness: tuple[tuple[int, int], ...] | None = None  # (mode, samples) runs
+    One P_i per group (a topology; its members are the delay modes it may switch among freely).
+    Verified conditions, each with a rounding margin:
 
+    * ‖A‖_{P_i} ≤ gammas[i] < 1 for every member A of group i (V_i = xᵀP_i x decreases at
+      every step spent in group i, whatever the member);
+    * ‖Π‖_{P_i → P_j} ≤ switch < 1 for every i ≠ j and every product Π of τ members of group i,
+      bounded by ‖L_jᵀ A^τ L_i⁻ᵀ‖₂ when group i has one member and by
+      ‖L_jᵀ L_i⁻ᵀ‖₂ · gammas[i]^τ otherwise (P = L Lᵀ).
 
-def _mlf_dwell(matrices: Sequence[np.ndarray], rhos: Sequence[float]) -> int | None:
-    """Dwell time from multiple Lyapunov functions: V_i = xᵀX_i x per mode (verified).
-
-    In mode i, V_i shrinks by γ_i² per step; at a switch i → j, V_j ≤ μ_ji V_i with
-    μ_ji = λ_max(X_i⁻¹ X_j). A dwell τ with max μ_ji γ_i^(2τ) < 1 makes V decrease at every
-    switch, hence asymptotic stability for every switching signal with dwell ≥ τ.
+    Then along any signal whose runs last ≥ τ samples, V_j after a run of group i is at most
+    switch² times V_i at the run's start (the steps beyond τ only shrink V_i), so the active
+    V decreases geometrically from switch to switch: asymptotic stability (docs/theory.md §5).
     """
-    if any(not r < 1 for r in rhos):
-        return None
-    best: int | None = None
-    for f in (0.1, 0.3, 0.5, 0.7):
-        Xs, gs = [], []
-        for A, rho in zip(matrices, rhos):
-            r = rho + f * (1.0 - rho)
-            X = _dlyap(A, r)
+
+    tau: int
+    Ps: tuple[np.ndarray, ...]
+    gammas: tuple[float, ...]
+    switch: float
+    method: str
+
+
+def verify_dwell_certificate(
+    Ps: Sequence[np.ndarray],
+    groups: Sequence[Sequence[np.ndarray]],
+    tau: int,
+    method: str = "given",
+) -> DwellCertificate | None:
+    """Check multiple Lyapunov functions for dwell ``tau`` independently of how they were found."""
+    Ls = []
+    conds = []
+    gammas = []
+    for P, group in zip(Ps, groups):
+        c = verify_quadratic_certificate(P, group)
+        if c is None or not c.gamma < 1.0:
+            return None
+        L = _pnorm_factor(c.P)
+        if L is None:
+            return None
+        Ls.append(L)
+        conds.append(c.condition)
+        gammas.append(c.gamma)
+    worst = 0.0
+    for i, group in enumerate(groups):
+        N = group[0].shape[0]
+        power = np.linalg.matrix_power(group[0], tau) if len(group) == 1 else None
+        for j in range(len(groups)):
+            if i == j:
+                continue
+            if power is not None:
+                X = Ls[j].T @ power
+                G = sla.solve_triangular(Ls[i], X.T, lower=True).T
+                c_ij = float(np.linalg.norm(G, 2))
+                c_ij += 64.0 * N * EPS * (conds[i] + conds[j]) * tau * max(1.0, c_ij)
+            else:
+                G = sla.solve_triangular(Ls[i], Ls[j], lower=True).T
+                mu = float(np.linalg.norm(G, 2))
+                mu += 64.0 * N * EPS * (conds[i] + conds[j]) * max(1.0, mu)
+                c_ij = mu * gammas[i] ** tau
+            worst = max(worst, c_ij)
+            if not worst < 1.0:
+                return None
+    return DwellCertificate(tau, tuple(Ls[i] @ Ls[i].T for i in range(len(Ls))), tuple(gammas), worst, method)
+
+
+def _group_functions(groups: Sequence[Sequence[np.ndarray]], f: float) -> list[np.ndarray] | None:
+    """One Lyapunov function per group: the discrete Lyapunov solution for a single member, a
+    common quadratic function by SDP for several (None when a group has none)."""
+    Ps = []
+    for group in groups:
+        if len(group) == 1:
+            A = group[0]
+            rho = float(np.max(np.abs(np.linalg.eigvals(A))))
+            if not rho < 1.0:
+                return None
+            X = _dlyap(A, rho + f * (1.0 - rho))
             if X is None:
-                break
-            cert = verify_quadratic_certificate(X, [A], method="lyapunov")
-            if cert is None or not cert.gamma < 1:
-                break
-            Xs.append(cert.P)
-            gs.append(cert.gamma)
+                return None
+            Ps.append((X + X.T) / 2.0)
         else:
-            tau = 1
-            for i in range(len(Xs)):
-                for j in range(len(Xs)):
-                    if i == j:
-                        continue
-                    mu = float(sla.eigh(Xs[j], Xs[i], eigvals_only=True)[-1]) * (1 + 1e-9)
-                    if mu <= 1.0:
-                        continue
-                    need = math.log(mu) / (-2.0 * math.log(gs[i]))
-                    tau = max(tau, math.floor(need) + 1)
-            best = tau if best is None else min(best, tau)
+            cert, _ = sdp_certificate(list(group), [1.0 - 1e-7])
+            if cert is None or not cert.gamma < 1.0:
+                return None
+            Ps.append(cert.P)
+    return Ps
+
+
+def _mlf_dwell(
+    groups: Sequence[Sequence[np.ndarray]], max_dwell: int
+) -> DwellCertificate | None:
+    """The smallest dwell that multiple Lyapunov functions from per-group solutions certify.
+
+    For each of a few Lyapunov-equation radii, the dwell the norm bound μ γ^τ < 1 needs is the
+    starting point; then the smallest τ whose conditions verify is found by bisection (each
+    accepted τ is verified by `verify_dwell_certificate`, so bisection only affects how small
+    the reported dwell is, never soundness).
+    """
+    best: DwellCertificate | None = None
+    for f in (0.1, 0.3, 0.5, 0.7):
+        Ps = _group_functions(groups, f)
+        if Ps is None:
+            continue
+        # a dwell the plain bound certifies: μ_ij^(1/2) γ_i^τ < 1
+        tau_hi = 1
+        ok = True
+        for i, group in enumerate(groups):
+            ci = verify_quadratic_certificate(Ps[i], group)
+            if ci is None or not ci.gamma < 1.0:
+                ok = False
+                break
+            for j in range(len(groups)):
+                if i != j:
+                    mu = float(sla.eigh(Ps[j], Ps[i], eigvals_only=True)[-1]) * (1 + 1e-6)
+                    if mu > 1.0:
+                        need = 0.5 * math.log(mu) / -math.log(ci.gamma)
+                        tau_hi = max(tau_hi, math.floor(need) + 2)
+        if not ok or tau_hi > max_dwell:
+            continue
+        cert = verify_dwell_certificate(Ps, groups, tau_hi, "multiple Lyapunov functions")
+        if cert is None:
+            continue
+        lo = 0
+        while tau_hi - lo > 1:
+            mid = (lo + tau_hi) // 2
+            c = verify_dwell_certificate(Ps, groups, mid, "multiple Lyapunov functions")
+            if c is not None:
+                tau_hi, cert = mid, c
+            else:
+                lo = mid
+        if best is None or cert.tau < best.tau:
+            best = cert
     return best
 
 
-def _dwell_blocks(matrices: Sequence[np.ndarray], tau: int) -> tuple[list[np.ndarray], list]:
-    blocks, labels = [], []
-    for i, A in enumerate(matrices):
-        Ak = np.linalg.matrix_power(A, tau)
-        for t in range(tau, 2 * tau):
+def _gc_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> DwellCertificate | None:
+    """Geromel–Colaneri multiple Lyapunov functions for dwell ``tau`` by one SDP (one-member
+    groups): P_i ⪰ I, A_iᵀP_iA_i ⪯ (1 − ε)P_i, (A_i^τ)ᵀP_jA_i^τ ⪯ (1 − ε)P_i; then verified."""
+    import cvxpy as cp
+
+    if any(len(g) != 1 for g in groups):
+        return None
+    mats = [g[0] for g in groups]
+    N = mats[0].shape[0]
+    m = len(mats)
+    if N * m > 2 * MAX_SDP_DIMENSION:
+        return None
+    powers = [np.linalg.matrix_power(A, tau) for A in mats]
+    Pv = [cp.Variable((N, N), symmetric=True) for _ in range(m)]
+    t = cp.Variable()
+    eps = 1e-7
+    cons = []
+    for i in range(m):
+        cons += [Pv[i] >> np.eye(N), Pv[i] << t * np.eye(N)]
+        cons.append((1 - eps) * Pv[i] - mats[i].T @ Pv[i] @ mats[i] >> 0)
+        for j in range(m):
+            if i != j:
+                cons.append((1 - eps) * Pv[i] - powers[i].T @ Pv[j] @ powers[i] >> 0)
+    prob = cp.Problem(cp.Minimize(t), cons)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL)
+    except (cp.error.SolverError, ArithmeticError, ValueError):
+        return None
+    if any(P.value is None for P in Pv):
+        return None
+    return verify_dwell_certificate(
+        [np.asarray(P.value) for P in Pv], groups, tau, "mode-dependent Lyapunov functions (SDP)"
+    )
+
+
+def _lifted_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> bool:
+    """Lifted test: every dwell-respecting signal is a concatenation of runs A_i^t with
+    τ ≤ t ≤ 2τ − 1, so a verified common quadratic function for those blocks (one-member groups,
+    at most 400 blocks) proves dwell ``tau``. A product search counts only when complete."""
+    if any(len(g) != 1 for g in groups):
+        return False
+    blocks = []
+    for g in groups:
+        Ak = np.linalg.matrix_power(g[0], tau)
+        for _ in range(tau, 2 * tau):
             blocks.append(Ak)
-            labels.append((i, t))
-            Ak = A @ Ak
-    return blocks, labels
+            Ak = g[0] @ Ak
+    if len(blocks) > 400 or blocks[0].shape[0] > MAX_SDP_DIMENSION:
+        return False
+    s = search_products(blocks, max_depth=4, max_width=2048)
+    if s.complete and s.upper < 1.0:
+        return True
+    cert, _ = sdp_certificate(blocks, [0.999, 1 - 1e-6])
+    return bool(cert is not None and cert.gamma < 1.0)
 
 
-def _dwell_lifted_certified(
-    matrices: Sequence[np.ndarray], tau: int, deadline: float
-) -> tuple[bool, float, tuple[tuple[int, int], ...] | None]:
-    """Lifted test: the block set {A_i^t : τ ≤ t ≤ 2τ−1} (design notes §5)."""
-    blocks, labels = _dwell_blocks(matrices, tau)
-    if len(blocks) > 400:
-        return False, -1.0, None
-    budget = max(0.1, deadline - time.monotonic())
-    s = search_products(blocks, max_depth=4, time_budget=budget / 2, max_width=2048)
-    if s.lower > 1.0:
-        seq = tuple(labels[b] for b in s.best_sequence)
-        return False, s.lower, seq
-    if s.upper < 1.0:
-        return True, s.lower, None
-    cert, _ = sdp_certificate(blocks, [0.999, 1 - 1e-6], deadline=deadline)
-    return bool(cert is not None and cert.gamma < 1.0), s.lower, None
+@dataclass(frozen=True, eq=False)
+class DwellResult:
+    """Stability when the groups switch no faster than every ``requested`` samples."""
+
+    requested: int | None
+    certified: bool | None  # None when no dwell was requested or it is undecided
+    smallest_certified: int | None
+    method: str
+    certificate: DwellCertificate | None = None
+    witness: tuple[tuple[int, int, int], ...] | None = None  # runs (group, member, samples)
+    witness_growth: float | None = None  # proven growth per step of the witness
+
+    @property
+    def rejected(self) -> bool:
+        return self.witness is not None
 
 
 def dwell_time_bound(
-    matrices: Sequence[np.ndarray],
+    groups: Sequence[Sequence[np.ndarray]],
     requested: int | None,
-    time_budget: float = 10.0,
     max_dwell: int = 10_000,
+    sdp_solves: int = 6,
 ) -> DwellResult:
-    """Certify a requested dwell time and report the smallest one this method certifies."""
-    deadline = time.monotonic() + time_budget
-    rhos = [float(np.max(np.abs(np.linalg.eigvals(A)))) for A in matrices]
-    mlf = _mlf_dwell(matrices, rhos)
-    smallest = mlf if mlf is not None and mlf <= max_dwell else None
+    """Certify (or refute) a requested dwell time; report the smallest dwell certified.
+
+    Certificates, cheapest first: multiple Lyapunov functions from per-group solutions
+    (`_mlf_dwell`), the Geromel–Colaneri SDP at the requested dwell, the lifted block test.
+    When none proves the requested dwell, a dwell-respecting witness is searched (`run_witness`)
+    and returned only with a proven growth above one. Budgets are counts (SDP solves), never
+    time. ``groups`` are lists of mode matrices per topology (delay modes switch freely inside).
+    """
+    mlf = _mlf_dwell(groups, max_dwell)
+    smallest = mlf.tau if mlf is not None else None
     method = "multiple Lyapunov functions"
-    # try to do better than the multiple-Lyapunov bound with the lifted test, by bisection
-    if smallest is not None and smallest > 1:
-        lo, hi = 1, smallest  # hi is certified; lo = 1 is arbitrary switching (known to fail)
-        while hi - lo > 1 and time.monotonic() < deadline:
+    best_cert = mlf
+    # a few SDP solves to bring the smallest certified dwell down (bisection below the MLF one)
+    if smallest is not None and smallest > 1 and all(len(g) == 1 for g in groups):
+        lo, hi, solves = 1, smallest, 0
+        while hi - lo > 1 and solves < sdp_solves:
             mid = (lo + hi) // 2
-            ok, _, _ = _dwell_lifted_certified(matrices, mid, deadline)
-            if ok:
-                hi, method = mid, "lifted blocks A_i^t, τ ≤ t < 2τ"
+            c = _gc_dwell(groups, mid)
+            solves += 1
+            if c is not None:
+                hi, best_cert, method = mid, c, c.method
             else:
                 lo = mid
         smallest = hi
     if requested is None:
-        return DwellResult(None, None, smallest, method)
-    if smallest is not None and requested >= smallest:
-        return DwellResult(requested, True, smallest, method)
-    ok, lower, witness = _dwell_lifted_certified(matrices, requested, deadline + 5.0)
-    return DwellResult(
-        requested,
-        ok,
-        smallest if not ok else min(requested, smallest or requested),
-        method if not ok else "lifted blocks A_i^t, τ ≤ t < 2τ",
-        lower=lower,
-        witness=witness,
-    )
+        return DwellResult(None, None, smallest, method, best_cert)
+    if best_cert is not None and requested >= best_cert.tau:
+        cert = verify_dwell_certificate(best_cert.Ps, groups, requested, best_cert.method)
+        if cert is not None:
+            return DwellResult(requested, True, smallest, cert.method, cert)
+    cert = _gc_dwell(groups, requested)
+    if cert is not None:
+        return DwellResult(requested, True, min(requested, smallest or requested), cert.method, cert)
+    if _lifted_dwell(groups, requested):
+        return DwellResult(
+            requested, True, min(requested, smallest or requested), "lifted blocks A_i^t, τ ≤ t < 2τ"
+        )
+    w = run_witness(groups, requested)
+    if w is not None:
+        return DwellResult(
+            requested, False, smallest, method, witness=w[1], witness_growth=w[0]
+        )
+    return DwellResult(requested, None, smallest, method)
 
 
 # --------------------------------------------------------------------------- analysis
@@ -527,12 +866,13 @@ def dwell_time_bound(
 
 @dataclass(frozen=True)
 class Witness:
-    """A destabilizing periodic switching sequence, in time order."""
+    """A destabilizing periodic switching sequence, in time order, with its growth proven."""
 
     sequence: tuple[Hashable, ...]
     indices: tuple[int, ...]
-    growth: float  # ρ(Π)^(1/k)
-    replayed_growth: float  # measured over a long repetition
+    growth: float  # ρ(Π)^(1/k), floating point
+    proven_growth: float  # a lower bound on ρ(Π)^(1/k) > 1 proven by `proven_growth`
+    replayed_growth: float  # measured over a long repetition on the replay matrices
 
 
 @dataclass(frozen=True, eq=False)
@@ -557,33 +897,53 @@ class SwitchingAnalysis:
         return None if self.certificate is None else self.certificate.gamma
 
 
+def _witness(
+    mats: Sequence[np.ndarray],
+    labels: Sequence[Hashable],
+    seq: Sequence[int],
+    growth: float,
+    replay: Sequence[np.ndarray] | None,
+) -> Witness | None:
+    proven = proven_growth(mats, seq)
+    if proven is None:
+        return None
+    return Witness(
+        sequence=tuple(labels[i] for i in seq),
+        indices=tuple(int(i) for i in seq),
+        growth=growth,
+        proven_growth=proven,
+        replayed_growth=replay_growth(replay or mats, seq),
+    )
+
+
 def analyze_switching(
     matrices: Sequence[np.ndarray],
     labels: Sequence[Hashable],
     *,
     tol: float = 1e-9,
     max_depth: int = 8,
-    time_budget: float = 20.0,
+    max_work: float = DEFAULT_PRODUCT_WORK,
     replay_matrices: Sequence[np.ndarray] | None = None,
     use_sdp: bool = True,
     quick: bool = False,
 ) -> SwitchingAnalysis:
     """Decide stability under arbitrary switching among ``matrices`` where the mathematics allows.
 
-    ``stable`` needs a verified upper bound below 1 − tol; ``unstable`` a product whose
-    ρ^(1/k) exceeds 1 + tol, replayed on ``replay_matrices`` (default: the same matrices).
-    ``quick`` asks the SDP one permissive question (is there any γ < 1?) instead of also
-    tightening γ: for screening many candidates, at the price of a looser reported bound.
+    ``stable`` needs a verified upper bound below 1 − tol; ``unstable`` a product whose growth
+    above one is *proven* (`proven_growth`), replayed on ``replay_matrices`` (default: the same
+    matrices). ``quick`` asks the SDP one permissive question (is there any γ < 1?) instead of
+    also tightening γ. All budgets are work counts: the answer is the same on any machine.
     """
-    t0 = time.monotonic()
-    deadline = t0 + time_budget
+    import time
+
+    t0 = time.monotonic()  # reported, never used in a decision
     mats = [np.asarray(A, dtype=float) for A in matrices]
     rhos = tuple(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in mats)
     notes: list[str] = []
     solves = 0
     # 1. a quick exhaustive look at short products: lower bound, maybe a witness
     quick_depth = max(1, min(max_depth, int(math.log(4096) / math.log(max(2, len(mats))))))
-    search = search_products(mats, max_depth=quick_depth, time_budget=max(0.1, time_budget * 0.2))
+    search = search_products(mats, max_depth=quick_depth, max_work=max_work * 0.2)
     cert: QuadraticCertificate | None = None
     upper, upper_method = search.upper, "products in the spectral norm"
     lower = search.lower
@@ -607,11 +967,11 @@ def analyze_switching(
                 targets = [lower + 0.98 * gap]
             else:
                 targets = [lower + 0.5 * gap, lower + 0.9 * gap, 1 - 1e-7]
-            cert, solves = sdp_certificate(mats, targets, deadline=deadline)
+            cert, solves = sdp_certificate(mats, targets)
         if cert is not None and cert.gamma < upper:
             upper, upper_method = cert.gamma, "common quadratic Lyapunov function"
     # 3. stronger bound / deeper witness search, in the certificate's norm if there is one
-    if not upper < 1 - tol and not lower > 1 + tol and time.monotonic() < deadline:
+    if not upper < 1 - tol and not lower > 1 + tol:
         norm_mats = None
         if cert is not None:
             L = _pnorm_factor(cert.P)
@@ -620,7 +980,7 @@ def analyze_switching(
         deep = search_products(
             mats,
             max_depth=max_depth,
-            time_budget=max(0.1, deadline - time.monotonic()),
+            max_work=max_work,
             norm_matrices=norm_mats,
             theta=1 - 10 * tol if norm_mats is not None else None,
         )
@@ -635,29 +995,37 @@ def analyze_switching(
                 + ("Lyapunov P-norm" if norm_mats is not None else "spectral norm")
                 + " (Gripenberg branch and bound)"
             )
-        if deep.stopped_by in ("time", "width"):
+        if deep.stopped_by in ("work", "width"):
             notes.append(
                 f"the product search stopped at depth {deep.depth} because of its "
-                + ("time budget" if deep.stopped_by == "time" else "width limit")
+                + ("work budget" if deep.stopped_by == "work" else "width limit")
                 + ", not because the mathematics settled it"
             )
         search = deep if deep.depth >= search.depth else search
     witness = None
     if lower > 1 + tol:
-        seq = search.best_sequence
-        replay = replay_growth(replay_matrices or mats, seq)
-        witness = Witness(
-            sequence=tuple(labels[i] for i in seq),
-            indices=tuple(seq),
-            growth=lower,
-            replayed_growth=replay,
-        )
+        witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)
+        if witness is None:
+            notes.append(
+                f"a product grows ×{lower:.6f} per step in floating point, but its growth could "
+                "not be proven (numerically fragile)"
+            )
+    # 4. undecided: look for products made of runs (powers of one mode), which branch and
+    # bound reaches only at great depth
+    if witness is None and not upper < 1 - tol and len(mats) > 1:
+        rw = run_witness([[A] for A in mats], 1, max_work=max_work)
+        if rw is not None and rw[0] > 1 + tol:
+            seq = tuple(i for (i, _m, t) in rw[1] for _ in range(t))
+            witness = _witness(mats, labels, seq, rw[0], replay_matrices)
+            if witness is not None:
+                lower = max(lower, witness.proven_growth)
     if upper < 1 - tol:
         verdict = "stable"
-    elif witness is not None:
+    elif witness is not None and witness.proven_growth > 1 + tol:
         verdict = "unstable"
     else:
         verdict = "unknown"
+        witness = None
     return SwitchingAnalysis(
         labels=tuple(labels),
         rho=rhos,

@@ -126,14 +126,26 @@ def unreachable_followers(topology: Topology) -> tuple[int, ...]:
 def eigenvalues(topology: Topology) -> np.ndarray:
     """Eigenvalues of M = B + L, sorted by real then imaginary part (complex array).
 
-    A symmetric M (undirected follower graph) uses the symmetric solver, so the spectrum is
-    exactly real.
+    M is block triangular over the strongly connected components of the follower graph
+    (`auvform.structure`), so its spectrum is the union of the blocks' spectra: a singleton
+    block gives its diagonal entry exactly (a directed chain or tree has all its eigenvalues
+    exact, where a dense solver smears an n-fold Jordan block by ε^(1/n)); a symmetric block
+    uses the symmetric solver, so its spectrum is exactly real.
     """
+    from auvform.structure import components  # structure builds on this module
+
     M = topology.M
-    if np.array_equal(M, M.T):
-        lam = np.linalg.eigvalsh(M).astype(complex)
-    else:
-        lam = np.linalg.eigvals(M).astype(complex)
+    parts: list[np.ndarray] = []
+    for comp in components(topology):
+        idx = np.array(comp.followers) - 1
+        block = M[np.ix_(idx, idx)]
+        if comp.size == 1:
+            parts.append(block.reshape(1).astype(complex))
+        elif np.array_equal(block, block.T):
+            parts.append(np.linalg.eigvalsh(block).astype(complex))
+        else:
+            parts.append(np.linalg.eigvals(block).astype(complex))
+    lam = np.concatenate(parts) if parts else np.zeros(0, dtype=complex)
     order = np.lexsort((lam.imag, lam.real))
     return lam[order]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from auvform.certify import CertifyOptions, certify  # noqa: E402
+from auvform.certification import CertifyOptions, certify  # noqa: E402
 from auvform.config import ConfigError, loads  # noqa: E402
 
 SEEDS = [
@@ -36,7 +36,7 @@ def one_input(data: bytes) -> None:
         assert "\n" not in str(e), str(e)
         return
     if fleet.gains.complete():
-        r = certify(fleet, CertifyOptions(simulate=False, time_budget=1.0, search_depth=4))
+        r = certify(fleet, CertifyOptions(simulate=False, search_depth=4, product_work=1e8))
         assert r.verdict in ("certified", "rejected", "inconclusive")
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 from hypothesis import assume, given
 
-from auvform.certify import CertifyOptions, certify
+from auvform.certification import CertifyOptions, certify
+from auvform.report.evidence import witness_to_dict
 from auvform.config import ConfigError, load, loads
 from auvform.spectra import closed_loop_matrix, spectral_radius
 
@@ -43,8 +44,8 @@ def test_theorem2_counterexample_rejected():
     r = run(EXAMPLES / "theorem2-counterexample.yaml")
     assert r.verdict == "rejected"
     assert r.check("theorem-2").holds  # the paper says yes ...
-    assert r.witness["kind"] == "delay" and r.witness["sequence"] == [3]
-    assert abs(r.witness["rho"] - 1.0194) < 5e-5
+    assert witness_to_dict(r.witness)["kind"] == "delay" and witness_to_dict(r.witness)["sequence"] == [3]
+    assert abs(witness_to_dict(r.witness)["rho"] - 1.0194) < 5e-5
     assert "Theorem 2 holds, but" in r.message
 
 
@@ -55,29 +56,30 @@ def test_theorem2_counterexample_constant_delay_also_rejected(write):
         .replace("varying: true", "varying: false")
     )
     r = certify(load(write(text)), FAST)
-    assert r.verdict == "rejected" and r.witness["sequence"] == [3]
+    assert r.verdict == "rejected" and witness_to_dict(r.witness)["sequence"] == [3]
 
 
 def test_example3_constant_delay_exact(write):
     text = (CONFIGS / "paper-example-3.yaml").read_text().replace("varying: true", "varying: false")
     r = certify(load(write(text)), FAST)
-    assert r.verdict == "certified" and r.check("lyapunov").holds
+    assert r.verdict == "certified" and r.method == "exact" and r.check("exact").holds
+    assert len(r.certificates) == 4 and r.kappa is not None and r.kappa > 1  # one per delay 1..4
     assert abs(r.rate - 0.99346) < 1e-5
 
 
 def test_switching_counterexample_rejected_with_sequence():
     r = run(EXAMPLES / "switching-counterexample.yaml")
     assert r.verdict == "rejected"
-    assert r.witness["kind"] == "switching"
-    assert r.witness["growth"] >= 1.00815 and r.witness["replayed_growth"] > 1
-    assert set(r.witness["sequence"]) == {"ring", "star"}
+    assert witness_to_dict(r.witness)["kind"] == "switching"
+    assert witness_to_dict(r.witness)["growth"] >= 1.00815 and witness_to_dict(r.witness)["replayed_growth"] > 1
+    assert set(witness_to_dict(r.witness)["sequence"]) == {"ring", "star"}
     assert "each" in r.message and "diverges" in r.message
 
 
 def test_dwell_certified():
     r = run(EXAMPLES / "switching-with-dwell.yaml")
     assert r.verdict == "certified"
-    assert r.check("switching").data["smallest_certified_dwell"] <= 40
+    assert r.check("dwell").data["smallest_certified_dwell"] <= 40
 
 
 def test_paper_topologies_switching_certified():
@@ -88,14 +90,14 @@ def test_paper_topologies_switching_certified():
 def test_unreachable_rejected_with_named_followers():
     r = run(EXAMPLES / "unreachable.yaml")
     assert r.verdict == "rejected"
-    assert r.witness == {"kind": "unreachable", "topology": "split", "followers": [3, 4]}
+    assert witness_to_dict(r.witness) == {"kind": "unreachable", "topology": "split", "followers": [3, 4]}
 
 
 def test_unstable_eigenvalue_witness(write):
     text = (CONFIGS / "paper-example-1.yaml").read_text().replace("beta: 0.92", "beta: 3.0")
     r = certify(load(write(text)), FAST)
-    assert r.verdict == "rejected" and r.witness["kind"] == "eigenvalue"
-    assert r.witness["lambda"] == [5.0, 0.0] and r.witness["rho"] > 1
+    assert r.verdict == "rejected" and witness_to_dict(r.witness)["kind"] == "eigenvalue"
+    assert witness_to_dict(r.witness)["lambda"] == [5.0, 0.0] and witness_to_dict(r.witness)["rho"] > 1
 
 
 def test_marginal_is_never_certified(write):

@@ -275,15 +275,15 @@ def reformat(doc: dict, seed: int) -> str:
 @given(st.sampled_from([p.name for p in shipped()]), st.integers(0, 10**6))
 def test_verdict_unchanged_by_key_order_and_formatting(name, seed):
     p = next(x for x in shipped() if x.name == name)
-    from auvform.certify import CertifyOptions, certify
+    from auvform.certification import CertifyOptions, certify
 
-    a = certify(load(p), CertifyOptions(simulate=False, time_budget=5))
+    a = certify(load(p), CertifyOptions(simulate=False))
     b = certify(
         loads(reformat(yaml.safe_load(p.read_text()), seed), "re.yaml"),
-        CertifyOptions(simulate=False, time_budget=5),
+        CertifyOptions(simulate=False),
     )
     assert a.verdict == b.verdict
-    assert a.witness == b.witness or a.witness is None or a.witness["kind"] == b.witness["kind"]
+    assert a.witness == b.witness or a.witness is None or a.witness.kind == b.witness.kind
 
 
 def mutate(text: str, rnd_bytes: bytes) -> str:

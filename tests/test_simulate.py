@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from auvform.certify import CertifyOptions, certify
+from auvform.certification import CertifyOptions, certify
+from auvform.report.evidence import witness_to_dict
 from auvform.cli import app
 from auvform.config import load, loads
 from auvform.simulate import simulate, simulate_core, spec_from_fleet
@@ -180,7 +181,7 @@ def test_witness_schedule_replays_switching_divergence():
         path="line",
         duration=4000.0,
         topology_schedule="witness",
-        witness=res.witness["sequence"],
+        witness=witness_to_dict(res.witness)["sequence"],
     )
     r = simulate(fleet, spec)
     assert r.growth[0] > 1.0 or r.diverged[0]

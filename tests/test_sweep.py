@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from auvform.certify import CertifyOptions, certify
+from auvform.certification import CertifyOptions, certify
 from auvform.cli import app
 from auvform.config import Delay, load
 from auvform.spectra import closed_loop_matrix, quadratic_root_moduli, spectral_radius

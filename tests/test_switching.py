@@ -13,6 +13,7 @@ from auvform.switching import (
     product,
     replay_growth,
     search_products,
+    verify_dwell_certificate,
     verify_quadratic_certificate,
 )
 from auvform.topology import Topology
@@ -87,7 +88,7 @@ def test_gripenberg_bound_settles_a_non_quadratic_case():
     # a pair whose JSR the branch and bound settles exactly: ρ(AB)^(1/2) = ‖A‖₂
     A = np.array([[0.5, 0.7], [0.0, 0.5]])
     B = np.array([[0.5, 0.0], [0.7, 0.5]])
-    s = search_products([A, B], max_depth=12, time_budget=5)
+    s = search_products([A, B], max_depth=12)
     assert s.complete and s.stopped_by == "pruned"
     assert s.lower <= s.upper < s.lower + 1e-9
     assert s.upper < 1 and max(np.abs(np.linalg.eigvals(A))) < s.lower
@@ -111,7 +112,7 @@ def mode_sets(draw):
 @settings(max_examples=25, deadline=None)
 @given(mode_sets())
 def test_bounds_are_consistent(mats):
-    r = analyze_switching(mats, list(range(len(mats))), max_depth=6, time_budget=5)
+    r = analyze_switching(mats, list(range(len(mats))), max_depth=6)
     assert r.lower <= r.upper * (1 + 1e-9)
     assert r.lower >= max(r.rho) - 1e-12  # single modes are products of length 1
     if r.witness is not None:
@@ -134,12 +135,23 @@ def test_bounds_are_consistent(mats):
 
 def test_dwell_time_for_the_pair():
     mats = pair()
-    d = dwell_time_bound(mats, requested=None)
+    groups = [[A] for A in mats]
+    d = dwell_time_bound(groups, requested=None)
     assert d.smallest_certified is not None and d.smallest_certified > 1
     tau = d.smallest_certified
-    # every switching signal with dwell >= tau decays: check the worst block products found
-    ok = dwell_time_bound(mats, requested=tau)
-    assert ok.certified
-    # the witness sequence of the notes switches after 5 and 2 samples: dwell 2 is not enough
-    bad = dwell_time_bound(mats, requested=2)
-    assert not bad.certified
+    ok = dwell_time_bound(groups, requested=tau)
+    assert ok.certified and ok.certificate is not None
+    # the certificate is re-verified from its matrices, independently of the search
+    again = verify_dwell_certificate(ok.certificate.Ps, groups, tau)
+    assert again is not None and again.switch < 1
+    # and it does not verify for arbitrary switching (dwell 1): the pair is unstable then
+    assert verify_dwell_certificate(ok.certificate.Ps, groups, 1) is None
+    # the witness of the notes switches after 5 and 2 samples: dwell 2 is refuted by a witness
+    # whose every run is at least 2 samples long, with its growth proven
+    bad = dwell_time_bound(groups, requested=2)
+    assert bad.certified is False and bad.witness is not None
+    assert all(t >= 2 for (_g, _m, t) in bad.witness) and bad.witness_growth > 1
+    seq = [g for (g, _m, t) in bad.witness for _ in range(t)]
+    k = len(seq)
+    rho = max(abs(np.linalg.eigvals(product(mats, seq))))
+    assert rho ** (1 / k) >= bad.witness_growth

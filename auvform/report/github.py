@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from auvform.certify import CertifyResult
+from auvform.certification import CertifyResult
 
 __all__ = ["escape_data", "escape_property", "render_github"]
 

@@ -9,7 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from auvform.certify import VERDICTS, CertifyResult
+from auvform.certification import CertifyResult
+from auvform.report.evidence import witness_to_dict
+
+VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 
 __all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts"]
 
@@ -44,11 +47,15 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
             {"name": c.name, "holds": c.holds, "paper": c.paper, "summary": c.summary, **c.data}
             for c in r.checks
         ],
-        "witness": r.witness,
+        "witness": witness_to_dict(r.witness),
+        "method": r.method,
+        "notes": list(r.notes),
     }
     if r.rate is not None:
         out["convergence"] = {
             "rate": r.rate,
+            "kappa": r.kappa,
+            "samples_to_2_percent_bound": r.transient_samples,
             "samples_to_2_percent": r.settling_samples,
             "seconds_to_2_percent": r.settling_seconds,
         }

@@ -5,7 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
-from auvform.certify import CertifyResult
+from auvform.certification import CertifyResult
 
 __all__ = ["render_junit"]
 

@@ -8,7 +8,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from auvform.certify import CertifyResult
+from auvform.certification import CertifyResult
 from auvform.topology import TopologyAnalysis
 
 __all__ = ["render_text", "render_topology"]

@@ -1,0 +1,145 @@
+"""The verdict: certified (a proof), rejected (a proven, replayable witness) or inconclusive.
+
+`certify` runs the deciders of `auvform.certification.deciders` in order and then, unless asked
+not to, confirms the verdict by simulation (`auvform.certification.confirm`). The paper's
+Theorems 1 and 2 are always evaluated and reported as the paper's, beside the checks that decide.
+A result within ``tol`` of ρ = 1 is never certified. The mathematics is in docs/theory.md.
+
+Example
+-------
+>>> from auvform.config import loads
+>>> fleet = loads('''
+... version: 1
+... followers: 4
+... topologies:
+...   - leader: [1]
+...     edges: [[1, 2], [2, 1], [3, 1], [4, 3]]
+... gains: {alpha: 0.25, beta: 0.92, T: 0.2}
+... ''', "ex2.yaml")
+>>> result = certify(fleet, CertifyOptions(simulate=False))
+>>> result.verdict, round(result.rate, 6)
+('certified', 0.966198)
+"""
+
+from __future__ import annotations
+
+from auvform.certification.deciders import Context, decide
+from auvform.certification.evidence import (
+    CertificateEvidence,
+    CertifyOptions,
+    CertifyResult,
+    Check,
+    DelayWitness,
+    DwellWitness,
+    EigenvalueWitness,
+    ModeRef,
+    Run,
+    SwitchingWitness,
+    UnreachableWitness,
+    Verdict,
+    Witness,
+)
+from auvform.certification.modes import Gains3
+from auvform.config import ConfigError, FleetConfig
+
+__all__ = [
+    "CertificateEvidence",
+    "CertifyOptions",
+    "CertifyResult",
+    "Check",
+    "DelayWitness",
+    "DwellWitness",
+    "EigenvalueWitness",
+    "ModeRef",
+    "Run",
+    "SwitchingWitness",
+    "UnreachableWitness",
+    "Verdict",
+    "Witness",
+    "certify",
+    "complete_gains",
+    "internal_error_result",
+    "invalid_result",
+]
+
+
+def complete_gains(fleet: FleetConfig) -> Gains3:
+    """The gains of the file, all three present, or a ConfigError naming the missing one."""
+    g = fleet.gains
+    for k in ("alpha", "beta", "T"):
+        if getattr(g, k) is None:
+            raise ConfigError(
+                fleet.path,
+                fleet.line_of(f"gains.{k}") or fleet.line_of("gains") or 1,
+                f"gains.{k}",
+                f"missing (give it in the file or with --{k})",
+            )
+    assert g.alpha is not None and g.beta is not None and g.T is not None
+    return Gains3(float(g.alpha), float(g.beta), float(g.T))
+
+
+def invalid_result(error: ConfigError) -> CertifyResult:
+    """The result for a file that could not be loaded."""
+    return CertifyResult(
+        file=error.file,
+        name="",
+        verdict="invalid",
+        checks=(),
+        witness=None,
+        message=str(error),
+        line=error.line,
+        key=error.key or None,
+    )
+
+
+def internal_error_result(file: str, exc: BaseException) -> CertifyResult:
+    """The result for a file on which auvform itself failed: inconclusive, never certified."""
+    return CertifyResult(
+        file=file,
+        name="",
+        verdict="inconclusive",
+        checks=(),
+        witness=None,
+        message=f"internal error (please report): {type(exc).__name__}: {' '.join(str(exc).split())}",
+    )
+
+
+def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> CertifyResult:
+    """Certify one fleet: never "certified" without a verified certificate or exact proof.
+
+    With ``options.simulate`` (the default) the verdict is then confirmed by simulating the
+    closed loop (7) + (9)/(17) in its worst cases and at random. The simulation never overrules
+    a proof: when it cannot confirm within its length (a long transient, a rate within 10⁻⁶ of
+    1) it says so beside the verdict.
+
+    Raises
+    ------
+    ConfigError
+        If the gains are incomplete.
+    """
+    opt = options or CertifyOptions()
+    g = complete_gains(fleet)
+    out = decide(Context(fleet, g, opt))
+    d = out.decision
+    result = CertifyResult(
+        file=fleet.path,
+        name=fleet.name,
+        verdict=d.verdict,
+        checks=out.checks,
+        witness=d.witness,
+        message=d.message,
+        line=fleet.line_of(d.key) or fleet.line_of("gains"),
+        key=d.key,
+        rate=d.rate,
+        kappa=d.kappa,
+        gamma=d.gamma,
+        T=g.T,
+        method=d.method,
+        certificates=d.certificates,
+        notes=out.notes,
+    )
+    if not opt.simulate:
+        return result
+    from auvform.certification.confirm import confirm
+
+    return confirm(fleet, result, opt)

@@ -1,0 +1,895 @@
+"""The verdict as an ordered chain of small deciders.
+
+Each decider looks at the fleet (through a shared, lazily computed `Context`), adds checks, and
+either settles the verdict or passes on. The order puts cheap, exact answers first:
+
+reachability → the paper's theorem (reported, never evidence) → exact structure (strongly
+connected components, rational arithmetic) → resource bound → a single unstable mode (proven)
+→ per-mode certificates → the switched system → dwell time → the switched system's witness →
+undecided.
+
+A new certificate kind is one more decider in `DECIDERS`. No decider says "certified" without a
+verified certificate or an exact proof, nor "rejected" without a proven, replayable witness
+that the file allows (docs/theory.md §3–§5).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from auvform.certification import messages as msg
+from auvform.certification.evidence import (
+    CertificateEvidence,
+    CertifyOptions,
+    Check,
+    DelayWitness,
+    DwellWitness,
+    EigenvalueWitness,
+    ModeRef,
+    Run,
+    SwitchingWitness,
+    UnreachableWitness,
+    Verdict,
+    Witness,
+)
+from auvform.certification.modes import MODE_MEMORY, Gains3, Mode, build_modes, mode_memory
+from auvform.config import FleetConfig
+from auvform.exact import exact_mode_stable
+from auvform.spectra import (
+    closed_loop_matrix,
+    paper_delay_matrix,
+    quadratic_root_moduli,
+    reduced_delay_matrix,
+    schur_cohn_stable,
+    spectral_radius,
+)
+from auvform.structure import component_topology, components, exact_constant_delay, exact_no_delay
+from auvform.switching import (
+    SwitchingAnalysis,
+    analyze_switching,
+    dwell_time_bound,
+    lyapunov_certificate,
+    prove_spectral_radius_above,
+    replay_growth,
+)
+from auvform.theorems import failed_inequalities, theorem1, theorem2
+from auvform.topology import Topology, eigenvalues, unreachable_followers
+
+__all__ = ["DECIDERS", "Context", "Decision", "Step", "decide"]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A settled verdict, with the key of the file it points at."""
+
+    verdict: Verdict
+    message: str
+    method: str
+    witness: Witness | None = None
+    rate: float | None = None
+    kappa: float | None = None
+    gamma: float | None = None  # the κ bound's contraction: ‖z(k)‖ ≤ κ γ^k ‖z(0)‖
+    key: str = "gains"
+    certificates: tuple[CertificateEvidence, ...] = ()
+
+
+@dataclass(frozen=True)
+class Step:
+    """What one decider found: checks to report, notes, and maybe the decision."""
+
+    checks: tuple[Check, ...] = ()
+    decision: Decision | None = None
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class _Group:
+    """A set of modes analysed as one switched system (per constant delay, or all)."""
+
+    name: str
+    modes: tuple[Mode, ...]
+    analysis: SwitchingAnalysis
+
+
+class Context:
+    """The fleet, complete gains, options, and everything deciders share (computed once)."""
+
+    def __init__(self, fleet: FleetConfig, gains: Gains3, options: CertifyOptions) -> None:
+        self.fleet = fleet
+        self.g = gains
+        self.opt = options
+
+    @property
+    def delay_values(self) -> tuple[int | None, ...]:
+        return self.fleet.delay.values if self.fleet.delay else (None,)
+
+    @property
+    def switches_topology(self) -> bool:
+        return len(self.fleet.topologies) > 1
+
+    @property
+    def varying_delay(self) -> bool:
+        d = self.fleet.delay
+        return d is not None and d.varying and d.max > d.min
+
+    @property
+    def dwell(self) -> int | None:
+        s = self.fleet.switching
+        return s.dwell if s is not None and self.switches_topology else None
+
+    @cached_property
+    def theorem_holds(self) -> bool:
+        g = self.g
+        ok = True
+        for top in self.fleet.topologies:
+            lam = eigenvalues(top)
+            for d in self.delay_values:
+                th = (
+                    theorem1(lam, g.alpha, g.beta, g.T)
+                    if d is None
+                    else theorem2(lam, g.alpha, g.beta, g.T, d)
+                )
+                ok &= bool(th.holds)
+        return ok
+
+    @property
+    def paper(self) -> str:
+        return msg.paper_clause(1 if self.fleet.delay is None else 2, self.theorem_holds)
+
+    @cached_property
+    def exact(self) -> dict[ModeRef, bool | None]:
+        """Exact Schur verdict per mode from the component structure (None: too large)."""
+        g = self.g
+        out: dict[ModeRef, bool | None] = {}
+        for top in self.fleet.topologies:
+            for d in self.delay_values:
+                dec = (
+                    exact_no_delay(top, g.alpha, g.beta, g.T)
+                    if d is None
+                    else exact_constant_delay(top, g.alpha, g.beta, g.T, d)
+                )
+                out[ModeRef(top.name, d)] = None if dec is None else dec.stable
+        return out
+
+    @cached_property
+    def modes(self) -> list[Mode]:
+        return build_modes(self.fleet, self.g)
+
+    @cached_property
+    def rho(self) -> list[float]:
+        """ρ of each mode: from the component blocks where that is exact, else floating point."""
+        return [self.mode_rho(m) for m in self.modes]
+
+    def mode_rho(self, m: Mode) -> float:
+        return mode_rho(m.topology, self.g, m.delay)
+
+    @cached_property
+    def groups(self) -> list[_Group]:
+        """Switched systems: one over every mode, or one per delay when the delay is constant."""
+        delay = self.fleet.delay
+        if delay is not None and not self.varying_delay:
+            parts = [(f"delay {d}", [m for m in self.modes if m.delay == d]) for d in delay.values]
+        else:
+            parts = [("all", list(self.modes))]
+        out = []
+        for name, group in parts:
+            sa = analyze_switching(
+                [m.matrix for m in group],
+                [m.ref for m in group],
+                tol=self.opt.tol,
+                max_depth=self.opt.search_depth,
+                max_work=self.opt.product_work,
+                replay_matrices=[m.full() for m in group],
+                quick=self.opt.quick,
+            )
+            out.append(_Group(name, tuple(group), sa))
+        return out
+
+
+def mode_rho(top: Topology, g: Gains3, delay: int | None) -> float:
+    """ρ of a mode from its strongly connected blocks (docs/theory.md §4): exact eigenvalues
+    for singleton blocks, and the smallest lift (d_max = d) for a delay mode."""
+    if delay is None:
+        return accurate_rho(top, g)
+    return max(
+        spectral_radius(reduced_delay_matrix(component_topology(top, c), g.alpha, g.beta, g.T, delay, delay))
+        for c in components(top)
+    )
+
+
+def accurate_rho(top: Topology, g: Gains3) -> float:
+    """ρ(P) of (10) from the eigenvalues of the strongly connected blocks of B + L.
+
+    Singleton blocks give their eigenvalue K_ii exactly, so a defective M (a chain) does not
+    smear it by ε^(1/n); ρ(P) = max over λ of the root moduli of Q_λ (docs/theory.md §4).
+    """
+    M = top.M
+    lams: list[complex] = []
+    for c in components(top):
+        idx = np.array(c.followers) - 1
+        block = M[np.ix_(idx, idx)]
+        if c.size == 1:
+            lams.append(complex(block[0, 0]))
+        elif np.array_equal(block, block.T):
+            lams.extend(complex(x) for x in np.linalg.eigvalsh(block))
+        else:
+            lams.extend(complex(x) for x in np.linalg.eigvals(block))
+    return float(quadratic_root_moduli(np.array(lams), g.alpha, g.beta, g.T).max())
+
+
+def _lam(z: complex) -> list[float]:
+    return [round(float(z.real), 12), round(float(z.imag), 12)]
+
+
+# --------------------------------------------------------------------------- deciders
+
+
+def reachability(ctx: Context) -> Step:
+    """Followers with no path to the leader (graph search, not a tiny eigenvalue)."""
+    unreachable = {t.name: unreachable_followers(t) for t in ctx.fleet.topologies}
+    bad = [(i, t) for i, t in enumerate(ctx.fleet.topologies) if unreachable[t.name]]
+    summary = (
+        "every follower has a path to the leader"
+        if not bad
+        else "; ".join(
+            f"{t.name}: follower{'s' if len(unreachable[t.name]) > 1 else ''} "
+            f"{', '.join(map(str, unreachable[t.name]))} cannot reach the leader"
+            for _, t in bad
+        )
+    )
+    check = Check(
+        "reachability",
+        not bad,
+        summary,
+        {"unreachable": {k: list(v) for k, v in unreachable.items()}},
+        method="graph search",
+    )
+    if not bad:
+        return Step((check,))
+    i, t = bad[0]
+    w = UnreachableWitness(t.name, tuple(unreachable[t.name]))
+    return Step(
+        (check,),
+        Decision(
+            "rejected",
+            msg.unreachable_rejection(w, ctx.paper),
+            "reachability",
+            witness=w,
+            key=f"topologies[{i}]",
+        ),
+    )
+
+
+def paper_theorem(ctx: Context) -> Step:
+    """The paper's Theorem 1 or 2, and the spectral radius of the paper's own model (P or S).
+
+    Reported beside the verdict, as the paper's; never evidence for controller (17).
+    """
+    fleet, g, tol = ctx.fleet, ctx.g, ctx.opt.tol
+    per: list[dict[str, object]] = []
+    spectral: list[dict[str, object]] = []
+    all_hold, worst_rho, agrees, sc_agrees = True, 0.0, True, True
+    for top in fleet.topologies:
+        lam = eigenvalues(top)
+        for d in ctx.delay_values:
+            if d is None:
+                th = theorem1(lam, g.alpha, g.beta, g.T)
+                rho = accurate_rho(top, g)
+                a_eff = g.alpha
+            else:
+                th = theorem2(lam, g.alpha, g.beta, g.T, d)
+                rho = spectral_radius(paper_delay_matrix(top.M, g.alpha, g.beta, g.T, d))
+                a_eff = g.alpha * (d + 1)
+            holds = bool(th.holds)
+            all_hold &= holds
+            fails = failed_inequalities(th)
+            entry: dict[str, object] = {"topology": top.name, "holds": holds}
+            if d is not None:
+                entry["delay"] = d
+            entry["failed"] = [
+                {"lambda": _lam(lam[i]), "inequalities": f} for i, f in enumerate(fails) if f
+            ]
+            per.append(entry)
+            root_rho = float(quadratic_root_moduli(lam, a_eff, g.beta, g.T).max())
+            sc = bool(schur_cohn_stable(lam, a_eff, g.beta, g.T).all())
+            if abs(rho - 1.0) > 1e-6 and d is None:
+                agrees &= holds == (rho < 1.0)
+                sc_agrees &= sc == (rho < 1.0)
+            worst_rho = max(worst_rho, rho)
+            s_entry: dict[str, object] = {"topology": top.name, "rho": rho, "rho_roots": root_rho}
+            if d is not None:
+                s_entry["delay"] = d
+            spectral.append(s_entry)
+    delayed = fleet.delay is not None
+    failing = [
+        f"{e['topology']}" + (f" d={e['delay']}" if "delay" in e else "") for e in per if not e["holds"]
+    ]
+    summary = f"paper's Theorem {'2' if delayed else '1'} {'(19)–(21)' if delayed else '(11)–(13)'} " + (
+        "holds" if all_hold else "fails for " + ", ".join(failing[:6])
+    )
+    theorem = Check(
+        "theorem-2" if delayed else "theorem-1", all_hold, summary, {"per_mode": per}, paper=True
+    )
+    which = "ρ(S) of the paper's model (18)" if delayed else "ρ(P) of (10)"
+    spec = Check(
+        "spectral",
+        worst_rho < 1.0 - tol,
+        f"{which}: max {worst_rho:.6f}"
+        + ("" if agrees else " — DISAGREES with the theorem (a bug, please report)"),
+        {
+            "rho": worst_rho,
+            "per_mode": spectral,
+            "agrees_with_theorem": agrees,
+            "schur_cohn_agrees": sc_agrees,
+        },
+        paper=delayed,
+        method="eigenvalues of the strongly connected blocks" if not delayed else "eigenvalues",
+    )
+    return Step((theorem, spec))
+
+
+def exact_structure(ctx: Context) -> Step:
+    """Exact per-mode verdicts from the strongly connected components (docs/theory.md §4).
+
+    Rejects when a mode is exactly unstable; certifies when the fleet is one fixed set of
+    modes (one topology; no delay or a constant unknown delay) and every mode is exactly stable.
+    """
+    exact = ctx.exact
+    known = {k: v for k, v in exact.items() if v is not None}
+    if not known:
+        return Step()
+    g = ctx.g
+    tops = {t.name: t for t in ctx.fleet.topologies}
+    for ref, stable in known.items():
+        if stable:
+            continue
+        top = tops[ref.topology]
+        if ref.delay is None:
+            lam, rho, comp = _worst_eigenvalue(top, g)
+            w: Witness = EigenvalueWitness(top.name, lam, rho, "exact", comp)
+            text = msg.eigenvalue_rejection(w, ctx.paper)
+            key = "gains"
+        else:
+            rho = mode_rho(top, g, ref.delay)
+            w = DelayWitness(
+                (ref.delay,), rho, "exact", top.name if ctx.switches_topology else None
+            )
+            text = msg.delay_rejection(w, ctx.theorem_holds, ctx.switches_topology, "")
+            key = "delay"
+        check = Check(
+            "exact",
+            False,
+            f"mode {ref} is not Schur stable in exact rational arithmetic (characteristic "
+            "polynomial of each strongly connected block, Schur–Cohn)",
+            {"modes": [str(ref)]},
+            method="exact",
+        )
+        return Step((check,), Decision("rejected", text, "exact", witness=w, key=key))
+    single_set = not ctx.switches_topology and not ctx.varying_delay
+    if not (single_set and len(known) == len(exact)):
+        return Step()
+    rates = [ctx.mode_rho(m) for m in ctx.modes] if ctx.fleet.delay else [
+        accurate_rho(ctx.fleet.topologies[0], g)
+    ]
+    rate = max(rates)
+    if not rate < 1 - ctx.opt.tol:
+        return Step(notes=(f"exactly stable, but ρ = {rate:.10f} is within {ctx.opt.tol:g} of 1",))
+    kappa, gamma, certs = _kappa_and_certificates(ctx)
+    labels = ", ".join(str(r) for r in exact)
+    check = Check(
+        "exact",
+        True,
+        f"Schur stable in exact rational arithmetic (characteristic polynomial of each strongly "
+        f"connected block, Schur–Cohn): {labels}",
+        {"modes": [str(r) for r in exact], "components": len(components(ctx.fleet.topologies[0]))},
+        method="exact",
+    )
+    delay = ctx.fleet.delay
+    if delay is None:
+        text = f"fixed topology: ρ = {rate:.6f} < 1; {ctx.paper}"
+    elif not ctx.theorem_holds:
+        text = (
+            f"the paper's Theorem 2 fails, yet the loop of controller (17) is stable for every "
+            f"constant delay in [{delay.min}, {delay.max}] (max ρ(Φ_d) = {rate:.6f})"
+        )
+    else:
+        text = (
+            f"constant delay in [{delay.min}, {delay.max}]: ρ = {rate:.6f} < 1; {ctx.paper} "
+            "(but it is not evidence for controller (17))"
+        )
+    return Step(
+        (check,),
+        Decision(
+            "certified", text, "exact", rate=rate, kappa=kappa, gamma=gamma, certificates=certs
+        ),
+    )
+
+
+def _kappa_and_certificates(
+    ctx: Context,
+) -> tuple[float | None, float | None, tuple[CertificateEvidence, ...]]:
+    """Per-mode Lyapunov functions where floating point can verify them: κ = √cond(P), γ."""
+    if mode_memory(ctx.fleet) > MODE_MEMORY // 8:
+        return None, None, ()
+    certs = []
+    kappa, gamma = 0.0, 0.0
+    for m in ctx.modes:
+        if m.matrix.shape[0] > 400:
+            return None, None, ()
+        c = lyapunov_certificate(m.matrix)
+        if c is None or not c.gamma < 1:
+            return None, None, tuple(certs)
+        kappa = max(kappa, math.sqrt(c.condition))
+        gamma = max(gamma, c.gamma)
+        certs.append(
+            CertificateEvidence(str(m.ref), "per-mode", (m.ref,), (m.matrix,), quadratic=c)
+        )
+    return kappa, gamma, tuple(certs)
+
+
+def _worst_eigenvalue(top: Topology, g: Gains3) -> tuple[complex, float, tuple[int, ...]]:
+    M = top.M
+    best: tuple[complex, float, tuple[int, ...]] = (0j, -1.0, ())
+    for c in components(top):
+        idx = np.array(c.followers) - 1
+        block = M[np.ix_(idx, idx)]
+        lams = [complex(block[0, 0])] if c.size == 1 else [complex(x) for x in np.linalg.eigvals(block)]
+        roots = quadratic_root_moduli(np.array(lams), g.alpha, g.beta, g.T)
+        j = int(np.argmax(roots))
+        if roots[j] > best[1]:
+            best = (lams[j], float(roots[j]), c.followers)
+    return best
+
+
+def resources(ctx: Context) -> Step:
+    """Refuse, before building them, modes that would not fit in memory."""
+    need = mode_memory(ctx.fleet)
+    if need <= MODE_MEMORY:
+        return Step()
+    n = ctx.fleet.followers
+    return Step(
+        decision=Decision(
+            "inconclusive",
+            f"the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} lifted modes of "
+            f"dimension {n * ((ctx.fleet.delay.max if ctx.fleet.delay else 0) + 2)} would need "
+            f"{need / 2**30:.1f} GiB (at most {MODE_MEMORY / 2**30:.0f} GiB): skipped; lower "
+            "delay.max or the number of topologies",
+            "resources",
+            key="delay" if ctx.fleet.delay else "topologies",
+        )
+    )
+
+
+def lifted_delay(ctx: Context) -> Step:
+    """The constant-delay spectral radii of the exact loop of (17), reported per delay."""
+    if ctx.fleet.delay is None:
+        return Step()
+    per_d: dict[str, float] = {}
+    for m, r in zip(ctx.modes, ctx.rho):
+        per_d[str(m.delay)] = max(per_d.get(str(m.delay), 0.0), r)
+    return Step(
+        (
+            Check(
+                "lifted-delay",
+                all(r < 1 - ctx.opt.tol for r in ctx.rho),
+                "exact loop of (17), constant delay: "
+                + ", ".join(f"ρ(Φ_{d}) = {r:.6f}" for d, r in per_d.items()),
+                {
+                    "rho": per_d,
+                    "per_mode": [
+                        {"topology": m.topology.name, "delay": m.delay, "rho": r}
+                        for m, r in zip(ctx.modes, ctx.rho)
+                    ],
+                    "dimension": 2 * ctx.fleet.followers * (ctx.fleet.delay.max + 1),
+                },
+                method="eigenvalues of the reduced lift",
+            ),
+        )
+    )
+
+
+def unstable_mode(ctx: Context) -> Step:
+    """A single mode unstable on its own, proven (exactly, or by a verified Lyapunov function
+    of the second kind); a floating-point ρ > 1 alone proves nothing."""
+    tol = ctx.opt.tol
+    worst = int(np.argmax(ctx.rho))
+    r = ctx.rho[worst]
+    if not r > 1 + tol:
+        return Step()
+    m = ctx.modes[worst]
+    if ctx.exact.get(m.ref) is True:
+        return Step()  # exactly stable: the floating-point ρ is an artefact
+    proven = ctx.exact.get(m.ref) is False or prove_spectral_radius_above(
+        m.matrix, 1 + 0.5 * (r - 1)
+    )
+    if not proven:
+        return Step(
+            notes=(
+                f"floating point gives ρ = {r:.6f} > 1 for mode {m.ref}, but it could not be "
+                "proven (numerically fragile)",
+            )
+        )
+    proof = "exact" if ctx.exact.get(m.ref) is False else "lyapunov"
+    if m.delay is None:
+        lam, rho, comp = _worst_eigenvalue(m.topology, ctx.g)
+        w: Witness = EigenvalueWitness(m.topology.name, lam, r, proof, comp)
+        return Step(
+            decision=Decision(
+                "rejected", msg.eigenvalue_rejection(w, ctx.paper), "unstable mode", witness=w
+            )
+        )
+    w = DelayWitness(
+        (m.delay,), r, proof, m.topology.name if ctx.switches_topology else None
+    )
+    return Step(
+        decision=Decision(
+            "rejected",
+            msg.delay_rejection(w, ctx.theorem_holds, ctx.switches_topology, ""),
+            "unstable mode",
+            witness=w,
+            key="delay",
+        )
+    )
+
+
+def per_mode(ctx: Context) -> Step:
+    """One fixed set of modes (one topology; no delay, or a constant unknown delay): a verified
+    Lyapunov function per mode, or the exact Schur test where floating point cannot vouch."""
+    if ctx.switches_topology or ctx.varying_delay:
+        return Step()
+    tol, g = ctx.opt.tol, ctx.g
+    worst_rho = max(ctx.rho)
+    if worst_rho >= 1 - tol:
+        return Step(
+            decision=Decision(
+                "inconclusive",
+                f"numerically marginal: ρ = {worst_rho:.10f} is within {tol:g} of 1",
+                "per-mode",
+            )
+        )
+    certs: list[CertificateEvidence] = []
+    exact_modes: list[str] = []
+    gammas: list[float] = []
+    kappa = 0.0
+    for m, r in zip(ctx.modes, ctx.rho):
+        c = lyapunov_certificate(m.matrix)
+        if c is not None and c.gamma < 1 - tol:
+            certs.append(CertificateEvidence(str(m.ref), "per-mode", (m.ref,), (m.matrix,), c))
+            gammas.append(c.gamma)
+            kappa = max(kappa, math.sqrt(c.condition))
+            continue
+        exact = ctx.exact.get(m.ref)
+        if exact is None:
+            exact = exact_mode_stable(m.topology, g.alpha, g.beta, g.T, m.delay)
+        if exact is None:
+            return Step(
+                decision=Decision(
+                    "inconclusive",
+                    f"ρ = {r:.6f} < 1 but no Lyapunov function verified below 1 and the mode is "
+                    "too large for exact arithmetic (numerically fragile)",
+                    "per-mode",
+                )
+            )
+        if not exact:
+            return Step(
+                decision=Decision(
+                    "inconclusive",
+                    f"numerically fragile: floating point gives ρ = {r:.10f} < 1, but exact "
+                    f"arithmetic finds a root of the characteristic polynomial of mode {m.ref} "
+                    "on or outside the unit circle",
+                    "per-mode",
+                )
+            )
+        exact_modes.append(str(m.ref))
+    delay = ctx.fleet.delay
+    what = "fixed topology" if delay is None else f"constant delay in [{delay.min}, {delay.max}]"
+    checks = []
+    if gammas:
+        checks.append(
+            Check(
+                "lyapunov",
+                True,
+                f"{what}: verified Lyapunov function per mode, ‖·‖_P ≤ {max(gammas):.6f}"
+                + (f" ({len(gammas)} of {len(ctx.modes)} modes)" if exact_modes else ""),
+                {"gamma": max(gammas), "modes": len(gammas)},
+                method="discrete Lyapunov equation, verified by Cholesky",
+            )
+        )
+    if exact_modes:
+        checks.append(
+            Check(
+                "exact",
+                True,
+                "Schur stable in exact rational arithmetic (characteristic polynomial, "
+                f"Schur–Cohn): {', '.join(exact_modes)}",
+                {"modes": exact_modes},
+                method="exact",
+            )
+        )
+    text = f"{what}: ρ = {worst_rho:.6f} < 1; {ctx.paper}" + (
+        " (but it is not evidence for controller (17))" if delay is not None else ""
+    )
+    if delay is not None and not ctx.theorem_holds:
+        text = (
+            f"the paper's Theorem 2 fails, yet the loop of controller (17) is stable for every "
+            f"constant delay in [{delay.min}, {delay.max}] (max ρ(Φ_d) = {worst_rho:.6f})"
+        )
+    return Step(
+        tuple(checks),
+        Decision(
+            "certified",
+            text,
+            "per-mode",
+            rate=worst_rho,
+            kappa=kappa if not exact_modes else None,
+            gamma=max(gammas) if gammas and not exact_modes else None,
+            certificates=tuple(certs),
+        ),
+    )
+
+
+def _what(ctx: Context) -> str:
+    if ctx.fleet.delay is None:
+        return "alterable topology"
+    if not ctx.varying_delay:
+        return "alterable topology, constant delay"
+    return "time-varying delay" if not ctx.switches_topology else "topology and delay"
+
+
+def _per_mode_ok(ctx: Context) -> str:
+    if ctx.fleet.delay is None:
+        return "every topology is stable alone"
+    return "every constant delay is stable" if not ctx.switches_topology else "every mode is stable alone"
+
+
+def _switching_check(ctx: Context, grp: _Group) -> Check:
+    sa = grp.analysis
+    what = _what(ctx) if grp.name == "all" else f"{_what(ctx)} {grp.name}"
+    if sa.verdict == "stable":
+        s = f"{what}: stable, JSR ≤ {sa.upper:.6f} ({sa.upper_method})"
+    elif sa.verdict == "unstable" and sa.witness is not None:
+        s = (
+            f"{what}: unstable, the sequence {msg.fmt_modes(sa.witness.sequence)} grows "
+            f"×{sa.witness.growth:.6f} per step"
+        )
+    else:
+        s = f"{what}: undecided, {sa.lower:.6f} ≤ JSR ≤ {sa.upper:.6f}"
+    return Check(
+        "switching",
+        True if sa.verdict == "stable" else (False if sa.verdict == "unstable" else None),
+        s,
+        {
+            "lower": sa.lower,
+            "upper": sa.upper if math.isfinite(sa.upper) else None,
+            "gamma": sa.gamma,
+            "upper_method": sa.upper_method,
+            "rho_per_mode": list(sa.rho),
+            "search_depth": sa.search.depth,
+            "products": sa.search.products,
+            "stopped_by": sa.search.stopped_by,
+            "sdp_solves": sa.solves,
+            "seconds": round(sa.seconds, 3),
+            "notes": list(sa.notes),
+        },
+        method=sa.upper_method if sa.verdict == "stable" else "product search",
+    )
+
+
+def switched_certify(ctx: Context) -> Step:
+    """Several modes: certified when every switched system has a verified common Lyapunov
+    function (or a complete product bound) below one."""
+    checks = tuple(_switching_check(ctx, grp) for grp in ctx.groups)
+    if not all(grp.analysis.verdict == "stable" for grp in ctx.groups):
+        return Step(checks)
+    upper = max(grp.analysis.upper for grp in ctx.groups)
+    certs = []
+    kappa: float | None = 0.0
+    for grp in ctx.groups:
+        c = grp.analysis.certificate
+        if c is None:
+            kappa = None
+            continue
+        if kappa is not None:
+            kappa = max(kappa, math.sqrt(c.condition))
+        certs.append(
+            CertificateEvidence(
+                grp.name,
+                "quadratic",
+                tuple(m.ref for m in grp.modes),
+                tuple(m.matrix for m in grp.modes),
+                quadratic=c,
+            )
+        )
+    paper = ctx.paper + (" (not evidence for controller (17))" if ctx.fleet.delay else "")
+    return Step(
+        checks,
+        Decision(
+            "certified",
+            f"{_what(ctx)}: stable under every switching sequence, JSR ≤ {upper:.6f} "
+            f"(verified common Lyapunov function); {paper}",
+            "switched system",
+            rate=upper,
+            kappa=kappa,
+            gamma=upper if kappa is not None else None,
+            certificates=tuple(certs),
+        ),
+    )
+
+
+def _respects_dwell(seq: Sequence[ModeRef], dwell: int) -> bool:
+    """Every run of one topology, counted cyclically, lasts at least ``dwell`` samples."""
+    tops = [s.topology for s in seq]
+    if len(set(tops)) <= 1:
+        return True
+    k = next(i for i in range(len(tops)) if tops[i] != tops[i - 1])
+    rot = tops[k:] + tops[:k]  # starts at a switch
+    run = 1
+    for a, b in zip(rot, rot[1:]):
+        if a == b:
+            run += 1
+        else:
+            if run < dwell:
+                return False
+            run = 1
+    return run >= dwell
+
+
+def dwell(ctx: Context) -> Step:
+    """Topologies that switch no faster than every ``switching.dwell`` samples: certified by
+    verified multiple Lyapunov functions, rejected by a proven dwell-respecting witness."""
+    tau = ctx.dwell
+    if tau is None or all(grp.analysis.verdict == "stable" for grp in ctx.groups):
+        return Step()
+    names = [t.name for t in ctx.fleet.topologies]
+    results = []
+    for grp in ctx.groups:
+        by_top = [[m for m in grp.modes if m.topology.name == nm] for nm in names]
+        mats = [[m.matrix for m in ms] for ms in by_top]
+        dr = dwell_time_bound(mats, tau, sdp_solves=ctx.opt.sdp_solves)
+        results.append((grp, by_top, dr))
+    certified = all(dr.certified for _, _, dr in results)
+    smallest = [dr.smallest_certified for _, _, dr in results]
+    small = None if any(s is None for s in smallest) else max(s for s in smallest if s is not None)
+    method = ", ".join(sorted({dr.method for _, _, dr in results}))
+    rejected = next(((g, bt, dr) for g, bt, dr in results if dr.witness is not None), None)
+    data = {
+        "dwell": tau,
+        "dwell_certified": True if certified else (False if rejected else None),
+        "smallest_certified_dwell": small,
+        "dwell_method": method,
+    }
+    summary = (
+        f"switching no faster than every {tau} samples: "
+        + ("certified" if certified else ("refuted" if rejected else "undecided"))
+        + f"; {'smallest certified dwell: ' + str(small) if small else 'no dwell time certified'}"
+        + f" ({method})"
+    )
+    check = Check("dwell", data["dwell_certified"], summary, data, method=method)
+    if certified:
+        return Step(
+            (check,),
+            Decision(
+                "certified",
+                f"{_per_mode_ok(ctx)}; arbitrary switching is not proven stable, but switching no "
+                f"faster than every {tau} samples is (smallest certified dwell: {small})",
+                "dwell",
+                key="switching",
+                certificates=tuple(
+                    CertificateEvidence(
+                        g.name,
+                        "dwell",
+                        tuple(m.ref for ms in bt for m in ms),
+                        tuple(m.matrix for ms in bt for m in ms),
+                        dwell=dr.certificate,
+                    )
+                    for g, bt, dr in results
+                    if dr.certificate is not None
+                ),
+            ),
+        )
+    if rejected is not None:
+        grp, by_top, dr = rejected
+        assert dr.witness is not None and dr.witness_growth is not None
+        runs = tuple(Run(by_top[gi][mi].ref, t) for gi, mi, t in dr.witness)
+        flat = [m for ms in by_top for m in ms]
+        index = {m.ref: i for i, m in enumerate(flat)}
+        seq = [index[r.mode] for r in runs for _ in range(r.samples)]
+        replay = replay_growth([m.full() for m in flat], seq)
+        w = DwellWitness(runs, tau, dr.witness_growth, replay)
+        return Step(
+            (check,),
+            Decision(
+                "rejected", msg.dwell_rejection(w, _per_mode_ok(ctx)), "dwell", witness=w, key="switching"
+            ),
+        )
+    return Step((check,))
+
+
+def switched_reject(ctx: Context) -> Step:
+    """A proven witness of the switched system, when the file allows it (dwell respected)."""
+    for grp in ctx.groups:
+        w = grp.analysis.witness
+        if grp.analysis.verdict != "unstable" or w is None:
+            continue
+        seq = tuple(s for s in w.sequence if isinstance(s, ModeRef))
+        if ctx.dwell is not None and not _respects_dwell(seq, ctx.dwell):
+            continue
+        if ctx.fleet.delay is None:
+            sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth)
+            text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
+            return Step(decision=Decision("rejected", text, "switched system", witness=sw, key="topologies"))
+        if not ctx.switches_topology:
+            dw = DelayWitness(
+                tuple(int(s.delay or 0) for s in seq),
+                w.growth,
+                "lyapunov",
+                None,
+                w.proven_growth,
+                w.replayed_growth,
+            )
+            text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
+            return Step(decision=Decision("rejected", text, "switched system", witness=dw, key="delay"))
+        sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth, with_delay=True)
+        text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
+        return Step(decision=Decision("rejected", text, "switched system", witness=sw, key="topologies"))
+    return Step()
+
+
+def undecided(ctx: Context) -> Step:
+    """Nothing settled it: inconclusive, with the bounds and what stopped the search."""
+    upper = max(grp.analysis.upper for grp in ctx.groups)
+    lower = max(grp.analysis.lower for grp in ctx.groups)
+    text = (
+        f"{_per_mode_ok(ctx)}, but stability under {_what(ctx)} is not proven either way: "
+        f"{lower:.6f} ≤ JSR ≤ {upper:.6f}"
+    )
+    notes = [n for grp in ctx.groups for n in grp.analysis.notes]
+    if notes:
+        text += f" ({notes[0]}; raise --search-depth or --product-work)"
+    if ctx.dwell is not None:
+        text += f"; no certificate or dwell-respecting witness for dwell {ctx.dwell} was found"
+    return Step(decision=Decision("inconclusive", text, "undecided"))
+
+
+Decider = Callable[[Context], Step]
+
+DECIDERS: tuple[Decider, ...] = (
+    reachability,
+    paper_theorem,
+    exact_structure,
+    resources,
+    lifted_delay,
+    unstable_mode,
+    per_mode,
+    switched_certify,
+    dwell,
+    switched_reject,
+    undecided,
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The chain's result: every check in order, the decision, and the notes gathered."""
+
+    checks: tuple[Check, ...]
+    decision: Decision
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def decide(ctx: Context, deciders: Sequence[Decider] = DECIDERS) -> Outcome:
+    """Run the deciders in order until one settles the verdict."""
+    checks: list[Check] = []
+    notes: list[str] = []
+    for decider in deciders:
+        step = decider(ctx)
+        checks.extend(step.checks)
+        notes.extend(step.notes)
+        if step.decision is not None:
+            return Outcome(tuple(checks), step.decision, tuple(notes))
+    raise AssertionError("the last decider always decides")  # pragma: no cover

@@ -1,0 +1,77 @@
+"""The modes of a fleet's closed loop, built lazily and only within the memory bound.
+
+A mode is one topology with no delay (P of (10), dimension 2n) or one (topology, delay d) pair
+(the reduced lift R_d of controller (17), dimension n(d_max + 2); docs/theory.md §2). The full
+lift Φ_d (dimension 2n(d_max + 1)) is built only when a witness is replayed on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from auvform.certification.evidence import ModeRef
+from auvform.config import FleetConfig
+from auvform.spectra import closed_loop_matrix, lifted_delay_matrix, reduced_delay_matrix
+from auvform.topology import Topology
+
+__all__ = ["MODE_MEMORY", "Gains3", "Mode", "build_modes", "mode_memory"]
+
+MODE_MEMORY = 1 << 30
+"""Largest memory the analysis matrices of all modes may take together (1 GiB)."""
+
+
+@dataclass(frozen=True)
+class Gains3:
+    """Complete gains α, β of (9)/(17) and the sampling period T of (7)."""
+
+    alpha: float
+    beta: float
+    T: float
+
+
+@dataclass(frozen=True, eq=False)
+class Mode:
+    """One mode: its topology, delay, and analysis matrix (P, or the reduced lift)."""
+
+    topology: Topology
+    delay: int | None
+    d_max: int | None
+    matrix: np.ndarray
+    gains: Gains3
+
+    @property
+    def ref(self) -> ModeRef:
+        return ModeRef(self.topology.name, self.delay)
+
+    def full(self) -> np.ndarray:
+        """P, or the full lift Φ_d of (17), on which witnesses are replayed."""
+        if self.delay is None:
+            return self.matrix
+        g = self.gains
+        return lifted_delay_matrix(self.topology, g.alpha, g.beta, g.T, self.delay, self.d_max)
+
+
+def mode_memory(fleet: FleetConfig) -> int:
+    """Bytes the analysis matrices of every mode need (8 bytes a number)."""
+    n = fleet.followers
+    if fleet.delay is None:
+        return len(fleet.topologies) * (2 * n) ** 2 * 8
+    N = n * (fleet.delay.max + 2)
+    return len(fleet.topologies) * len(fleet.delay.values) * N * N * 8
+
+
+def build_modes(fleet: FleetConfig, g: Gains3) -> list[Mode]:
+    """Every mode, topology-major then by delay."""
+    out = []
+    for top in fleet.topologies:
+        if fleet.delay is None:
+            P = closed_loop_matrix(top.M, g.alpha, g.beta, g.T)
+            out.append(Mode(top, None, None, P, g))
+        else:
+            dm = fleet.delay.max
+            for d in fleet.delay.values:
+                R = reduced_delay_matrix(top, g.alpha, g.beta, g.T, d, dm)
+                out.append(Mode(top, d, dm, R, g))
+    return out

@@ -1,0 +1,257 @@
+"""Exact structure of a topology: strongly connected components and exact per-block stability.
+
+Why it is sound (the derivations are written out in ``docs/theory.md`` §4):
+
+* Order the followers so that every receive edge i ← j goes from a later strongly connected
+  component (SCC) of the follower graph to an earlier one or stays inside one. Then the
+  adjacency A is block lower triangular and K = B + D is diagonal, so M = K − A is block
+  triangular with the SCC blocks M_c = K_c − A_cc on its diagonal.
+* No delay. det(sI − P) = det((s − 1)² I + ((s − 1)βT + αT²) M) for P of (10) (the blocks of
+  P commute), and a block-triangular polynomial matrix has the product of its diagonal blocks'
+  determinants as determinant. So χ_P = Π_c χ_c with χ_c(s) = det((s − 1)² I + r(s) M_c),
+  r(s) = βT(s − 1) + αT². A singleton SCC {i} has M_c = (K_ii), an integer: its factor is
+  Q_λ of Theorem 1 with λ = K_ii *exactly*, however defective M is. This is why a directed
+  chain (one n-fold Jordan block of M, eigenvalues that floating point gets wrong by ε^(1/n))
+  is decided exactly here.
+* Delay. Every block of the reduced lift R_d (`auvform.spectra.reduced_delay_matrix`) is a
+  linear combination of I, K and A, hence block triangular for the same follower order. After
+  a permutation that groups the lifted state by SCC, every R_d (all d at once) is block
+  triangular with the reduced lifts of the SCC subgraphs (K_c, A_cc) on the diagonal. The
+  spectrum of one R_d is the union of the blocks' spectra, and the joint spectral radius of a
+  block-triangular family is the largest JSR of its diagonal-block families (Jungers, *The
+  joint spectral radius*, 2009, Prop. 1.5). A singleton SCC with K_ii = k has the scalar loop
+  z^d (z − 1)² + βkT z^d (z − 1) + αkT² z^d − αdkT² (z − 1) as characteristic polynomial of its
+  constant-delay mode (from E(k+1) = E(k) + T F(k) and (17) with A = 0).
+
+All exact computations use `fractions.Fraction` with the gains taken as the decimals they
+print as; nothing here is rounded.
+
+Example
+-------
+>>> import numpy as np
+>>> from auvform.topology import Topology
+>>> chain = Topology.from_edges("chain", 3, leader=[1], edges=[(2, 1), (3, 2)])
+>>> [c.followers for c in components(chain)]
+[(1,), (2,), (3,)]
+>>> exact_no_delay(chain, 0.990025, 1.0, 1.0).stable
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from auvform.exact import EXACT_MAX_DIMENSION, charpoly, schur_stable
+from auvform.topology import Topology
+
+__all__ = [
+    "Component",
+    "ExactDecision",
+    "component_topology",
+    "components",
+    "exact_constant_delay",
+    "exact_no_delay",
+    "scalar_delay_charpoly",
+]
+
+Poly = list[Fraction]  # coefficients, highest degree first
+
+
+def q(x: float | Fraction) -> Fraction:
+    """A gain as the exact decimal it prints as (0.068 means 68/1000, not the nearest double)."""
+    return x if isinstance(x, Fraction) else Fraction(repr(float(x)))
+
+
+@dataclass(frozen=True)
+class Component:
+    """One strongly connected component of the follower graph, followers 1-based."""
+
+    followers: tuple[int, ...]
+
+    @property
+    def size(self) -> int:
+        return len(self.followers)
+
+
+def components(top: Topology) -> tuple[Component, ...]:
+    """SCCs of the receive graph in an order that makes M block lower triangular.
+
+    Components come upstream first: every edge i ← j has j's component at or before i's, so
+    in this follower order A is block lower triangular.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = top.n
+    # edge j → i (information flows from j to i when i receives from j)
+    rows, cols = np.nonzero(top.adjacency.T)
+    g = csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    ncomp, label = connected_components(g, directed=True, connection="strong")
+    members: list[list[int]] = [[] for _ in range(ncomp)]
+    for i in range(n):
+        members[int(label[i])].append(i)
+    # condensation DAG, topological order (Kahn, smallest label first: deterministic)
+    succ: list[set[int]] = [set() for _ in range(ncomp)]
+    indeg = [0] * ncomp
+    for j, i in zip(rows, cols):
+        a, b = int(label[j]), int(label[i])
+        if a != b and b not in succ[a]:
+            succ[a].add(b)
+            indeg[b] += 1
+    ready = sorted(c for c in range(ncomp) if indeg[c] == 0)
+    order: list[int] = []
+    while ready:
+        c = ready.pop(0)
+        order.append(c)
+        for b in sorted(succ[c]):
+            indeg[b] -= 1
+            if indeg[b] == 0:
+                ready.append(b)
+        ready.sort()
+    return tuple(Component(tuple(i + 1 for i in members[c])) for c in order)
+
+
+def component_topology(top: Topology, comp: Component) -> Topology:
+    """The diagonal block of an SCC: its own followers, with K_c = (B + D)_c kept whole.
+
+    Edges from other components move into the leader-link column, so that B' + D' of the block
+    equals K restricted to the component (b'_i = b_i0 + edges from outside), and A' = A_cc.
+    """
+    idx = np.array(comp.followers) - 1
+    K = (top.B + top.D)[np.ix_(idx, idx)].diagonal()
+    A = top.adjacency[np.ix_(idx, idx)]
+    b = K - A.sum(axis=1)
+    return Topology(f"{top.name}[{','.join(map(str, comp.followers))}]", b, A)
+
+
+# --------------------------------------------------------------------------- polynomials
+
+
+def _mul(a: Poly, b: Poly) -> Poly:
+    out = [Fraction(0)] * (len(a) + len(b) - 1)
+    for i, x in enumerate(a):
+        if x:
+            for j, y in enumerate(b):
+                out[i + j] += x * y
+    return out
+
+
+def _add(a: Poly, b: Poly) -> Poly:
+    n = max(len(a), len(b))
+    a = [Fraction(0)] * (n - len(a)) + a
+    b = [Fraction(0)] * (n - len(b)) + b
+    return [x + y for x, y in zip(a, b)]
+
+
+def _pow(a: Poly, k: int) -> Poly:
+    out: Poly = [Fraction(1)]
+    for _ in range(k):
+        out = _mul(out, a)
+    return out
+
+
+def no_delay_charpoly(Mc: np.ndarray, alpha: float, beta: float, T: float) -> Poly:
+    """χ_c(s) = det((s − 1)² I + r(s) M_c), r(s) = βT(s − 1) + αT², exactly (module docstring).
+
+    With p(μ) = det(μI − M_c) = Σ_k c_k μ^k, χ_c = Σ_k c_k (−1)^(n−k) (s − 1)^(2k) r(s)^(n−k).
+    """
+    a, b, t = q(alpha), q(beta), q(T)
+    n = Mc.shape[0]
+    c = charpoly([[Fraction(int(round(x))) for x in row] for row in Mc])[::-1]  # c_0 … c_n
+    qq: Poly = [Fraction(1), Fraction(-2), Fraction(1)]  # (s − 1)²
+    r: Poly = [b * t, a * t * t - b * t]  # βT s + (αT² − βT)
+    out: Poly = [Fraction(0)]
+    for k in range(n + 1):
+        if c[k]:
+            term = _mul(_pow(qq, k), _pow(r, n - k))
+            sign = -1 if (n - k) % 2 else 1
+            out = _add(out, [sign * c[k] * x for x in term])
+    return out
+
+
+def scalar_delay_charpoly(k: int, alpha: float, beta: float, T: float, d: int) -> Poly:
+    """Characteristic polynomial of a follower with no neighbours and K = k, constant delay d.
+
+    p(z) = z^d (z − 1)² + βkT z^d (z − 1) + αkT² z^d − αdkT² (z − 1), degree d + 2; for d = 0
+    it is Q_λ of Theorem 1 with λ = k.
+    """
+    a, b, t = q(alpha), q(beta), q(T)
+    kk = Fraction(k)
+    zd: Poly = [Fraction(1)] + [Fraction(0)] * d
+    p = _mul(zd, [Fraction(1), Fraction(-2) + b * kk * t, Fraction(1) - b * kk * t + a * kk * t * t])
+    return _add(p, [-a * d * kk * t * t, a * d * kk * t * t])
+
+
+# --------------------------------------------------------------------------- decisions
+
+
+@dataclass(frozen=True)
+class ExactDecision:
+    """An exact Schur verdict for one mode, with the component that decides it when unstable."""
+
+    stable: bool
+    components: int
+    largest_component: int
+    unstable_component: tuple[int, ...] | None = None  # followers, when not stable
+
+
+def _blocks_small(comps: Sequence[Component], per: int) -> bool:
+    return all(c.size * per <= EXACT_MAX_DIMENSION or c.size == 1 for c in comps)
+
+
+def exact_no_delay(top: Topology, alpha: float, beta: float, T: float) -> ExactDecision | None:
+    """Exact Schur test of P (10), one SCC block at a time; None if an SCC is too large.
+
+    A singleton SCC costs one quadratic; a block of s followers a degree-2s polynomial
+    (s ≤ 12). Distinct blocks (same K_c, A_cc) are decided once.
+    """
+    comps = components(top)
+    if not _blocks_small(comps, 2):
+        return None
+    M = top.M
+    seen: dict[bytes, bool] = {}
+    for c in comps:
+        idx = np.array(c.followers) - 1
+        Mc = M[np.ix_(idx, idx)]
+        key = Mc.tobytes() + bytes(str(Mc.shape), "ascii")
+        if key not in seen:
+            seen[key] = schur_stable(no_delay_charpoly(Mc, alpha, beta, T))
+        if not seen[key]:
+            return ExactDecision(False, len(comps), max(x.size for x in comps), c.followers)
+    return ExactDecision(True, len(comps), max(x.size for x in comps))
+
+
+def exact_constant_delay(
+    top: Topology, alpha: float, beta: float, T: float, d: int
+) -> ExactDecision | None:
+    """Exact Schur test of the constant-delay loop Φ_d of (17), one SCC block at a time.
+
+    Singletons use `scalar_delay_charpoly` (any d); larger blocks the exact reduced lift of the
+    block (size s(d + 2) ≤ 24). None if a block is too large.
+    """
+    from auvform.spectra import reduced_delay_matrix
+
+    comps = components(top)
+    if not all(c.size == 1 or c.size * (d + 2) <= EXACT_MAX_DIMENSION for c in comps):
+        return None
+    K = (top.B + top.D).diagonal()
+    seen: dict[tuple[object, ...], bool] = {}
+    for c in comps:
+        if c.size == 1:
+            k = int(round(K[c.followers[0] - 1]))
+            key: tuple[object, ...] = ("scalar", k)
+            if key not in seen:
+                seen[key] = schur_stable(scalar_delay_charpoly(k, alpha, beta, T, d))
+        else:
+            sub = component_topology(top, c)
+            key = ("block", sub.leader_links.tobytes(), sub.adjacency.tobytes())
+            if key not in seen:
+                R = reduced_delay_matrix(sub, q(alpha), q(beta), q(T), d, d, exact=True)  # type: ignore[arg-type]
+                seen[key] = schur_stable(charpoly(np.asarray(R).tolist()))
+        if not seen[key]:
+            return ExactDecision(False, len(comps), max(x.size for x in comps), c.followers)
+    return ExactDecision(True, len(comps), max(x.size for x in comps))
