@@ -2,7 +2,7 @@
 
 * P of (10): the error system of controller (9) without delay.
 * S of (18): the paper's model of the delayed loop (not the true loop of (17)).
-* Φ_d: the exact lifted closed loop of controller (17) with delay d (design notes §3),
+* Φ_d: the exact lifted closed loop of controller (17) with delay d (docs/theory.md §2),
   on the state z(k) = [E(k), F(k), E(k−1), F(k−1), …, E(k−d_max), F(k−d_max)].
 * The reduced lift: Φ_d restricted to its common invariant subspace
   F(k−j) = (E(k−j+1) − E(k−j)) / T, j ≥ 1, of dimension n(d_max + 2) instead of 2n(d_max + 1).
@@ -87,7 +87,7 @@ def _numbers(exact: bool):
 def _delay_gains(
     top: Topology, alpha: float, beta: float, T: float, d: int, exact: bool = False
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Blocks of the F update of (7) + (17) in error coordinates (design notes §3).
+    """Blocks of the F update of (7) + (17) in error coordinates (docs/theory.md §2).
 
     F(k+1) = F(k) + T[−α(B+D)E(k) − β(B+D)F(k) + αA E(k−d) + (βA + αdT(B+D)) F(k−d)].
     Returns (−αT K, I − βT K, αT A, T(βA + αdT K)) with K = B + D.

@@ -161,7 +161,7 @@ def no_delay_charpoly(Mc: np.ndarray, alpha: float, beta: float, T: float) -> Po
     """
     a, b, t = q(alpha), q(beta), q(T)
     n = Mc.shape[0]
-    c = charpoly([[Fraction(int(round(x))) for x in row] for row in Mc])[::-1]  # c_0 … c_n
+    c = charpoly([[Fraction(round(x)) for x in row] for row in Mc])[::-1]  # c_0 … c_n
     qq: Poly = [Fraction(1), Fraction(-2), Fraction(1)]  # (s − 1)²
     r: Poly = [b * t, a * t * t - b * t]  # βT s + (αT² − βT)
     out: Poly = [Fraction(0)]
@@ -182,7 +182,9 @@ def scalar_delay_charpoly(k: int, alpha: float, beta: float, T: float, d: int) -
     a, b, t = q(alpha), q(beta), q(T)
     kk = Fraction(k)
     zd: Poly = [Fraction(1)] + [Fraction(0)] * d
-    p = _mul(zd, [Fraction(1), Fraction(-2) + b * kk * t, Fraction(1) - b * kk * t + a * kk * t * t])
+    p = _mul(
+        zd, [Fraction(1), Fraction(-2) + b * kk * t, Fraction(1) - b * kk * t + a * kk * t * t]
+    )
     return _add(p, [-a * d * kk * t * t, a * d * kk * t * t])
 
 
@@ -242,7 +244,7 @@ def exact_constant_delay(
     seen: dict[tuple[object, ...], bool] = {}
     for c in comps:
         if c.size == 1:
-            k = int(round(K[c.followers[0] - 1]))
+            k = round(K[c.followers[0] - 1])
             key: tuple[object, ...] = ("scalar", k)
             if key not in seen:
                 seen[key] = schur_stable(scalar_delay_charpoly(k, alpha, beta, T, d))

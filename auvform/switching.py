@@ -2,7 +2,7 @@
 
 Modes are closed-loop matrices: P of (10) per topology, the lifted Φ_d of controller (17) per
 delay, or one per (topology, delay) pair. Stability under *arbitrary* switching is equivalent to
-a joint spectral radius (JSR) below one (design notes §5). auvform brackets the JSR:
+a joint spectral radius (JSR) below one (docs/theory.md §3). auvform brackets the JSR:
 
 * **lower bound and witness**: max ρ(Π)^(1/k) over products Π of length k. A product above one
   is a destabilizing periodic sequence, reported in time order (first element acts first) and
@@ -94,7 +94,7 @@ def _transform(L: np.ndarray, A: np.ndarray) -> np.ndarray:
     """Lᵀ A L⁻ᵀ: the mode in coordinates where the P-norm is the Euclidean norm."""
     X = L.T @ A
     # G Lᵀ = X  ⇔  L Gᵀ = Xᵀ
-    return sla.solve_triangular(L, X.T, lower=True).T
+    return sla.solve_triangular(L, X.T, lower=True, check_finite=False).T
 
 
 def verify_quadratic_certificate(
@@ -652,18 +652,20 @@ def verify_dwell_certificate(
                 continue
             if power is not None:
                 X = Ls[j].T @ power
-                G = sla.solve_triangular(Ls[i], X.T, lower=True).T
+                G = sla.solve_triangular(Ls[i], X.T, lower=True, check_finite=False).T
                 c_ij = float(np.linalg.norm(G, 2))
                 c_ij += 64.0 * N * EPS * (conds[i] + conds[j]) * tau * max(1.0, c_ij)
             else:
-                G = sla.solve_triangular(Ls[i], Ls[j], lower=True).T
+                G = sla.solve_triangular(Ls[i], Ls[j], lower=True, check_finite=False).T
                 mu = float(np.linalg.norm(G, 2))
                 mu += 64.0 * N * EPS * (conds[i] + conds[j]) * max(1.0, mu)
                 c_ij = mu * gammas[i] ** tau
             worst = max(worst, c_ij)
             if not worst < 1.0:
                 return None
-    return DwellCertificate(tau, tuple(Ls[i] @ Ls[i].T for i in range(len(Ls))), tuple(gammas), worst, method)
+    return DwellCertificate(
+        tau, tuple(Ls[i] @ Ls[i].T for i in range(len(Ls))), tuple(gammas), worst, method
+    )
 
 
 def _group_functions(groups: Sequence[Sequence[np.ndarray]], f: float) -> list[np.ndarray] | None:
@@ -688,9 +690,7 @@ def _group_functions(groups: Sequence[Sequence[np.ndarray]], f: float) -> list[n
     return Ps
 
 
-def _mlf_dwell(
-    groups: Sequence[Sequence[np.ndarray]], max_dwell: int
-) -> DwellCertificate | None:
+def _mlf_dwell(groups: Sequence[Sequence[np.ndarray]], max_dwell: int) -> DwellCertificate | None:
     """The smallest dwell that multiple Lyapunov functions from per-group solutions certify.
 
     For each of a few Lyapunov-equation radii, the dwell the norm bound μ γ^τ < 1 needs is the
@@ -848,16 +848,19 @@ def dwell_time_bound(
             return DwellResult(requested, True, smallest, cert.method, cert)
     cert = _gc_dwell(groups, requested)
     if cert is not None:
-        return DwellResult(requested, True, min(requested, smallest or requested), cert.method, cert)
+        return DwellResult(
+            requested, True, min(requested, smallest or requested), cert.method, cert
+        )
     if _lifted_dwell(groups, requested):
         return DwellResult(
-            requested, True, min(requested, smallest or requested), "lifted blocks A_i^t, τ ≤ t < 2τ"
+            requested,
+            True,
+            min(requested, smallest or requested),
+            "lifted blocks A_i^t, τ ≤ t < 2τ",
         )
     w = run_witness(groups, requested)
     if w is not None:
-        return DwellResult(
-            requested, False, smallest, method, witness=w[1], witness_growth=w[0]
-        )
+        return DwellResult(requested, False, smallest, method, witness=w[1], witness_growth=w[0])
     return DwellResult(requested, None, smallest, method)
 
 

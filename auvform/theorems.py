@@ -2,7 +2,7 @@
 
 These are reported *as the paper's*. Theorem 1 is exact for one fixed topology without delay
 (it is equivalent to ρ(P) < 1 for P of (10)); Theorem 2 is equivalent to ρ(S) < 1 for the
-paper's model (18), which is **not** the closed loop of controller (17) (design notes §3), so
+paper's model (18), which is **not** the closed loop of controller (17) (docs/theory.md §2), so
 auvform never certifies on Theorem 2 alone.
 
 All functions broadcast: ``lam`` is an array of eigenvalues of B + L (last axis), and

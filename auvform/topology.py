@@ -1,6 +1,6 @@
 """Communication topologies: B, A, D, L and M = B + L (paper §2.2), reachability, eigenvalues.
 
-Conventions (design notes §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
+Conventions (docs/theory.md §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
 ``adjacency`` a_ij = 1 when follower i receives from follower j (row = receiver);
 D = diag(Σ_j a_ij) is the in-degree matrix; the ``laplacian`` is L = D − A.
 
@@ -108,7 +108,7 @@ def unreachable_followers(topology: Topology) -> tuple[int, ...]:
 
     Breadth-first search from the followers with b_i0 = 1 along reversed receive edges:
     if j is informed and a_ij = 1 then i is informed. M = B + L is nonsingular exactly
-    when this returns an empty tuple (design notes §1).
+    when this returns an empty tuple (docs/theory.md §1).
     """
     n = topology.n
     informed = topology.leader_links > 0

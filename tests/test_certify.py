@@ -6,8 +6,8 @@ import pytest
 from hypothesis import assume, given
 
 from auvform.certification import CertifyOptions, certify
-from auvform.report.evidence import witness_to_dict
 from auvform.config import ConfigError, load, loads
+from auvform.report.evidence import witness_to_dict
 from auvform.spectra import closed_loop_matrix, spectral_radius
 
 from .conftest import CONFIGS, ROOT, gains, topologies
@@ -44,7 +44,9 @@ def test_theorem2_counterexample_rejected():
     r = run(EXAMPLES / "theorem2-counterexample.yaml")
     assert r.verdict == "rejected"
     assert r.check("theorem-2").holds  # the paper says yes ...
-    assert witness_to_dict(r.witness)["kind"] == "delay" and witness_to_dict(r.witness)["sequence"] == [3]
+    assert witness_to_dict(r.witness)["kind"] == "delay" and witness_to_dict(r.witness)[
+        "sequence"
+    ] == [3]
     assert abs(witness_to_dict(r.witness)["rho"] - 1.0194) < 5e-5
     assert "Theorem 2 holds, but" in r.message
 
@@ -71,7 +73,10 @@ def test_switching_counterexample_rejected_with_sequence():
     r = run(EXAMPLES / "switching-counterexample.yaml")
     assert r.verdict == "rejected"
     assert witness_to_dict(r.witness)["kind"] == "switching"
-    assert witness_to_dict(r.witness)["growth"] >= 1.00815 and witness_to_dict(r.witness)["replayed_growth"] > 1
+    assert (
+        witness_to_dict(r.witness)["growth"] >= 1.00815
+        and witness_to_dict(r.witness)["replayed_growth"] > 1
+    )
     assert set(witness_to_dict(r.witness)["sequence"]) == {"ring", "star"}
     assert "each" in r.message and "diverges" in r.message
 
@@ -90,14 +95,20 @@ def test_paper_topologies_switching_certified():
 def test_unreachable_rejected_with_named_followers():
     r = run(EXAMPLES / "unreachable.yaml")
     assert r.verdict == "rejected"
-    assert witness_to_dict(r.witness) == {"kind": "unreachable", "topology": "split", "followers": [3, 4]}
+    assert witness_to_dict(r.witness) == {
+        "kind": "unreachable",
+        "topology": "split",
+        "followers": [3, 4],
+    }
 
 
 def test_unstable_eigenvalue_witness(write):
     text = (CONFIGS / "paper-example-1.yaml").read_text().replace("beta: 0.92", "beta: 3.0")
     r = certify(load(write(text)), FAST)
     assert r.verdict == "rejected" and witness_to_dict(r.witness)["kind"] == "eigenvalue"
-    assert witness_to_dict(r.witness)["lambda"] == [5.0, 0.0] and witness_to_dict(r.witness)["rho"] > 1
+    assert (
+        witness_to_dict(r.witness)["lambda"] == [5.0, 0.0] and witness_to_dict(r.witness)["rho"] > 1
+    )
 
 
 def test_marginal_is_never_certified(write):

@@ -317,7 +317,7 @@ def test_mutated_configs_never_crash(tmp_path_factory, name, rnd):
     p = next(x for x in shipped() if x.name == name)
     f = tmp_path_factory.mktemp("mut") / "m.yaml"
     f.write_text(mutate(p.read_text(), rnd))
-    r = invoke("certify", f, "--no-simulate", "--time-budget", "2", "-f", "json")
+    r = invoke("certify", f, "--no-simulate", "--product-work", "1e8", "-f", "json")
     assert r.exit_code in (0, 1, 2), r.output
     assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
     json.loads(r.stdout)

@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from auvform.certification import CertifyOptions, certify
-from auvform.report.evidence import witness_to_dict
 from auvform.cli import app
 from auvform.config import load, loads
+from auvform.report.evidence import witness_to_dict
 from auvform.simulate import simulate, simulate_core, spec_from_fleet
 from auvform.spectra import closed_loop_matrix, lifted_delay_matrix
 from auvform.switching import lyapunov_certificate

@@ -55,13 +55,17 @@ def scenarios(fleet: FleetConfig, result: CertifyResult) -> list[Scenario]:
     out: list[Scenario] = []
     w = result.witness
     if isinstance(w, (UnreachableWitness, EigenvalueWitness)):
-        out.append(Scenario(f"witness: topology {w.topology} held", dmax, (names.index(w.topology),), True))
+        out.append(
+            Scenario(f"witness: topology {w.topology} held", dmax, (names.index(w.topology),), True)
+        )
     elif isinstance(w, DelayWitness):
         topo = (names.index(w.topology),) if w.topology is not None else (0,)
         out.append(Scenario(f"witness: delay {fmt_modes(w.sequence)}", w.sequence, topo, True))
     elif isinstance(w, SwitchingWitness):
         tops = tuple(names.index(s.topology) for s in w.sequence)
-        delays = tuple(int(s.delay) for s in w.sequence if s.delay is not None) if w.with_delay else dmax
+        delays = (
+            tuple(int(s.delay) for s in w.sequence if s.delay is not None) if w.with_delay else dmax
+        )
         out.append(Scenario(f"witness: {fmt_modes(w.sequence)}", delays or dmax, tops, True))
     elif isinstance(w, DwellWitness):
         steps = w.steps()
@@ -210,7 +214,12 @@ def _judge(
     runs: int,
     count: int,
 ) -> CertifyResult:
-    data = {"steps": steps, "runs": runs, "scenarios": rows, "steps_needed": None if not math.isfinite(need) else math.ceil(need)}
+    data = {
+        "steps": steps,
+        "runs": runs,
+        "scenarios": rows,
+        "steps_needed": None if not math.isfinite(need) else math.ceil(need),
+    }
     head = f"{plural(count, 'scenario')} × {SEEDS} seeds, {steps} steps"
     if result.verdict not in ("certified", "rejected"):
         worst = max(rows, key=lambda r: float(r["growth_per_step"]))  # type: ignore[arg-type]
@@ -229,7 +238,11 @@ def _judge(
             dec = next(r for r in rows if r["agrees"] is not None)
             summary = (
                 f"witness replayed: {dec['scenario']}, growth ×{float(dec['growth_per_step']):.5f} per step"  # type: ignore[arg-type]
-                + (f", diverged at {float(dec['diverged_at']):.1f} s" if dec["diverged_at"] is not None else "")  # type: ignore[arg-type]
+                + (
+                    f", diverged at {float(dec['diverged_at']):.1f} s"
+                    if dec["diverged_at"] is not None
+                    else ""
+                )  # type: ignore[arg-type]
             )
         return replace(result, checks=(*result.checks, Check("simulation", True, summary, data)))
     if not long_enough:

@@ -3,8 +3,9 @@
 Each decider looks at the fleet (through a shared, lazily computed `Context`), adds checks, and
 either settles the verdict or passes on. The order puts cheap, exact answers first:
 
-reachability → the paper's theorem (reported, never evidence) → exact structure (strongly
-connected components, rational arithmetic) → resource bound → a single unstable mode (proven)
+reachability → the paper's theorem (reported, never evidence) → the constant-delay spectral
+radii of (17) (reported) → exact structure (strongly connected components, rational arithmetic)
+→ resource bound → a single unstable mode (proven)
 → per-mode certificates → the switched system → dwell time → the switched system's witness →
 undecided.
 
@@ -15,6 +16,7 @@ that the file allows (docs/theory.md §3–§5).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -41,7 +43,6 @@ from auvform.certification.modes import MODE_MEMORY, Gains3, Mode, build_modes, 
 from auvform.config import FleetConfig
 from auvform.exact import exact_mode_stable
 from auvform.spectra import (
-    closed_loop_matrix,
     paper_delay_matrix,
     quadratic_root_moduli,
     reduced_delay_matrix,
@@ -162,11 +163,9 @@ class Context:
 
     @cached_property
     def rho(self) -> list[float]:
-        """ρ of each mode: from the component blocks where that is exact, else floating point."""
-        return [self.mode_rho(m) for m in self.modes]
-
-    def mode_rho(self, m: Mode) -> float:
-        return mode_rho(m.topology, self.g, m.delay)
+        """ρ of each mode (in `build_modes` order), from its strongly connected blocks; needs no
+        dense lifted matrix."""
+        return [mode_rho(t, self.g, d) for t in self.fleet.topologies for d in self.delay_values]
 
     @cached_property
     def groups(self) -> list[_Group]:
@@ -197,7 +196,9 @@ def mode_rho(top: Topology, g: Gains3, delay: int | None) -> float:
     if delay is None:
         return accurate_rho(top, g)
     return max(
-        spectral_radius(reduced_delay_matrix(component_topology(top, c), g.alpha, g.beta, g.T, delay, delay))
+        spectral_radius(
+            reduced_delay_matrix(component_topology(top, c), g.alpha, g.beta, g.T, delay, delay)
+        )
         for c in components(top)
     )
 
@@ -307,10 +308,13 @@ def paper_theorem(ctx: Context) -> Step:
             spectral.append(s_entry)
     delayed = fleet.delay is not None
     failing = [
-        f"{e['topology']}" + (f" d={e['delay']}" if "delay" in e else "") for e in per if not e["holds"]
+        f"{e['topology']}" + (f" d={e['delay']}" if "delay" in e else "")
+        for e in per
+        if not e["holds"]
     ]
-    summary = f"paper's Theorem {'2' if delayed else '1'} {'(19)–(21)' if delayed else '(11)–(13)'} " + (
-        "holds" if all_hold else "fails for " + ", ".join(failing[:6])
+    summary = (
+        f"paper's Theorem {'2' if delayed else '1'} {'(19)–(21)' if delayed else '(11)–(13)'} "
+        + ("holds" if all_hold else "fails for " + ", ".join(failing[:6]))
     )
     theorem = Check(
         "theorem-2" if delayed else "theorem-1", all_hold, summary, {"per_mode": per}, paper=True
@@ -373,10 +377,7 @@ def exact_structure(ctx: Context) -> Step:
     single_set = not ctx.switches_topology and not ctx.varying_delay
     if not (single_set and len(known) == len(exact)):
         return Step()
-    rates = [ctx.mode_rho(m) for m in ctx.modes] if ctx.fleet.delay else [
-        accurate_rho(ctx.fleet.topologies[0], g)
-    ]
-    rate = max(rates)
+    rate = max(ctx.rho)
     if not rate < 1 - ctx.opt.tol:
         return Step(notes=(f"exactly stable, but ρ = {rate:.10f} is within {ctx.opt.tol:g} of 1",))
     kappa, gamma, certs = _kappa_and_certificates(ctx)
@@ -438,7 +439,11 @@ def _worst_eigenvalue(top: Topology, g: Gains3) -> tuple[complex, float, tuple[i
     for c in components(top):
         idx = np.array(c.followers) - 1
         block = M[np.ix_(idx, idx)]
-        lams = [complex(block[0, 0])] if c.size == 1 else [complex(x) for x in np.linalg.eigvals(block)]
+        lams = (
+            [complex(block[0, 0])]
+            if c.size == 1
+            else [complex(x) for x in np.linalg.eigvals(block)]
+        )
         roots = quadratic_root_moduli(np.array(lams), g.alpha, g.beta, g.T)
         j = int(np.argmax(roots))
         if roots[j] > best[1]:
@@ -469,9 +474,10 @@ def lifted_delay(ctx: Context) -> Step:
     """The constant-delay spectral radii of the exact loop of (17), reported per delay."""
     if ctx.fleet.delay is None:
         return Step()
+    refs = [(t.name, d) for t in ctx.fleet.topologies for d in ctx.delay_values]
     per_d: dict[str, float] = {}
-    for m, r in zip(ctx.modes, ctx.rho):
-        per_d[str(m.delay)] = max(per_d.get(str(m.delay), 0.0), r)
+    for (_name, d), r in zip(refs, ctx.rho):
+        per_d[str(d)] = max(per_d.get(str(d), 0.0), r)
     return Step(
         (
             Check(
@@ -482,8 +488,8 @@ def lifted_delay(ctx: Context) -> Step:
                 {
                     "rho": per_d,
                     "per_mode": [
-                        {"topology": m.topology.name, "delay": m.delay, "rho": r}
-                        for m, r in zip(ctx.modes, ctx.rho)
+                        {"topology": name, "delay": d, "rho": r}
+                        for (name, d), r in zip(refs, ctx.rho)
                     ],
                     "dimension": 2 * ctx.fleet.followers * (ctx.fleet.delay.max + 1),
                 },
@@ -516,16 +522,14 @@ def unstable_mode(ctx: Context) -> Step:
         )
     proof = "exact" if ctx.exact.get(m.ref) is False else "lyapunov"
     if m.delay is None:
-        lam, rho, comp = _worst_eigenvalue(m.topology, ctx.g)
+        lam, _rho, comp = _worst_eigenvalue(m.topology, ctx.g)
         w: Witness = EigenvalueWitness(m.topology.name, lam, r, proof, comp)
         return Step(
             decision=Decision(
                 "rejected", msg.eigenvalue_rejection(w, ctx.paper), "unstable mode", witness=w
             )
         )
-    w = DelayWitness(
-        (m.delay,), r, proof, m.topology.name if ctx.switches_topology else None
-    )
+    w = DelayWitness((m.delay,), r, proof, m.topology.name if ctx.switches_topology else None)
     return Step(
         decision=Decision(
             "rejected",
@@ -644,7 +648,11 @@ def _what(ctx: Context) -> str:
 def _per_mode_ok(ctx: Context) -> str:
     if ctx.fleet.delay is None:
         return "every topology is stable alone"
-    return "every constant delay is stable" if not ctx.switches_topology else "every mode is stable alone"
+    return (
+        "every constant delay is stable"
+        if not ctx.switches_topology
+        else "every mode is stable alone"
+    )
 
 
 def _switching_check(ctx: Context, grp: _Group) -> Check:
@@ -729,7 +737,7 @@ def _respects_dwell(seq: Sequence[ModeRef], dwell: int) -> bool:
     k = next(i for i in range(len(tops)) if tops[i] != tops[i - 1])
     rot = tops[k:] + tops[:k]  # starts at a switch
     run = 1
-    for a, b in zip(rot, rot[1:]):
+    for a, b in itertools.pairwise(rot):
         if a == b:
             run += 1
         else:
@@ -804,7 +812,11 @@ def dwell(ctx: Context) -> Step:
         return Step(
             (check,),
             Decision(
-                "rejected", msg.dwell_rejection(w, _per_mode_ok(ctx)), "dwell", witness=w, key="switching"
+                "rejected",
+                msg.dwell_rejection(w, _per_mode_ok(ctx)),
+                "dwell",
+                witness=w,
+                key="switching",
             ),
         )
     return Step((check,))
@@ -822,7 +834,9 @@ def switched_reject(ctx: Context) -> Step:
         if ctx.fleet.delay is None:
             sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth)
             text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
-            return Step(decision=Decision("rejected", text, "switched system", witness=sw, key="topologies"))
+            return Step(
+                decision=Decision("rejected", text, "switched system", witness=sw, key="topologies")
+            )
         if not ctx.switches_topology:
             dw = DelayWitness(
                 tuple(int(s.delay or 0) for s in seq),
@@ -833,10 +847,14 @@ def switched_reject(ctx: Context) -> Step:
                 w.replayed_growth,
             )
             text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
-            return Step(decision=Decision("rejected", text, "switched system", witness=dw, key="delay"))
+            return Step(
+                decision=Decision("rejected", text, "switched system", witness=dw, key="delay")
+            )
         sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth, with_delay=True)
         text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
-        return Step(decision=Decision("rejected", text, "switched system", witness=sw, key="topologies"))
+        return Step(
+            decision=Decision("rejected", text, "switched system", witness=sw, key="topologies")
+        )
     return Step()
 
 
@@ -861,9 +879,9 @@ Decider = Callable[[Context], Step]
 DECIDERS: tuple[Decider, ...] = (
     reachability,
     paper_theorem,
+    lifted_delay,
     exact_structure,
     resources,
-    lifted_delay,
     unstable_mode,
     per_mode,
     switched_certify,

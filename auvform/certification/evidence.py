@@ -17,9 +17,9 @@ from auvform.spectra import settling_samples
 from auvform.switching import DwellCertificate, QuadraticCertificate
 
 __all__ = [
-    "Check",
     "CertifyOptions",
     "CertifyResult",
+    "Check",
     "DelayWitness",
     "DwellWitness",
     "EigenvalueWitness",
@@ -152,9 +152,7 @@ class DwellWitness:
         return tuple(r.mode for r in self.runs for _ in range(r.samples))
 
 
-Witness = Union[
-    UnreachableWitness, EigenvalueWitness, DelayWitness, SwitchingWitness, DwellWitness
-]
+Witness = Union[UnreachableWitness, EigenvalueWitness, DelayWitness, SwitchingWitness, DwellWitness]
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,12 +14,12 @@ from auvform.certification.evidence import (
 )
 
 __all__ = [
-    "fmt_modes",
-    "paper_clause",
-    "plural",
     "delay_rejection",
     "dwell_rejection",
     "eigenvalue_rejection",
+    "fmt_modes",
+    "paper_clause",
+    "plural",
     "switching_rejection",
     "unreachable_rejection",
 ]

@@ -51,7 +51,9 @@ def witness_to_dict(w: Witness | None) -> dict[str, Any] | None:
         return out
     if isinstance(w, SwitchingWitness):
         seq: list[Any] = (
-            [mode_to_dict(s) for s in w.sequence] if w.with_delay else [s.topology for s in w.sequence]
+            [mode_to_dict(s) for s in w.sequence]
+            if w.with_delay
+            else [s.topology for s in w.sequence]
         )
         return {
             "kind": w.kind,
