@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
 import numpy as np
 
@@ -152,7 +152,7 @@ class DwellWitness:
         return tuple(r.mode for r in self.runs for _ in range(r.samples))
 
 
-Witness = Union[UnreachableWitness, EigenvalueWitness, DelayWitness, SwitchingWitness, DwellWitness]
+Witness = UnreachableWitness | EigenvalueWitness | DelayWitness | SwitchingWitness | DwellWitness
 
 
 @dataclass(frozen=True, eq=False)
