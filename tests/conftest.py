@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import os
 import textwrap
 from pathlib import Path
 
@@ -14,9 +15,19 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
 
 settings.register_profile(
-    "ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    "ci",
+    max_examples=60,
+    deadline=None,
+    derandomize=True,  # the suite gives the same answer on every run and runner
+    suppress_health_check=[HealthCheck.too_slow],
 )
-settings.load_profile("ci")
+settings.register_profile(
+    "explore", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+SLOW = os.environ.get("AUVFORM_SLOW_TESTS") == "1"
+"""Heavier property runs (AUVFORM_SLOW_TESTS=1); the default is the small CI profile."""
 
 EX1 = Topology.from_edges(
     "ideal", 4, [1, 2, 3, 4], [(i, j) for i in range(1, 5) for j in range(1, 5) if i != j]
