@@ -51,4 +51,4 @@ def consensus_input(
     u = alpha * b * (x0_delayed - x) + beta * b * (v0_delayed - v)
     u += alpha * (A @ x_delayed - deg_a * x) + beta * (A @ v_delayed - deg_a * v)
     u += alpha * d * T * (b + deg_a) * v_delayed
-    return u
+    return np.asarray(u, dtype=float)

@@ -22,7 +22,9 @@ Example
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -63,22 +65,24 @@ def paper_delay_matrix(M: np.ndarray, alpha: float, beta: float, T: float, d: in
     return np.block([[I, (d + 1) * T * I], [-alpha * T * M, I - beta * T * M]])
 
 
-def _numbers(exact: bool):
+def _numbers(
+    exact: bool,
+) -> tuple[Callable[[Any], np.ndarray], Callable[[int], np.ndarray], Callable[[Any], Any]]:
     """(zeros, eye, scalar) for float arithmetic, or exact rational arithmetic (object arrays
     of `fractions.Fraction`, the gains taken as the decimals they print as)."""
     if not exact:
         return np.zeros, np.eye, float
 
-    def zeros(shape):
+    def zeros(shape: Any) -> np.ndarray:
         return np.full(shape, Fraction(0), dtype=object)
 
-    def eye(n):
+    def eye(n: int) -> np.ndarray:
         E = zeros((n, n))
         for i in range(n):
             E[i, i] = Fraction(1)
         return E
 
-    def scalar(x):
+    def scalar(x: Any) -> Any:
         return x if isinstance(x, Fraction) else Fraction(repr(float(x)))
 
     return zeros, eye, scalar
@@ -174,7 +178,7 @@ def reduced_delay_matrix(
         R[blk(2), blk(0)] = I
         for j in range(1, d_max):
             R[blk(j + 2), blk(j + 1)] = I
-    return R
+    return np.asarray(R)
 
 
 def reduced_basis(n: int, T: float, d_max: int) -> np.ndarray:
@@ -219,7 +223,7 @@ def quadratic_root_moduli(
     big = np.abs(q)
     with np.errstate(divide="ignore", invalid="ignore"):
         small = np.where(big > 0, np.abs(a0) / np.where(big > 0, big, 1.0), 0.0)
-    return np.maximum(big, small)
+    return np.asarray(np.maximum(big, small), dtype=float)
 
 
 def schur_cohn_stable(
@@ -236,7 +240,7 @@ def schur_cohn_stable(
     a1 = b * t * lam - 2.0
     a0 = a * t * t * lam - b * t * lam + 1.0
     m0 = np.abs(a0)
-    return (m0 < 1.0) & (np.abs(a1 - a0 * np.conj(a1)) < 1.0 - m0 * m0)
+    return np.asarray((m0 < 1.0) & (np.abs(a1 - a0 * np.conj(a1)) < 1.0 - m0 * m0), dtype=bool)
 
 
 def settling_samples(rate: float, fraction: float = 0.02) -> float:

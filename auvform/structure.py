@@ -97,8 +97,8 @@ def components(top: Topology) -> tuple[Component, ...]:
     # condensation DAG, topological order (Kahn, smallest label first: deterministic)
     succ: list[set[int]] = [set() for _ in range(ncomp)]
     indeg = [0] * ncomp
-    for j, i in zip(rows, cols):
-        a, b = int(label[j]), int(label[i])
+    for jj, ii in zip(rows, cols):
+        a, b = int(label[jj]), int(label[ii])
         if a != b and b not in succ[a]:
             succ[a].add(b)
             indeg[b] += 1

@@ -94,7 +94,8 @@ def _transform(L: np.ndarray, A: np.ndarray) -> np.ndarray:
     """Lᵀ A L⁻ᵀ: the mode in coordinates where the P-norm is the Euclidean norm."""
     X = L.T @ A
     # G Lᵀ = X  ⇔  L Gᵀ = Xᵀ
-    return sla.solve_triangular(L, X.T, lower=True, check_finite=False).T
+    G: np.ndarray = sla.solve_triangular(L, X.T, lower=True, check_finite=False).T
+    return G
 
 
 def verify_quadratic_certificate(
@@ -213,7 +214,7 @@ def sdp_certificate(
             with warnings.catch_warnings():
                 # "solution may be inaccurate": irrelevant, the candidate is verified below
                 warnings.simplefilter("ignore")
-                prob.solve(solver=cp.CLARABEL)
+                prob.solve(solver=cp.CLARABEL)  # type: ignore[no-untyped-call]
         except (cp.error.SolverError, ArithmeticError, ValueError):
             continue
         if Pt.value is None:
@@ -250,8 +251,8 @@ def replay_growth(
     Starts from a seeded random state and renormalizes each period, so no overflow.
     """
     rng = np.random.default_rng(seed)
-    x = rng.standard_normal(matrices[0].shape[0])
-    x /= np.linalg.norm(x)
+    x: np.ndarray = np.asarray(rng.standard_normal(matrices[0].shape[0]), dtype=float)
+    x = x / float(np.linalg.norm(x))
     k = len(sequence)
     periods = max(2, steps // k)
     burn = periods // 4
@@ -278,19 +279,19 @@ def _canonical(seqs: np.ndarray, m: int) -> np.ndarray:
     best = own.copy()
     for r in range(1, k):
         best = np.minimum(best, np.roll(seqs, -r, axis=1) @ weights)
-    return own == best
+    return np.asarray(own == best, dtype=bool)
 
 
 def _batched_rho(prods: np.ndarray) -> np.ndarray:
     if prods.shape[0] == 0:
         return np.zeros(0)
-    return np.max(np.abs(np.linalg.eigvals(prods)), axis=-1)
+    return np.asarray(np.max(np.abs(np.linalg.eigvals(prods)), axis=-1), dtype=float)
 
 
 def _batched_norm(prods: np.ndarray) -> np.ndarray:
     if prods.shape[0] == 0:
         return np.zeros(0)
-    return np.linalg.norm(prods, ord=2, axis=(1, 2))
+    return np.asarray(np.linalg.norm(prods, ord=2, axis=(1, 2)), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -345,7 +346,8 @@ def search_products(
     seqs = np.arange(m, dtype=np.int64)[:, None]
     prods = mats.copy()
     nprods = nmats.copy()
-    lower, best_seq = -1.0, (0,)
+    lower = -1.0
+    best_seq: tuple[int, ...] = (0,)
     upper = math.inf
     complete = True
     count = 0
@@ -509,7 +511,8 @@ def beam_search(
     prods /= nrm[:, None, None]
     logs = np.log(nrm)
     lens = stp.copy()
-    best, best_seq = -1.0, ()
+    best = -1.0
+    best_seq: tuple[int, ...] = ()
     work = 0.0
     for level in range(depth):
         rho = np.max(np.abs(np.linalg.eigvals(prods)), axis=-1)
@@ -762,7 +765,7 @@ def _gc_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> DwellCertific
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL)
+            prob.solve(solver=cp.CLARABEL)  # type: ignore[no-untyped-call]
     except (cp.error.SolverError, ArithmeticError, ValueError):
         return None
     if any(P.value is None for P in Pv):

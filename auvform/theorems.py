@@ -121,7 +121,7 @@ def _holds(lam: ArrayLike, a: ArrayLike, b: ArrayLike, t: ArrayLike) -> np.ndarr
             ok &= theta1 * theta2sq * mod2 > 0  # (12) with Θ4 = 0
         else:
             ok &= theta1 * theta2sq * mod2 - 4.0 * a * (im * im) > 0  # (12)
-    return ok
+    return np.asarray(ok, dtype=bool)
 
 
 def theorem1_holds_real(

@@ -85,12 +85,12 @@ class Topology:
     @property
     def laplacian(self) -> np.ndarray:
         """L = D − A."""
-        return self.D - self.adjacency
+        return np.asarray(self.D - self.adjacency, dtype=float)
 
     @property
     def M(self) -> np.ndarray:
         """M = B + L, the matrix whose eigenvalues enter Theorems 1 and 2."""
-        return self.B + self.laplacian
+        return np.asarray(self.B + self.laplacian, dtype=float)
 
     @property
     def edges(self) -> list[tuple[int, int]]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -70,7 +71,7 @@ def scenarios(fleet: FleetConfig, result: CertifyResult) -> list[Scenario]:
     elif isinstance(w, DwellWitness):
         steps = w.steps()
         tops = tuple(names.index(s.topology) for s in steps)
-        delays = tuple(int(s.delay) for s in steps) if delay is not None else None
+        delays = tuple(int(s.delay or 0) for s in steps) if delay is not None else None
         label = f"witness: runs of ≥ {w.dwell} samples"
         out.append(Scenario(label, delays, tops, True))
     values: list[int | None] = list(delay.values) if delay else [None]
@@ -169,7 +170,7 @@ def confirm(fleet: FleetConfig, result: CertifyResult, opt: CertifyOptions) -> C
         keep_run0=False,
     )
     err, div = core["error"], core["diverged_at"]
-    rows = []
+    rows: list[dict[str, Any]] = []
     agrees = True
     for s_i, sc in enumerate(scen):
         worst_growth, worst_ratio, first_div = 0.0, 0.0, None
@@ -206,7 +207,7 @@ def confirm(fleet: FleetConfig, result: CertifyResult, opt: CertifyOptions) -> C
 
 def _judge(
     result: CertifyResult,
-    rows: list[dict[str, object]],
+    rows: list[dict[str, Any]],
     agrees: bool,
     long_enough: bool,
     steps: int,
@@ -222,12 +223,12 @@ def _judge(
     }
     head = f"{plural(count, 'scenario')} × {SEEDS} seeds, {steps} steps"
     if result.verdict not in ("certified", "rejected"):
-        worst = max(rows, key=lambda r: float(r["growth_per_step"]))  # type: ignore[arg-type]
+        worst = max(rows, key=lambda r: float(r["growth_per_step"]))
         check = Check(
             "simulation",
             None,
             f"informative only: worst scenario {worst['scenario']}, growth "
-            f"×{float(worst['growth_per_step']):.5f} per step",  # type: ignore[arg-type]
+            f"×{float(worst['growth_per_step']):.5f} per step",
             data,
         )
         return replace(result, checks=(*result.checks, check))
@@ -237,12 +238,12 @@ def _judge(
         else:
             dec = next(r for r in rows if r["agrees"] is not None)
             summary = (
-                f"witness replayed: {dec['scenario']}, growth ×{float(dec['growth_per_step']):.5f} per step"  # type: ignore[arg-type]
+                f"witness replayed: {dec['scenario']}, growth ×{float(dec['growth_per_step']):.5f} per step"
                 + (
                     f", diverged at {float(dec['diverged_at']):.1f} s"
                     if dec["diverged_at"] is not None
                     else ""
-                )  # type: ignore[arg-type]
+                )
             )
         return replace(result, checks=(*result.checks, Check("simulation", True, summary, data)))
     if not long_enough:

@@ -355,8 +355,9 @@ def exact_structure(ctx: Context) -> Step:
         top = tops[ref.topology]
         if ref.delay is None:
             lam, rho, comp = _worst_eigenvalue(top, g)
-            w: Witness = EigenvalueWitness(top.name, lam, rho, "exact", comp)
-            text = msg.eigenvalue_rejection(w, ctx.paper)
+            ew = EigenvalueWitness(top.name, lam, rho, "exact", comp)
+            w: Witness = ew
+            text = msg.eigenvalue_rejection(ew, ctx.paper)
             key = "gains"
         else:
             rho = mode_rho(top, g, ref.delay)
@@ -417,7 +418,7 @@ def _kappa_and_certificates(
     """Per-mode Lyapunov functions where floating point can verify them: κ = √cond(P), γ."""
     if mode_memory(ctx.fleet) > MODE_MEMORY // 8:
         return None, None, ()
-    certs = []
+    certs: list[CertificateEvidence] = []
     kappa, gamma = 0.0, 0.0
     for m in ctx.modes:
         if m.matrix.shape[0] > 400:
@@ -523,10 +524,10 @@ def unstable_mode(ctx: Context) -> Step:
     proof = "exact" if ctx.exact.get(m.ref) is False else "lyapunov"
     if m.delay is None:
         lam, _rho, comp = _worst_eigenvalue(m.topology, ctx.g)
-        w: Witness = EigenvalueWitness(m.topology.name, lam, r, proof, comp)
+        ew = EigenvalueWitness(m.topology.name, lam, r, proof, comp)
         return Step(
             decision=Decision(
-                "rejected", msg.eigenvalue_rejection(w, ctx.paper), "unstable mode", witness=w
+                "rejected", msg.eigenvalue_rejection(ew, ctx.paper), "unstable mode", witness=ew
             )
         )
     w = DelayWitness((m.delay,), r, proof, m.topology.name if ctx.switches_topology else None)
@@ -777,7 +778,8 @@ def dwell(ctx: Context) -> Step:
         + f"; {'smallest certified dwell: ' + str(small) if small else 'no dwell time certified'}"
         + f" ({method})"
     )
-    check = Check("dwell", data["dwell_certified"], summary, data, method=method)
+    holds = True if certified else (False if rejected else None)
+    check = Check("dwell", holds, summary, data, method=method)
     if certified:
         return Step(
             (check,),

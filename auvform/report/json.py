@@ -59,7 +59,8 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
             "samples_to_2_percent": r.settling_samples,
             "seconds_to_2_percent": r.settling_seconds,
         }
-    return jsonable(out)
+    doc: dict[str, Any] = jsonable(out)
+    return doc
 
 
 def summary_counts(results: Sequence[CertifyResult]) -> dict[str, int]:
