@@ -13,7 +13,7 @@ Example
 >>> p = leader_path("paper-2d")
 >>> pos, vel = p.sample([0.0, 100.0])
 >>> pos[1].round(6).tolist(), round(p.duration, 2)
-[[110.0, 10.0, 0.0], 359.08]
+    ([110.0, 10.0, 0.0], 359.08)
 """
 
 from __future__ import annotations
@@ -24,6 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+PathFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""A path: sample times → (positions, velocities), each (len(t), 3)."""
 
 __all__ = ["PATHS", "LeaderPath", "leader_path"]
 
@@ -85,7 +88,7 @@ def _paper_3d(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pos, vel
 
 
-def _line(start: Sequence[float], velocity: Sequence[float]):
+def _line(start: Sequence[float], velocity: Sequence[float]) -> PathFn:
     p0 = np.zeros(3)
     p0[: len(start)] = start
     v0 = np.zeros(3)
@@ -97,7 +100,7 @@ def _line(start: Sequence[float], velocity: Sequence[float]):
     return fn
 
 
-def _waypoints(points: Sequence[Sequence[float]], speed: float):
+def _waypoints(points: Sequence[Sequence[float]], speed: float) -> PathFn:
     P = np.zeros((len(points), 3))
     for i, p in enumerate(points):
         P[i, : len(p)] = p
