@@ -100,7 +100,7 @@ def _line(start: Sequence[float], velocity: Sequence[float]) -> PathFn:
     return fn
 
 
-def _waypoints(points: Sequence[Sequence[float]], speed: float) -> PathFn:
+def _waypoints(points: Sequence[Sequence[float]], speed: float) -> tuple[PathFn, float]:
     P = np.zeros((len(points), 3))
     for i, p in enumerate(points):
         P[i, : len(p)] = p
