@@ -121,3 +121,38 @@ def test_defective_chain_gains_exact_polynomial():
         dec = exact_no_delay(chain, 1.0001, 1, 1)
         assert not dec.stable and dec.unstable_component is not None
     assert schur_stable([Fraction(1), Fraction(-1), Fraction("0.990025")])
+
+
+def test_component_families_agree_with_the_whole_lift():
+    """Time-varying delay decided per strongly connected component vs the whole fleet."""
+    from auvform.certification import CertifyOptions, certify
+    from auvform.certification.deciders import DECIDERS, component_families
+    from auvform.config import loads
+
+    whole = tuple(d for d in DECIDERS if d is not component_families)
+    from auvform.certification import deciders as dec
+
+    rng = np.random.default_rng(2)
+    compared = 0
+    verdicts: set[str] = set()
+    for _ in range(12):
+        n = int(rng.integers(2, 4))
+        edges = [(i, j) for i in range(1, n + 1) for j in range(1, i) if rng.random() < 0.6]
+        a, b, T = (
+            round(float(x), 3)
+            for x in (rng.uniform(0.05, 0.6), rng.uniform(0.2, 1.6), rng.uniform(0.1, 0.6))
+        )
+        text = (
+            f"version: 1\nfollowers: {n}\ntopologies:\n  - {{leader: [1], edges: {[list(e) for e in edges]}}}\n"
+            f"gains: {{alpha: {a}, beta: {b}, T: {T}}}\ndelay: {{min: 0, max: 2, varying: true}}\n"
+        )
+        fleet = loads(text, "f.yaml")
+        fast = certify(fleet, CertifyOptions(simulate=False))
+        ctx = dec.Context(fleet, dec.Gains3(a, b, T), CertifyOptions(simulate=False))
+        full = dec.decide(ctx, whole).decision
+        if "inconclusive" in (fast.verdict, full.verdict):
+            continue
+        compared += 1
+        verdicts.add(fast.verdict)
+        assert fast.verdict == full.verdict, text
+    assert compared >= 5 and verdicts == {"certified", "rejected"}

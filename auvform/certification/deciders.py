@@ -43,6 +43,7 @@ from auvform.certification.modes import MODE_MEMORY, Gains3, Mode, build_modes, 
 from auvform.config import FleetConfig
 from auvform.exact import exact_mode_stable
 from auvform.spectra import (
+    lifted_delay_matrix,
     paper_delay_matrix,
     quadratic_root_moduli,
     reduced_delay_matrix,
@@ -638,6 +639,95 @@ def per_mode(ctx: Context) -> Step:
     )
 
 
+def component_families(ctx: Context) -> Step:
+    """Time-varying delay on one topology with several strongly connected components: the
+    family {R_d} is block triangular for one follower order, so its JSR is the largest JSR of
+    the component families (docs/theory.md §4). Each distinct component is analysed alone, on
+    a lift of size n_c(d_max + 2); a component's proven witness is a witness for the fleet
+    (ρ of a block-triangular product is the largest ρ of its diagonal blocks)."""
+    delay = ctx.fleet.delay
+    if ctx.switches_topology or not ctx.varying_delay or delay is None:
+        return Step()
+    top = ctx.fleet.topologies[0]
+    comps = components(top)
+    if len(comps) == 1:
+        return Step()
+    g = ctx.g
+    done: dict[tuple[bytes, bytes], SwitchingAnalysis] = {}
+    worst: tuple[float, str, SwitchingAnalysis] | None = None
+    checks: list[Check] = []
+    for c in comps:
+        sub = component_topology(top, c)
+        key = (sub.leader_links.tobytes(), sub.adjacency.tobytes())
+        if key in done:
+            continue
+        mats = [reduced_delay_matrix(sub, g.alpha, g.beta, g.T, d, delay.max) for d in delay.values]
+        sa = analyze_switching(
+            mats,
+            [ModeRef(top.name, d) for d in delay.values],
+            tol=ctx.opt.tol,
+            max_depth=ctx.opt.search_depth,
+            max_work=ctx.opt.product_work,
+            replay_matrices=[
+                lifted_delay_matrix(sub, g.alpha, g.beta, g.T, d, delay.max) for d in delay.values
+            ],
+            quick=ctx.opt.quick,
+        )
+        done[key] = sa
+        label = "followers " + ",".join(map(str, c.followers[:6])) + ("…" if c.size > 6 else "")
+        if sa.verdict == "unstable" and sa.witness is not None:
+            w = sa.witness
+            dw = DelayWitness(
+                tuple(int(s.delay or 0) for s in w.sequence if isinstance(s, ModeRef)),
+                w.growth,
+                "lyapunov",
+                None,
+                w.proven_growth,
+                w.replayed_growth,
+            )
+            text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
+            check = Check(
+                "components",
+                False,
+                f"time-varying delay, component {label}: unstable, the delays "
+                f"{msg.fmt_modes(dw.sequence)} grow ×{w.growth:.6f} per step",
+                {"components": len(comps), "distinct": len(done)},
+                method="strongly connected components (block triangular family)",
+            )
+            return Step(
+                (*checks, check), Decision("rejected", text, "components", witness=dw, key="delay")
+            )
+        if sa.verdict != "stable":
+            return Step(
+                notes=(
+                    f"component {label} undecided ({sa.lower:.6f} ≤ JSR ≤ {sa.upper:.6f}); "
+                    "analysing the whole fleet",
+                )
+            )
+        if worst is None or sa.upper > worst[0]:
+            worst = (sa.upper, label, sa)
+    assert worst is not None
+    check = Check(
+        "components",
+        True,
+        f"time-varying delay: {len(comps)} strongly connected components ({len(done)} distinct), "
+        f"each stable; JSR ≤ {worst[0]:.6f} (component {worst[1]}, {worst[2].upper_method})",
+        {"components": len(comps), "distinct": len(done), "upper": worst[0]},
+        method="strongly connected components (block triangular family)",
+    )
+    return Step(
+        (check,),
+        Decision(
+            "certified",
+            f"time-varying delay: stable under every delay sequence, JSR ≤ {worst[0]:.6f} "
+            f"(block-triangular over {len(comps)} components, each with a verified certificate); "
+            f"{ctx.paper} (not evidence for controller (17))",
+            "components",
+            rate=worst[0],
+        ),
+    )
+
+
 def _what(ctx: Context) -> str:
     if ctx.fleet.delay is None:
         return "alterable topology"
@@ -886,6 +976,7 @@ DECIDERS: tuple[Decider, ...] = (
     resources,
     unstable_mode,
     per_mode,
+    component_families,
     switched_certify,
     dwell,
     switched_reject,
