@@ -123,7 +123,7 @@ def test_defective_chain_gains_exact_polynomial():
     assert schur_stable([Fraction(1), Fraction(-1), Fraction("0.990025")])
 
 
-def test_component_families_agree_with_the_whole_lift():
+def test_component_families_agree_with_the_whole_lift(monkeypatch):
     """Time-varying delay decided per strongly connected component vs the whole fleet."""
     from auvform.certification import CertifyOptions, certify
     from auvform.certification.deciders import DECIDERS, component_families
@@ -132,9 +132,11 @@ def test_component_families_agree_with_the_whole_lift():
     whole = tuple(d for d in DECIDERS if d is not component_families)
     from auvform.certification import deciders as dec
 
+    monkeypatch.setattr(dec, "COMPONENT_LIFT", 0)  # always by components, for the comparison
     rng = np.random.default_rng(2)
     compared = 0
     verdicts: set[str] = set()
+    methods: set[str | None] = set()
     for _ in range(12):
         n = int(rng.integers(2, 4))
         edges = [(i, j) for i in range(1, n + 1) for j in range(1, i) if rng.random() < 0.6]
@@ -148,6 +150,7 @@ def test_component_families_agree_with_the_whole_lift():
         )
         fleet = loads(text, "f.yaml")
         fast = certify(fleet, CertifyOptions(simulate=False))
+        methods.add(fast.method)
         ctx = dec.Context(fleet, dec.Gains3(a, b, T), CertifyOptions(simulate=False))
         full = dec.decide(ctx, whole).decision
         if "inconclusive" in (fast.verdict, full.verdict):
@@ -155,4 +158,4 @@ def test_component_families_agree_with_the_whole_lift():
         compared += 1
         verdicts.add(fast.verdict)
         assert fast.verdict == full.verdict, text
-    assert compared >= 5 and verdicts == {"certified", "rejected"}
+    assert compared >= 5 and verdicts == {"certified", "rejected"} and "components" in methods

@@ -62,7 +62,10 @@ from auvform.switching import (
 from auvform.theorems import failed_inequalities, theorem1, theorem2
 from auvform.topology import Topology, eigenvalues, unreachable_followers
 
-__all__ = ["DECIDERS", "Context", "Decision", "Step", "decide"]
+__all__ = ["COMPONENT_LIFT", "DECIDERS", "Context", "Decision", "Step", "decide"]
+
+COMPONENT_LIFT = 80
+"""Reduced-lift dimension above which time-varying delay is decided component by component."""
 
 
 @dataclass(frozen=True)
@@ -644,9 +647,14 @@ def component_families(ctx: Context) -> Step:
     family {R_d} is block triangular for one follower order, so its JSR is the largest JSR of
     the component families (docs/theory.md §4). Each distinct component is analysed alone, on
     a lift of size n_c(d_max + 2); a component's proven witness is a witness for the fleet
-    (ρ of a block-triangular product is the largest ρ of its diagonal blocks)."""
+    (ρ of a block-triangular product is the largest ρ of its diagonal blocks).
+
+    Used when the whole reduced lift is larger than ``COMPONENT_LIFT`` (where one certificate
+    on the whole lift, which `auvform verify` re-checks, is within reach, it is preferred)."""
     delay = ctx.fleet.delay
     if ctx.switches_topology or not ctx.varying_delay or delay is None:
+        return Step()
+    if ctx.fleet.followers * (delay.max + 2) <= COMPONENT_LIFT:
         return Step()
     top = ctx.fleet.topologies[0]
     comps = components(top)
