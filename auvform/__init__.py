@@ -17,12 +17,78 @@ Example
 'certified'
 """
 
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
 from auvform._version import __version__
-from auvform.certify import CertifyOptions, CertifyResult, Check, certify
-from auvform.config import ConfigError, Delay, FleetConfig, Gains, Switching, load, loads
-from auvform.switching import QuadraticCertificate, SwitchingAnalysis, analyze_switching
-from auvform.theorems import theorem1, theorem2
-from auvform.topology import Topology, analyze_topology, eigenvalues, unreachable_followers
+
+if TYPE_CHECKING:  # the names below, for type checkers; at run time they load on first use
+    from auvform.certify import CertifyOptions, CertifyResult, Check, certify
+    from auvform.config import ConfigError, Delay, FleetConfig, Gains, Switching, load, loads
+    from auvform.switching import QuadraticCertificate, SwitchingAnalysis, analyze_switching
+    from auvform.theorems import theorem1, theorem2
+    from auvform.topology import Topology, analyze_topology, eigenvalues, unreachable_followers
+
+# public name -> submodule; importing ``auvform`` loads none of them (PEP 562), so
+# ``auvform --version`` and ``from auvform import __version__`` never pay for numpy or scipy
+_LAZY = {
+    "CertifyOptions": "certify",
+    "CertifyResult": "certify",
+    "Check": "certify",
+    "certify": "certify",
+    "ConfigError": "config",
+    "Delay": "config",
+    "FleetConfig": "config",
+    "Gains": "config",
+    "Switching": "config",
+    "load": "config",
+    "loads": "config",
+    "QuadraticCertificate": "switching",
+    "SwitchingAnalysis": "switching",
+    "analyze_switching": "switching",
+    "theorem1": "theorems",
+    "theorem2": "theorems",
+    "Topology": "topology",
+    "analyze_topology": "topology",
+    "eigenvalues": "topology",
+    "unreachable_followers": "topology",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """Load a public name from its submodule on first access (PEP 562)."""
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'auvform' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"auvform.{mod}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps ``auvform.certify`` the function when the submodule of that name is imported.
+
+    The import system sets ``auvform.certify = <module auvform.certify>`` after loading the
+    submodule; the eager package used to rebind the name to the function right after, and so
+    does this.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if isinstance(value, types.ModuleType) and _LAZY.get(name) == name:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
 
 __all__ = [
     "CertifyOptions",

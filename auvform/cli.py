@@ -1,23 +1,36 @@
-"""The `auvform` command line: parse, call the core, render. No numerics here.
+"""The `auvform` command line: parse the options, call the core, hand the result to a renderer.
 
-Results and tables go to stdout; progress, warnings and errors go to stderr, so
-``auvform certify --format json configs/ > out.json`` stays clean.
-Exit codes: 0 all certified, 1 some not certified, 2 invalid input or usage.
+No numerics and no formatting live here: renderers and file writers are in `auvform.report`,
+option parsing in `auvform.options`, the sweep's ranking in `auvform.tuning`. Results go to
+stdout; progress, warnings and errors go to stderr, so ``auvform certify -f json configs/ >
+out.json`` stays clean. Heavy modules (numpy, scipy, cvxpy, matplotlib, and auvform's own
+numerical core) are imported inside the commands that use them, so ``auvform --help``,
+``--version`` and ``schema`` start fast (bench/startup.py).
+
+Exit codes: 0 success (certified, converged, reachable), 1 a negative answer (rejected or
+inconclusive, not converged, unreachable, no certified sweep point), 2 invalid input or usage,
+or an output that cannot be written. Each command's ``--help`` says what 0 and 1 mean for it.
 """
 
 from __future__ import annotations
 
-import enum
+import contextlib
+import fnmatch
 import os
 import sys
+import time
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Annotated, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
-from rich.console import Console
 
-from auvform import __version__
-from auvform.config import ConfigError, FleetConfig, load
+from auvform._version import __version__
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from auvform.config import FleetConfig
 
 app = typer.Typer(
     name="auvform",
@@ -30,25 +43,56 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-out = Console(highlight=False, soft_wrap=False)
-err = Console(stderr=True, highlight=False)
+_consoles: dict[str, Console] = {}
 
 
-class Format(str, enum.Enum):
-    text = "text"
-    json = "json"
-    github = "github"
-    junit = "junit"
+def _out() -> Console:
+    """The stdout console (created on first use: rich costs start-up time)."""
+    if "out" not in _consoles:
+        from rich.console import Console
+
+        _consoles["out"] = Console(highlight=False, soft_wrap=False)
+    return _consoles["out"]
 
 
-AlphaOption = Annotated[float | None, typer.Option(help="Position gain α (overrides the file).")]
-BetaOption = Annotated[float | None, typer.Option(help="Velocity gain β (overrides the file).")]
-PeriodOption = Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")]
+def _err() -> Console:
+    if "err" not in _consoles:
+        from rich.console import Console
+
+        _consoles["err"] = Console(stderr=True, highlight=False)
+    return _consoles["err"]
+
+
+def _say(line: str) -> None:
+    """One line on stderr, printed literally (no markup, no wrapping)."""
+    _err().print(line, markup=False, highlight=False, soft_wrap=True)
+
+
+def _warn(warnings: Sequence[str]) -> None:
+    for w in warnings:
+        _say(f"auvform: warning: {w}")
+
+
+FORMATS_ALL = ("text", "json", "github", "junit")
+FORMATS_TEXT_JSON = ("text", "json")
+
+AlphaOption = Annotated[
+    str | None, typer.Option("--alpha", metavar="A", help="Position gain α (overrides the file).")
+]
+BetaOption = Annotated[
+    str | None, typer.Option("--beta", metavar="B", help="Velocity gain β (overrides the file).")
+]
+PeriodOption = Annotated[
+    str | None, typer.Option("--T", metavar="T", help="Sampling period T in seconds.")
+]
+TextJsonFormat = Annotated[
+    str, typer.Option("--format", "-f", metavar="text|json", help="Output format.")
+]
 
 
 def _version(value: bool) -> None:
     if value:
-        out.print(f"auvform {__version__}")
+        sys.stdout.write(f"auvform {__version__}\n")
         raise typer.Exit(0)
 
 
@@ -62,56 +106,158 @@ def _main(
     """Certify, tune and simulate leader-follower formation control of AUVs."""
 
 
-def expand_paths(paths: list[Path]) -> list[str]:
-    """Files as given; folders become every *.yaml / *.yml below them, sorted."""
+# --------------------------------------------------------------------------- shared helpers
+
+DEFAULT_EXCLUDES = (".*", "venv", "env", "node_modules", "__pycache__", "site-packages")
+"""Folder names skipped when a folder is walked (hidden ones, ``.venv``, ``.git``, …)."""
+
+
+def expand_paths(paths: Sequence[Path], exclude: Sequence[str] = ()) -> list[str]:
+    """Files as given; folders become every ``*.yaml`` / ``*.yml`` below them, sorted.
+
+    A walk skips hidden files and folders (``.git``, ``.venv``, ``.pre-commit-hooks.yaml``),
+    the common environments (`DEFAULT_EXCLUDES`) and anything matching an ``--exclude`` glob
+    (matched against the name and against the path relative to the folder walked). Files named
+    explicitly are always taken.
+    """
     files: list[str] = []
     for p in paths:
-        if p.is_dir() and p.suffix.lower() not in (".yaml", ".yml"):
-            found = sorted(
-                str(f)
-                for f in p.rglob("*")
-                if f.suffix.lower() in (".yaml", ".yml") and not f.is_dir()
-            )
-            files.extend(found)
-        else:
+        if not (p.is_dir() and p.suffix.lower() not in (".yaml", ".yml")):
             files.append(str(p))
+            continue
+        found: list[str] = []
+        for root, dirs, names in os.walk(p):
+            rel_root = Path(root).relative_to(p)
+
+            def skipped(name: str, rel_root: Path = rel_root) -> bool:
+                rel = (rel_root / name).as_posix()
+                return any(fnmatch.fnmatch(name, g) for g in DEFAULT_EXCLUDES) or any(
+                    fnmatch.fnmatch(name, g) or fnmatch.fnmatch(rel, g) for g in exclude
+                )
+
+            dirs[:] = sorted(d for d in dirs if not skipped(d))
+            for name in names:
+                if Path(name).suffix.lower() in (".yaml", ".yml") and not skipped(name):
+                    found.append(str(Path(root) / name))
+        files.extend(sorted(found))
     return files
 
 
-def _check_gains(alpha: float | None, beta: float | None, T: float | None) -> None:
-    """The same bounds as the fleet file's gains section, for the --alpha/--beta/--T overrides."""
-    from auvform.config import MAX_GAIN, MAX_PERIOD
-
-    for name, v, hi in (("alpha", alpha, MAX_GAIN), ("beta", beta, MAX_GAIN), ("T", T, MAX_PERIOD)):
-        if v is not None and not (0 < v <= hi):
-            err.print(f"auvform: error: --{name} must be a positive number at most {hi:g}, got {v}")
-            raise typer.Exit(2)
-
-
-def _invalid(problem: ConfigError | ValueError | str, fmt: Format) -> NoReturn:
+def _fail(message: str, fmt: str | None = None, error: Any = None) -> NoReturn:
     """Bad input: one line on stderr, an ``invalid`` document on stdout for JSON, exit 2."""
-    err.print(f"auvform: error: {problem}", markup=False, soft_wrap=True)
-    if fmt is Format.json:
+    _say(f"auvform: error: {message}")
+    if fmt == "json":
         import json
 
-        if isinstance(problem, ConfigError):
-            doc = {"file": problem.file, "line": problem.line, "key": problem.key}
-        else:
-            doc = {"file": None, "line": None, "key": None}
-        _emit(json.dumps({"verdict": "invalid", "message": str(problem), **doc}), None)
+        doc = {
+            "verdict": "invalid",
+            "message": message,
+            "file": getattr(error, "file", None),
+            "line": getattr(error, "line", None),
+            "key": getattr(error, "key", None) or getattr(error, "flag", None),
+        }
+        with _stdout_guard():
+            _write_stdout(json.dumps(doc))
     raise typer.Exit(2)
 
 
+def _format(value: str | None, allowed: Sequence[str]) -> str:
+    from auvform.options import OptionError, parse_choice
+
+    try:
+        v = parse_choice(value, "--format", allowed)
+    except OptionError as exc:
+        _fail(str(exc))
+    assert v is not None
+    return v
+
+
+@contextlib.contextmanager
+def _stdout_guard() -> Iterator[None]:
+    """Turn a failure to write stdout (closed pipe, full device) into one line and exit 2."""
+    try:
+        yield
+        sys.stdout.flush()
+    except OSError as exc:
+        from auvform.report.outputs import describe_os_error
+
+        with contextlib.suppress(Exception):  # nothing more may reach the closed stream
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        with contextlib.suppress(Exception):
+            sys.stderr.write(f"auvform: error: cannot write the output: {describe_os_error(exc)}\n")
+            sys.stderr.flush()
+        raise typer.Exit(2) from None
+
+
+def _write_stdout(text: str) -> None:
+    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+
+
+def _check_output(path: Path | None, flag: str, suffixes: Sequence[str] | None = None) -> None:
+    """Refuse an output path before the work: a folder, a missing parent, a wrong suffix."""
+    if path is None:
+        return
+    from auvform.report.outputs import OutputError, check_file_target
+
+    try:
+        check_file_target(path, flag, suffixes)
+    except OutputError as exc:
+        _fail(str(exc))
+
+
+def _write_or_fail(fn: Any, *args: Any) -> Any:
+    from auvform.report.outputs import OutputError
+
+    try:
+        return fn(*args)
+    except OutputError as exc:
+        _fail(str(exc))
+
+
+def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:
+    """The --alpha/--beta/--T overrides, with the fleet file's bounds."""
+    from auvform.config import MAX_GAIN, MAX_PERIOD
+    from auvform.options import OptionError, parse_number
+
+    try:
+        return (
+            parse_number(alpha, "--alpha", hi=MAX_GAIN),
+            parse_number(beta, "--beta", hi=MAX_GAIN),
+            parse_number(T, "--T", hi=MAX_PERIOD),
+        )
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+
+
 def _load(file: str) -> FleetConfig:
+    from auvform.config import load
+
     return load(file)
 
 
-def _emit(text: str, output: Path | None) -> None:
-    if output is None:
-        sys.stdout.write(text if text.endswith("\n") else text + "\n")
-        sys.stdout.flush()
-    else:
-        output.write_text(text if text.endswith("\n") else text + "\n", encoding="utf-8")
+class _Progress:
+    """Progress of a long phase on stderr: a spinner on a terminal, plain lines when asked for
+    with --progress elsewhere, nothing with -q or when stderr is not a terminal."""
+
+    def __init__(self, quiet: bool, forced: bool | None) -> None:
+        err = _err()
+        self.on = not quiet and (forced if forced is not None else err.is_terminal)
+        self.live = self.on and err.is_terminal
+
+    @contextlib.contextmanager
+    def phase(self, text: str) -> Iterator[None]:
+        if not self.on:
+            yield
+        elif self.live:
+            with _err().status(text):
+                yield
+        else:
+            _say(f"auvform: {text}")
+            yield
+
+
+# --------------------------------------------------------------------------- certify
 
 
 @app.command()
@@ -123,158 +269,270 @@ def certify(
     beta: BetaOption = None,
     T: PeriodOption = None,
     format: Annotated[
-        Format | None,
-        typer.Option("--format", "-f", help="Output format (github by default on GitHub Actions)."),
+        str | None,
+        typer.Option(
+            "--format",
+            "-f",
+            metavar="text|json|github|junit",
+            help="Output format (github by default on GitHub Actions).",
+        ),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write the report here.")
+        Path | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
     simulate: Annotated[
         bool, typer.Option("--simulate/--no-simulate", help="Confirm each verdict by simulation.")
     ] = True,
     search_depth: Annotated[
-        int, typer.Option(min=1, max=40, help="Longest switching product searched for a witness.")
-    ] = 8,
+        str,
+        typer.Option(metavar="K", help="Longest switching product searched for a witness (1–40)."),
+    ] = "8",
     time_budget: Annotated[
-        float, typer.Option(min=0.1, help="Seconds allowed per file for the switching analysis.")
-    ] = 20.0,
+        str,
+        typer.Option(metavar="S", help="Seconds allowed per file for the switching analysis."),
+    ] = "20",
     save_certificate: Annotated[
         Path | None,
         typer.Option(help="Write the verified Lyapunov matrices and modes to this .npz file."),
     ] = None,
+    exclude: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--exclude",
+            metavar="GLOB",
+            help="Skip files and folders matching GLOB in folder walks (repeatable). Hidden "
+            "ones, venv, node_modules and __pycache__ are always skipped.",
+        ),
+    ] = None,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
+    ] = False,
+    progress: Annotated[
+        bool | None,
+        typer.Option(
+            "--progress/--no-progress",
+            help="Progress on stderr (default: only when stderr is a terminal).",
+        ),
+    ] = None,
 ) -> None:
     """Certify that each fleet holds formation: certified, rejected (with a witness) or inconclusive.
 
+    Each file's result is printed as soon as it is decided, in the order given.
+
+    Exit codes: 0 every file certified; 1 some file rejected or inconclusive; 2 some file invalid,
+    a bad option, or an output that cannot be written.
+
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
+    from auvform.options import OptionError, parse_integer, parse_number
+
+    fmt = _format(
+        format or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text"), FORMATS_ALL
+    )
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        depth = parse_integer(search_depth, "--search-depth", lo=1, hi=40)
+        budget = parse_number(time_budget, "--time-budget", lo=0.1, lo_inclusive=True)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    _check_output(output, "--output")
+    _check_output(save_certificate, "--save-certificate", (".npz",))
+    files = expand_paths(paths, exclude or ())
+    if not files:
+        _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
+
     from auvform.certify import CertifyOptions, internal_error_result, invalid_result
     from auvform.certify import certify as run_certify
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings
+    from auvform.report.outputs import OutputError, describe_os_error
 
-    _check_gains(alpha, beta, T)
-    fmt = format or (Format.github if os.environ.get("GITHUB_ACTIONS") == "true" else Format.text)
-    files = expand_paths(paths)
-    if not files:
-        err.print("auvform: error: no *.yaml or *.yml files found in " + ", ".join(map(str, paths)))
-        raise typer.Exit(2)
-    opts = CertifyOptions(simulate=simulate, search_depth=search_depth, time_budget=time_budget)
-    results = []
-    for f in files:
+    assert depth is not None and budget is not None
+    opts = CertifyOptions(simulate=simulate, search_depth=depth, time_budget=budget)
+    bar = _Progress(quiet, progress)
+    sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
+    if output is not None:
         try:
-            fleet = _load(f).with_gains(alpha, beta, T)
-            results.append(run_certify(fleet, opts))
-        except ConfigError as exc:
-            results.append(invalid_result(exc))
-            err.print(f"auvform: error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
-            results.append(internal_error_result(f, exc))
-            err.print(
-                f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}",
-                markup=False,
-                soft_wrap=True,
-            )
-    _render(results, fmt, output)
+            sink = open(output, "w", encoding="utf-8")
+        except OSError as exc:
+            _fail(f"--output: cannot write {str(output)!r}: {describe_os_error(exc)}")
+    stream = _ResultStream(fmt, sink, output)
+    results: list[Any] = []
+    seconds: list[float] = []
+    warnings: list[str] = []
+    with _stdout_guard():
+        for i, f in enumerate(files, 1):
+            t0 = time.perf_counter()
+            try:
+                with bar.phase(f"certifying {f} ({i}/{len(files)})"):
+                    fleet = _load(f).with_gains(a, b, t)
+                    w = fleet_warnings(fleet)
+                    _warn(w)
+                    warnings += w
+                    r = run_certify(fleet, opts)
+            except ConfigError as exc:
+                r = invalid_result(exc)
+                _say(f"auvform: error: {exc}")
+            except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
+                r = internal_error_result(f, exc)
+                _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+            seconds.append(time.perf_counter() - t0)
+            results.append(r)
+            stream.add(r)
+        stream.finish(results, seconds, warnings)
     if save_certificate is not None:
-        _save_certificates(results, save_certificate)
+        from auvform.report.writers import save_certificates
+
+        try:
+            n = save_certificates(results, save_certificate, "--save-certificate")
+        except OutputError as exc:
+            _fail(str(exc))
+        if n:
+            _say(f"auvform: wrote {n} arrays to {save_certificate}")
+        else:
+            _say(
+                "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
+                f"function); {save_certificate} not written"
+            )
     counts = {
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
     }
-    err.print(
-        f"{counts['certified']} certified, {counts['rejected']} rejected, "
-        f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
-        f"in {len(results)} file{'s' if len(results) != 1 else ''}"
-    )
+    if not quiet:
+        _say(
+            f"{counts['certified']} certified, {counts['rejected']} rejected, "
+            f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
+            f"in {len(results)} file{'s' if len(results) != 1 else ''}"
+        )
     code = 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
     raise typer.Exit(code)
 
 
-def _render(results, fmt: Format, output: Path | None) -> None:
-    from auvform import report
+class _ResultStream:
+    """Prints each result as it is decided (text, github); JSON and JUnit are one document,
+    written when every file is done. Failures to write the -o file become one line and exit 2;
+    failures on stdout propagate to `_stdout_guard`."""
 
-    if fmt is Format.json:
-        _emit(report.results_to_json(results), output)
-    elif fmt is Format.github:
-        from auvform.report.github import render_github
+    def __init__(self, fmt: str, sink: Any, output: Path | None) -> None:
+        self.fmt = fmt
+        self.sink = sink
+        self.output = output
+        if fmt == "text" and sink is not None:
+            from rich.console import Console
 
-        _emit(render_github(results), output)
-    elif fmt is Format.junit:
-        from auvform.report.junit import render_junit
+            self.console = Console(file=sink, highlight=False, width=120)
+        elif fmt == "text":
+            self.console = _out()
 
-        _emit(render_junit(results), output)
-    else:
-        if output is not None:
-            with output.open("w", encoding="utf-8") as fh:
-                report.render_text(results, Console(file=fh, highlight=False, width=120))
-        else:
-            report.render_text(results, out)
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[None]:
+        if self.sink is None:
+            yield
+            sys.stdout.flush()
+            return
+        try:
+            yield
+            if not self.sink.closed:
+                self.sink.flush()
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
+
+            with contextlib.suppress(OSError):
+                self.sink.close()
+            _fail(f"--output: cannot write {str(self.output)!r}: {describe_os_error(exc)}")
+
+    def _write(self, text: str) -> None:
+        fh = self.sink if self.sink is not None else sys.stdout
+        if text:
+            fh.write(text if text.endswith("\n") else text + "\n")
+
+    def add(self, r: Any) -> None:
+        with self._writing():
+            if self.fmt == "text":
+                from auvform.report.text import render_result
+
+                render_result(r, self.console)
+            elif self.fmt == "github":
+                from auvform.report.github import render_github
+
+                self._write(render_github([r]))
+
+    def finish(self, results: Sequence[Any], seconds: Sequence[float], warnings: list[str]) -> None:
+        with self._writing():
+            if self.fmt == "json":
+                from auvform.report.json import results_to_json
+
+                self._write(results_to_json(results, warnings))
+            elif self.fmt == "junit":
+                from auvform.report.junit import render_junit
+
+                self._write(render_junit(results, seconds))
+        if self.sink is not None:
+            with self._writing():
+                self.sink.close()
 
 
-def _save_certificates(results, path: Path) -> None:
-    import numpy as np
-
-    arrays = {}
-    for r in results:
-        for i, (label, cert, mats) in enumerate(r.certificates):
-            prefix = f"{r.name}.{label}" if len(results) > 1 else label
-            arrays[f"{prefix}.P"] = cert.P
-            arrays[f"{prefix}.gamma"] = np.array(cert.gamma)
-            for j, A in enumerate(mats):
-                arrays[f"{prefix}.mode{j}"] = A
-            del i
-    if not arrays:
-        err.print("auvform: no certificate to save (nothing was certified by a Lyapunov function)")
-        return
-    np.savez(path, **arrays)
-    err.print(f"auvform: wrote {len(arrays)} arrays to {path}")
+# --------------------------------------------------------------------------- topology
 
 
 @app.command()
 def topology(
     file: Annotated[Path, typer.Argument(help="A fleet file.")],
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
 ) -> None:
     """Show each topology: links, reachability, eigenvalues of B + L.
 
+    Exit codes: 0 every follower reaches the leader in every topology; 1 some cannot; 2 invalid
+    file or option.
+
     Example: auvform topology configs/paper-example-2.yaml
     """
+    fmt = _format(format, FORMATS_TEXT_JSON)
     import json
 
-    from auvform.report import render_topology
+    from auvform.config import ConfigError
     from auvform.report.json import jsonable
+    from auvform.report.text import render_topology
     from auvform.topology import analyze_topology
 
     try:
         fleet = _load(str(file))
     except ConfigError as exc:
-        _invalid(exc, format)
+        _fail(str(exc), fmt, exc)
     analyses = [analyze_topology(t) for t in fleet.topologies]
-    if format is Format.json:
-        doc = {
-            "file": fleet.path,
-            "name": fleet.name,
-            "followers": fleet.followers,
-            "topologies": [
-                {
-                    "name": a.name,
-                    "leader": list(a.leader),
-                    "edges": [list(e) for e in a.edges],
-                    "undirected": a.undirected,
-                    "reachable": a.reachable,
-                    "unreachable": list(a.unreachable),
-                    "eigenvalues": [[z.real, z.imag] for z in a.eigenvalues],
-                }
-                for a in analyses
-            ],
-        }
-        _emit(json.dumps(jsonable(doc), indent=2), None)
-    else:
-        render_topology(fleet.path, analyses, out)
+    with _stdout_guard():
+        if fmt == "json":
+            doc = {
+                "file": fleet.path,
+                "name": fleet.name,
+                "followers": fleet.followers,
+                "topologies": [
+                    {
+                        "name": a.name,
+                        "leader": list(a.leader),
+                        "edges": [list(e) for e in a.edges],
+                        "undirected": a.undirected,
+                        "reachable": a.reachable,
+                        "unreachable": list(a.unreachable),
+                        "eigenvalues": [[z.real, z.imag] for z in a.eigenvalues],
+                    }
+                    for a in analyses
+                ],
+            }
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            render_topology(fleet.path, analyses, _out())
     raise typer.Exit(0 if all(a.reachable for a in analyses) else 1)
+
+
+# --------------------------------------------------------------------------- schema
 
 
 @app.command()
 def schema() -> None:
     """Print the JSON Schema (draft 2020-12) of the fleet file format, for editors.
+
+    Exit code 0.
 
     Example: auvform schema > fleet.schema.json
     """
@@ -282,7 +540,8 @@ def schema() -> None:
 
     from auvform.schema import fleet_schema
 
-    _emit(json.dumps(fleet_schema(), indent=2), None)
+    with _stdout_guard():
+        _write_stdout(json.dumps(fleet_schema(), indent=2))
 
 
 def main() -> None:
@@ -290,125 +549,181 @@ def main() -> None:
     app()
 
 
-class Plant(str, enum.Enum):
-    double_integrator = "double-integrator"
-    remus100 = "remus100"
+# --------------------------------------------------------------------------- simulate
 
 
 @app.command()
 def simulate(
     file: Annotated[Path, typer.Argument(help="A fleet file.")],
     runs: Annotated[
-        int | None, typer.Option(min=1, max=100_000, help="Monte-Carlo runs (seeded).")
+        str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Write PNG and SVG figures into this folder.")
+        Path | None,
+        typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
     ] = None,
     save: Annotated[
         Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
     ] = None,
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
     path: Annotated[
-        str | None, typer.Option(help="Leader path: paper-2d, paper-3d, line, waypoints.")
+        str | None,
+        typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
     ] = None,
-    duration: Annotated[float | None, typer.Option(min=0.0, help="Seconds to simulate.")] = None,
+    duration: Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")] = None,
     seed: Annotated[
-        int | None, typer.Option(min=0, help="Seed for initial states and delay draws.")
+        str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
     ] = None,
     delay_schedule: Annotated[
         str | None,
         typer.Option(
-            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2."
+            metavar="S",
+            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
         ),
     ] = None,
     topology_schedule: Annotated[
-        str | None, typer.Option(help="random, witness, or name:samples,name:samples.")
+        str | None,
+        typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
     ] = None,
     tolerance: Annotated[
-        float | None, typer.Option(min=0.0, help="Formation tolerance in metres.")
+        str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
     ] = None,
     alpha: AlphaOption = None,
     beta: BetaOption = None,
     T: PeriodOption = None,
     plant: Annotated[
-        Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
-    ] = Plant.double_integrator,
+        str,
+        typer.Option(
+            metavar="double-integrator|remus100",
+            help="double-integrator (the paper's model (7)) or remus100.",
+        ),
+    ] = "double-integrator",
     params: Annotated[
-        str, typer.Option(help="REMUS parameter set: prestero or fossen.")
+        str, typer.Option(metavar="prestero|fossen", help="REMUS parameter set.")
     ] = "prestero",
     saturation: Annotated[
         bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
     ] = True,
     lag: Annotated[
-        float | None, typer.Option(min=0.0, help="First-order actuator lag in seconds (remus100).")
+        str | None,
+        typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
     ] = None,
     substeps: Annotated[
-        int, typer.Option(min=1, max=1000, help="RK4 substeps per sample period (remus100).")
-    ] = 4,
+        str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
+    ] = "4",
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
-    Exit 0 when every run converged to its formation, 1 otherwise. With --plant remus100 the
-    fleet is a nonlinear 5-DOF torpedo AUV under feedback linearization (run 0 only); T_v and
-    T_w are virtual thrusters (a REMUS has none).
+    Settling is the last entry into the tolerance band; a run whose error grows is DIVERGING,
+    one past 10⁸ m DIVERGED. With --plant remus100 the fleet is a nonlinear 5-DOF torpedo AUV
+    under feedback linearization (run 0 only); T_v and T_w are virtual thrusters.
+
+    Exit codes: 0 every run converged (stays in the tolerance band to the end, error not
+    growing); 1 some run did not; 2 invalid file or option, or an output that cannot be written.
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """
-    import json
+    from auvform.options import (
+        OptionError,
+        parse_choice,
+        parse_delay_schedule,
+        parse_integer,
+        parse_number,
+        parse_topology_schedule,
+    )
 
-    from auvform.report.json import jsonable
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        overrides: dict[str, Any] = {
+            "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
+            "duration": parse_number(duration, "--duration", hi=1e7),
+            "seed": parse_integer(seed, "--seed", lo=0, hi=2**63 - 1),
+            "tolerance": parse_number(tolerance, "--tolerance", hi=1e9),
+        }
+        plant_v = parse_choice(plant, "--plant", ("double-integrator", "remus100"))
+        params_v = parse_choice(params, "--params", ("prestero", "fossen"))
+        lag_v = parse_number(lag, "--lag", hi=1e3, lo_inclusive=True)
+        substeps_v = parse_integer(substeps, "--substeps", lo=1, hi=1000)
+        if path is not None:
+            from auvform.paths import PATHS
+
+            overrides["path"] = parse_choice(path, "--path", PATHS)
+        delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    if plot is not None:
+        from auvform.report.outputs import OutputError, check_dir_target
+
+        try:
+            check_dir_target(plot, "--plot")
+        except OutputError as exc:
+            _fail(str(exc))
+    _check_output(save, "--save", (".npz", ".csv"))
+
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings, simulate_option_warnings
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
 
-    overrides: dict = {
-        "runs": runs,
-        "path": path,
-        "duration": duration,
-        "seed": seed,
-        "tolerance": tolerance,
-    }
     try:
-        fleet = _load(str(file)).with_gains(alpha, beta, T)
-        if delay_schedule is not None:
-            overrides["delay_schedule"] = _parse_delay_schedule(delay_schedule)
+        fleet = _load(str(file)).with_gains(a, b, t)
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    try:
+        if delay_v is not None:
+            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
         if topology_schedule is not None:
-            overrides["topology_schedule"] = _parse_topology_schedule(topology_schedule)
+            ts = parse_topology_schedule(topology_schedule, [tp.name for tp in fleet.topologies])
+            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    warnings = fleet_warnings(fleet) + simulate_option_warnings(
+        fleet, delay_schedule, topology_schedule
+    )
+    _warn(warnings)
+    try:
         if "witness" in (delay_schedule or "", topology_schedule or ""):
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
-        if plant is Plant.remus100:
+        if plant_v == "remus100":
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
-                err.print("auvform: warning: --plant remus100 simulates run 0 only")
-            with _progress("simulating through the REMUS 100 plant"):
+                _say("auvform: warning: --plant remus100 simulates run 0 only")
+                warnings.append("--plant remus100 simulates run 0 only")
+            with _Progress(False, None).phase("simulating through the REMUS 100 plant"):
                 result = run_plant(
                     fleet,
                     spec,
                     "remus100",
-                    params,
+                    params_v,
                     saturation=saturation,
-                    lag=lag or None,
-                    substeps=substeps,
+                    lag=lag_v or None,
+                    substeps=substeps_v,
                 )
             for w in result.meta.get("warnings", []):
-                err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
+                _say(f"auvform: warning: {w}")
         else:
             from rich.progress import Progress
 
+            err = _err()
             with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
                 task = bar.add_task(f"simulating {spec.runs} run(s)", total=None)
                 result = run_simulation(
                     fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
                 )
     except ConfigError as exc:
-        _invalid(exc, format)
+        _fail(str(exc), fmt, exc)
     except ValueError as exc:
-        _invalid(f"{file}: {exc}", format)
+        _fail(f"{file}: {exc}", fmt)
     summary = result.summary()
     summary["file"] = fleet.path
+    summary["warnings"] = warnings + [
+        w for w in result.meta.get("warnings", []) if w not in warnings
+    ]
     if plot is not None:
-        from auvform.plot import plot_simulation
+        from auvform.plot import plot_actuators, plot_simulation
 
         rate = None
         if fleet.gains.complete():
@@ -417,50 +732,37 @@ def simulate(
 
             verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
             rate = verdict.rate if verdict.verdict == "certified" else None
-        written = plot_simulation(result, plot, rate=rate, title=fleet.name)
-        if "_inputs" in result.meta:
-            from auvform.plot import plot_actuators
+        try:
+            plot.mkdir(exist_ok=True)
+            written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+            if "_inputs" in result.meta:
+                written += plot_actuators(result, plot, title=fleet.name)
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
 
-            written += plot_actuators(result, plot, title=fleet.name)
+            _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
         summary["figures"] = [str(p) for p in written]
-        err.print(f"auvform: wrote {len(written)} figures to {plot}")
+        _say(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
-        _save_trajectories(result, save)
-        err.print(f"auvform: wrote {save}")
-    if format is Format.json:
-        _emit(json.dumps(jsonable(summary), indent=2), None)
-    else:
-        _render_simulation(summary)
+        from auvform.report.writers import save_trajectories
+
+        _write_or_fail(save_trajectories, result, save, "--save")
+        _say(f"auvform: wrote {save}")
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(summary), indent=2))
+        else:
+            from auvform.report.simulation import render_simulation
+
+            render_simulation(summary, _out())
     raise typer.Exit(0 if summary["converged"] else 1)
 
 
-def _parse_delay_schedule(text: str):
-    if "," in text or text.isdigit():
-        try:
-            return [int(x) for x in text.split(",") if x.strip()]
-        except ValueError:
-            raise typer.BadParameter(
-                f"not a list of delays: {text!r}", param_hint="--delay-schedule"
-            ) from None
-    return text
-
-
-def _parse_topology_schedule(text: str):
-    if ":" not in text:
-        return text
-    items = []
-    for part in text.split(","):
-        name, _, samples = part.partition(":")
-        try:
-            items.append([name.strip(), int(samples)])
-        except ValueError:
-            raise typer.BadParameter(
-                f"expected name:samples, got {part!r}", param_hint="--topology-schedule"
-            ) from None
-    return items
-
-
-def _witness_for(fleet: FleetConfig) -> list:
+def _witness_for(fleet: FleetConfig) -> list[Any]:
     from auvform.certify import CertifyOptions
     from auvform.certify import certify as run_certify
 
@@ -470,99 +772,7 @@ def _witness_for(fleet: FleetConfig) -> list:
     return list(res.witness["sequence"])
 
 
-class _progress:
-    """A rich spinner on stderr while a long simulation runs (silent when stderr is not a TTY)."""
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-        self.status = None
-
-    def __enter__(self):
-        if err.is_terminal:
-            self.status = err.status(self.text)
-            self.status.__enter__()
-        return self
-
-    def __exit__(self, *exc):
-        if self.status is not None:
-            self.status.__exit__(*exc)
-        return False
-
-
-def _render_simulation(s: dict) -> None:
-    from rich.table import Table
-
-    def m(x):
-        return "–" if x is None else f"{x:.4g}"
-
-    title = (
-        "CONVERGED" if s["converged"] else ("DIVERGED" if s["diverged_runs"] else "NOT CONVERGED")
-    )
-    style = "bold green" if s["converged"] else "bold red"
-    out.print(
-        f"[{style}]{title}[/]  {s['file']}  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, {s['runs']} run(s))"
-    )
-    t = Table(box=None, show_header=False, pad_edge=False)
-    t.add_column("metric", style="bold")
-    t.add_column("value")
-    t.add_row("  final error", f"{m(s['final_error'])} m (tolerance {m(s['tolerance'])} m)")
-    t.add_row("  settling time", f"{m(s['settling_time'])} s")
-    t.add_row("  max error after settling", f"{m(s['max_error_after_settling'])} m")
-    t.add_row("  rms error", f"{m(s['rms_error'])} m")
-    t.add_row("  diverged at", "never" if s["diverged_at"] is None else f"{s['diverged_at']:.1f} s")
-    if "plant" in s and s["plant"] == "remus100":
-        t.add_row(
-            "  plant", f"remus100 ({s['params']}), saturation {'on' if s['saturation'] else 'off'}"
-        )
-        for name, a in s.get("actuators", {}).items():
-            lim = (
-                "virtual (a REMUS has none)"
-                if a["limit"] is None
-                else f"limit {a['limit']:.3g} {a['unit']}, beyond it {100 * a['saturated_fraction']:.1f} %"
-            )
-            t.add_row(f"  {name}", f"peak {a['peak']:.3g} {a['unit']}, rms {a['rms']:.3g}; {lim}")
-        di = s.get("double_integrator", {})
-        t.add_row(
-            "  double integrator (7)",
-            f"final error {m(di.get('final_error'))} m, max difference {m(s.get('max_position_difference'))} m",
-        )
-        t.add_row("  reading", s.get("diagnosis", ""))
-    if s["runs"] > 1:
-        t.add_row("  converged runs", f"{s['converged_runs']} of {s['runs']}")
-        sp = s["spread"]["final_error"]
-        t.add_row(
-            "  final error spread",
-            f"min {m(sp['min'])}, median {m(sp['median'])}, max {m(sp['max'])} m",
-        )
-    out.print(t)
-
-
-def _save_trajectories(result, path: Path) -> None:
-    import numpy as np
-
-    if path.suffix == ".csv":
-        n = result.followers.shape[1]
-        header = ["t"] + [f"leader_{c}" for c in ("x", "y", "z", "theta", "psi")]
-        cols = [result.t[:, None], result.leader]
-        for i in range(n):
-            header += [f"auv{i + 1}_{c}" for c in ("x", "y", "z", "theta", "psi")]
-            cols.append(result.followers[:, i, :])
-        header += [f"auv{i + 1}_error" for i in range(n)]
-        cols.append(result.follower_error)
-        np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(header), comments="")
-    else:
-        np.savez(
-            path,
-            t=result.t,
-            leader=result.leader,
-            followers=result.followers,
-            leader_velocity=result.leader_velocity,
-            follower_velocity=result.follower_velocity,
-            follower_error=result.follower_error,
-            error=result.error,
-            delays=result.delays if result.delays is not None else np.zeros(0),
-            topology=result.topology,
-        )
+# --------------------------------------------------------------------------- sweep
 
 
 def _default_fleet() -> Path:
@@ -592,255 +802,133 @@ def sweep(
     varying: Annotated[
         bool | None, typer.Option("--varying/--constant", help="Time-varying or constant delay.")
     ] = None,
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
     out_file: Annotated[
         Path | None, typer.Option("--out", help="Write the grid to FILE.csv or FILE.npz.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw the feasible region to FILE.png or FILE.svg.")
+        Path | None, typer.Option(help="Draw the feasible region to FILE.png, .svg or .pdf.")
     ] = None,
     top: Annotated[
-        int, typer.Option(min=1, max=100, help="Certify up to this many best points.")
-    ] = 5,
+        str, typer.Option(metavar="K", help="Certify up to this many best points (1–100).")
+    ] = "5",
     margin: Annotated[
-        float, typer.Option(min=0.0, max=0.5, help="Rank only points with ρ ≤ 1 − margin.")
-    ] = 0.0,
+        str, typer.Option(metavar="M", help="Rank only points with ρ ≤ 1 − M (0–0.5).")
+    ] = "0",
     certify_best: Annotated[
         bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
     ] = True,
     budget: Annotated[
-        float, typer.Option(min=0.0, help="Seconds allowed for certifying candidates.")
-    ] = 60.0,
+        str, typer.Option(metavar="S", help="Seconds allowed for certifying candidates.")
+    ] = "60",
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
+    Exit codes: 0 a certified best point was found, or certification is off (--no-certify);
+    1 no point could be certified; 2 invalid file or option, or an output that cannot be written.
+
     Example: auvform sweep --delay 1:4
     """
-    import json
-    import time
+    from auvform.options import OptionError, parse_delay_range, parse_integer, parse_number
+
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    try:
+        top_v = parse_integer(top, "--top", lo=1, hi=100)
+        margin_v = parse_number(margin, "--margin", hi=0.5, lo_inclusive=True)
+        budget_v = parse_number(budget, "--budget", lo_inclusive=True, hi=1e6)
+        delay_v = None if delay is None else parse_delay_range(delay)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    assert top_v is not None and margin_v is not None and budget_v is not None
+    _check_output(out_file, "--out", (".csv", ".npz"))
+    _check_output(plot, "--plot", (".png", ".svg", ".pdf"))
 
     import numpy as np
 
-    from auvform.config import Delay
-    from auvform.report.json import jsonable
+    from auvform.config import ConfigError, Delay
+    from auvform.report.json import tidy_decimal
     from auvform.sweep import Grid, parse_range
     from auvform.sweep import sweep as run_sweep
+    from auvform.tuning import sweep_document
 
     t_start = time.perf_counter()
     path = file if file is not None else _default_fleet()
     try:
         fleet = _load(str(path))
-        d = fleet.delay
-        if delay is not None:
-            if delay.lower() == "none":
-                d = None
-            else:
-                lo, _, hi = delay.partition(":")
-                try:
-                    lo_i, hi_i = int(lo), int(hi or lo)
-                except ValueError:
-                    raise ValueError(f"--delay: expected MIN:MAX samples, got {delay!r}") from None
-                if not 0 <= lo_i <= hi_i <= 50:
-                    raise ValueError(f"--delay: need 0 <= MIN <= MAX <= 50, got {delay!r}")
-                d = Delay(lo_i, hi_i, True if varying is None else varying)
-        if d is not None and varying is not None:
-            d = Delay(d.min, d.max, varying)
-        fleet = fleet.with_delay(d)
-        if d is None:
-            defaults = ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
-        else:
-            defaults = ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    d = fleet.delay
+    if delay is not None:
+        d = None if delay_v is None else Delay(*delay_v, True if varying is None else varying)
+    if d is not None and varying is not None:
+        d = Delay(d.min, d.max, varying)
+    fleet = fleet.with_delay(d)
+    defaults = (
+        ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
+        if d is None
+        else ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
+    )
+
+    def axis(text: str, name: str) -> Any:
+        # the intended decimals (0.3, not linspace's 0.30000000000000004): these are what is
+        # certified and reported
+        return np.array([tidy_decimal(float(v)) for v in parse_range(text, name)])
+
+    try:
         grid = Grid(
-            parse_range(alpha or defaults[0], "alpha"),
-            parse_range(beta or defaults[1], "beta"),
-            parse_range(T or defaults[2], "T"),
+            axis(alpha or defaults[0], "alpha"),
+            axis(beta or defaults[1], "beta"),
+            axis(T or defaults[2], "T"),
         )
-        if grid.points > 10**9:
-            raise ValueError(f"grid of {grid.points} points is too large (at most 10^9)")
-    except (ConfigError, ValueError) as exc:
-        _invalid(exc, format)
+    except ValueError as exc:
+        _fail(str(exc), fmt)
+    if grid.points > 10**9:
+        _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
 
     from rich.progress import Progress
 
+    err = _err()
     with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
         task = bar.add_task("sweeping", total=grid.points)
         result = run_sweep(
             fleet,
             grid,
-            top=max(top, 200),
-            margin=margin,
+            top=max(top_v, 200),
+            margin=margin_v,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    doc = _sweep_doc(fleet, result, top, certify_best, budget)
+    doc = sweep_document(fleet, result, top_v, certify_best, budget_v)
+    _warn(doc["warnings"])
     if out_file is not None:
-        _write_grid(result, out_file)
-        err.print(f"auvform: wrote {out_file}")
+        from auvform.report.writers import write_grid
+
+        _write_or_fail(write_grid, result, out_file, "--out")
+        _say(f"auvform: wrote {out_file}")
     if plot is not None:
         from auvform.plot import plot_sweep
 
-        plot_sweep(result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name)
-        err.print(f"auvform: wrote {plot}")
-    doc["process_seconds"] = time.perf_counter() - t_start
-    if format is Format.json:
-        _emit(json.dumps(jsonable(doc), indent=2), None)
-    else:
-        _render_sweep(doc)
-    del np
-    raise typer.Exit(0 if doc["best"] and doc["best"].get("verdict") == "certified" else 1)
-
-
-def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool, budget: float) -> dict:
-    import numpy as np
-
-    from auvform.sweep import Grid, ranked_candidates
-    from auvform.sweep import certify_best as certify_best_points
-    from auvform.sweep import sweep as run_sweep
-
-    doc: dict = {
-        "file": fleet.path,
-        "points": result.points,
-        "feasible": result.feasible,
-        "theorem_feasible": result.theorem_feasible,
-        "disagreements": result.disagreements if result.delay is None else None,
-        "theorem_accepts_unstable": result.theorem_accepts_unstable
-        if result.delay is not None
-        else None,
-        "theorem_rejects_stable": result.theorem_rejects_stable
-        if result.delay is not None
-        else None,
-        "grid": result.grid.describe(),
-        "delay": None
-        if result.delay is None
-        else {"min": result.delay.min, "max": result.delay.max, "varying": result.delay.varying},
-        "seconds": result.seconds,
-        "microseconds_per_point": 1e6 * result.seconds / max(1, result.points),
-        "extreme_eigenvalues_only": result.extreme_eigenvalues_only,
-        "notes": list(result.notes),
-    }
-    if certify_best:
-        ranked, best, notes = certify_best_points(fleet, result, top=top, budget=budget)
-        doc["notes"] += notes
-        if best is None and ranked:
-            best = dict(ranked[0])
-    else:
-        ranked = ranked_candidates(result)
-        best = dict(ranked[0]) if ranked else None
-    doc["best"] = best
-    doc["top"] = ranked[:top] + [c for c in ranked[top:] if "verdict" in c]
-    g = fleet.gains
-    if g.complete():
-        one = run_sweep(
-            fleet, Grid(np.array([g.alpha]), np.array([g.beta]), np.array([g.T])), top=1
-        )
-        rho_file = float(one.rho.ravel()[0])
-        info = {
-            "alpha": g.alpha,
-            "beta": g.beta,
-            "T": g.T,
-            "rho": rho_file,
-            "theorem": bool(one.theorem.ravel()[0]),
-        }
-        if result.rho is not None and rho_file < 1:
-            info["rank"] = int(np.count_nonzero(result.rho < rho_file)) + 1
-        doc["file_gains"] = info
-    return doc
-
-
-def _write_grid(result, path: Path) -> None:
-    import numpy as np
-
-    if result.rho is None:
-        raise typer.BadParameter("the grid is too large to keep; use a smaller grid with --out")
-    A, B, Tm = np.meshgrid(result.grid.alpha, result.grid.beta, result.grid.T, indexing="ij")
-    if path.suffix == ".npz":
-        np.savez(
-            path,
-            alpha=result.grid.alpha,
-            beta=result.grid.beta,
-            T=result.grid.T,
-            rho=result.rho,
-            theorem=result.theorem,
-        )
-    else:
-        data = np.column_stack(
-            [
-                A.ravel(),
-                B.ravel(),
-                Tm.ravel(),
-                result.rho.ravel(),
-                (result.rho.ravel() < 1),
-                result.theorem.ravel(),
-            ]
-        )
-        np.savetxt(
-            path,
-            data,
-            delimiter=",",
-            header="alpha,beta,T,rho,feasible,theorem",
-            comments="",
-            fmt=["%.9g", "%.9g", "%.9g", "%.9g", "%d", "%d"],
-        )
-
-
-def _render_sweep(doc: dict) -> None:
-    from rich.table import Table
-
-    g = doc["grid"]
-    out.print(
-        f"[bold]sweep[/] {doc['file']}: {doc['points']} points "
-        f"(α {g['alpha'][0]:g}…{g['alpha'][1]:g} ×{g['alpha'][2]}, β {g['beta'][0]:g}…{g['beta'][1]:g} ×{g['beta'][2]}, "
-        f"T {g['T'][0]:g}…{g['T'][1]:g} ×{g['T'][2]})"
-        + (
-            f", delay {doc['delay']['min']}–{doc['delay']['max']} ({'varying' if doc['delay']['varying'] else 'constant'})"
-            if doc["delay"]
-            else ""
-        )
-    )
-    t = Table(box=None, show_header=False, pad_edge=False)
-    t.add_column("k", style="bold")
-    t.add_column("v")
-    t.add_row(
-        "  exactly feasible",
-        f"{doc['feasible']} ({100 * doc['feasible'] / max(1, doc['points']):.1f} %)",
-    )
-    t.add_row("  paper's theorem accepts", f"{doc['theorem_feasible']}")
-    if doc["delay"] is None:
-        t.add_row("  disagreements (theorem 1 vs spectrum)", str(doc["disagreements"]))
-    else:
-        t.add_row("  Theorem 2 accepts, loop unstable", str(doc["theorem_accepts_unstable"]))
-        t.add_row("  Theorem 2 rejects, loop stable", str(doc["theorem_rejects_stable"]))
-    t.add_row(
-        "  grid evaluation",
-        f"{doc['seconds']:.3f} s ({doc['microseconds_per_point']:.3g} µs per point)",
-    )
-    out.print(t)
-    if doc["top"]:
-        tb = Table(title="best points (smallest worst-case ρ)", title_justify="left")
-        for col in ("rank", "α", "β", "T", "ρ", "verdict", "settling (s)"):
-            tb.add_column(col)
-        for c in doc["top"]:
-            st = c.get("settling_time")
-            tb.add_row(
-                str(c["rank"]),
-                f"{c['alpha']:.4g}",
-                f"{c['beta']:.4g}",
-                f"{c['T']:.4g}",
-                f"{c['rho']:.6f}",
-                c.get("verdict", "–"),
-                "–" if st is None else f"{st:.1f}",
+        try:
+            plot_sweep(
+                result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name
             )
-        out.print(tb)
-    b = doc["best"]
-    if b:
-        out.print(
-            f"best: α = {b['alpha']:.4g}, β = {b['beta']:.4g}, T = {b['T']:.4g}, ρ = {b['rho']:.6f}"
-            + (f", {b['verdict']}" if "verdict" in b else "")
-        )
-    for note in doc.get("notes", []):
-        out.print(f"note: {note}")
-    fg = doc.get("file_gains")
-    if fg:
-        out.print(
-            f"file's gains: α = {fg['alpha']:g}, β = {fg['beta']:g}, T = {fg['T']:g}, ρ = {fg['rho']:.6f}"
-            + (f", rank {fg['rank']} of {doc['feasible']} feasible points" if "rank" in fg else "")
-        )
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
+
+            _fail(f"--plot: cannot write {str(plot)!r}: {describe_os_error(exc)}")
+        _say(f"auvform: wrote {plot}")
+    doc["process_seconds"] = time.perf_counter() - t_start
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            from auvform.report.sweep import render_sweep
+
+            render_sweep(doc, _out())
+    if not certify_best:
+        raise typer.Exit(0)
+    best = doc["best"]
+    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)

@@ -42,7 +42,7 @@ def plot_simulation(
     """Trajectories, position and velocity states, error norms (with ρ^k) and the schedules."""
     plt = _pyplot()
     out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(exist_ok=True)  # the folder named, never its parents
     written: list[Path] = []
     n = r.followers.shape[1]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -197,7 +197,6 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
         f"{title}: feasible region (colour) and the paper's region (red boundary)".strip(": ")
     )
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return p
@@ -212,7 +211,7 @@ def plot_actuators(
     """Forces and fin angles the feedback linearization demands, with the limits (REMUS runs)."""
     plt = _pyplot()
     out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(exist_ok=True)  # the folder named, never its parents
     demand = r.meta["_inputs"]  # (K, n, 5)
     act = r.meta["actuators"]
     names = list(act)

@@ -57,6 +57,7 @@ __all__ = [
 
 CHANNELS = ("x", "y", "z", "theta", "psi")
 DIVERGED = 1e8  # metres: a run past this error has diverged
+GROWING = 1.0005  # error growth per step over a run's second half that reads as diverging
 
 
 @dataclass(frozen=True)
@@ -118,15 +119,35 @@ class SimulationResult:
         return ~np.isnan(self.diverged_at)
 
     @property
+    def growing(self) -> np.ndarray:
+        """Runs whose error grows over the second half (by more than `GROWING` per step) and
+        ends outside the tolerance band: diverging, even if they never reached `DIVERGED`."""
+        return ~self.diverged & (self.growth > GROWING) & (self.final_error > self.tolerance)
+
+    @property
     def converged(self) -> np.ndarray:
-        return ~self.diverged & (self.final_error <= self.tolerance)
+        """Runs that stay inside the tolerance band from their settling time to the end and
+        whose error does not grow."""
+        return ~self.diverged & ~self.growing & ~np.isnan(self.settling_time)
 
     @property
     def settling_time(self) -> np.ndarray:
-        """First time the largest follower error enters the tolerance band (NaN if never)."""
+        """Time of the LAST entry into the tolerance band: from then on the largest follower
+        error stays within it to the end of the run (NaN if it ends outside, or diverged).
+
+        The first entry would call a run settled that leaves the band again (the arcs of
+        ``paper-2d``, a slowly growing delay instability)."""
         inside = self.error <= self.tolerance[:, None]
-        first = np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
-        return np.where((first >= 0) & ~self.diverged, first * self.T, np.nan)
+        K1 = self.error.shape[1]
+        out = np.full(self.runs, np.nan)
+        for r in range(self.runs):
+            if self.diverged[r] or not inside[r, -1]:
+                continue
+            outside = np.nonzero(~inside[r])[0]
+            first_in = 0 if outside.size == 0 else int(outside[-1]) + 1
+            if first_in < K1:
+                out[r] = first_in * self.T
+        return out
 
     @property
     def max_error_after_settling(self) -> np.ndarray:
@@ -171,9 +192,12 @@ class SimulationResult:
             "settling_time": _nan_none(np.nanmax(st)) if not np.isnan(st).all() else None,
             "rms_error": float(self.rms_error.max()),
             "diverged_at": _nan_none(np.nanmin(div)) if self.diverged.any() else None,
+            "growing": bool(self.growing.any()),
+            "growth_per_step": _finite_or_none(float(self.growth.max())),
             "runs": self.runs,
             "converged_runs": int(self.converged.sum()),
             "diverged_runs": int(self.diverged.sum()),
+            "growing_runs": int(self.growing.sum()),
             "tolerance": float(self.tolerance.max()),
             "path": self.path,
             "duration": float(self.t[-1]),
@@ -205,6 +229,10 @@ def growth_of(error: np.ndarray, floor: float = 0.0) -> float:
     if last == first or a <= 0 or b <= 0:
         return 0.0 if b == 0 else math.inf
     return math.exp((math.log(b) - math.log(a)) / (last - first))
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
 
 
 def _nan_none(x: float) -> float | None:

@@ -11,7 +11,7 @@ import numpy as np
 
 from auvform.certify import VERDICTS, CertifyResult
 
-__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts"]
+__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts", "tidy_decimal"]
 
 
 def jsonable(x: Any) -> Any:
@@ -59,6 +59,18 @@ def summary_counts(results: Sequence[CertifyResult]) -> dict[str, int]:
     return {v: sum(r.verdict == v for r in results) for v in VERDICTS}
 
 
-def results_to_json(results: Sequence[CertifyResult]) -> str:
-    doc = {"results": [result_to_dict(r) for r in results], "summary": summary_counts(results)}
+def results_to_json(results: Sequence[CertifyResult], warnings: Sequence[str] | None = None) -> str:
+    """The `certify` document: every result, the counts and the warnings (ignored input)."""
+    doc: dict[str, Any] = {
+        "results": [result_to_dict(r) for r in results],
+        "summary": summary_counts(results),
+        "warnings": list(warnings or []),
+    }
     return json.dumps(doc, indent=2, allow_nan=False)
+
+
+def tidy_decimal(x: float) -> float:
+    """The shortest float that prints as the intended decimal of a gain: ``0.30000000000000004``
+    (from a linspace) becomes ``0.3``; 12 significant digits are kept, far below any gain's
+    meaningful precision, and the result is what ``repr`` prints and JSON carries."""
+    return float(f"{x:.12g}")

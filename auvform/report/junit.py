@@ -10,7 +10,8 @@ from auvform.certify import CertifyResult
 __all__ = ["render_junit"]
 
 
-def render_junit(results: Sequence[CertifyResult]) -> str:
+def render_junit(results: Sequence[CertifyResult], seconds: Sequence[float] | None = None) -> str:
+    """One ``<testcase>`` per file, with its ``time`` in seconds when ``seconds`` is given."""
     failures = sum(r.verdict in ("rejected", "inconclusive") for r in results)
     errors = sum(r.verdict == "invalid" for r in results)
     suite = ET.Element(
@@ -20,10 +21,14 @@ def render_junit(results: Sequence[CertifyResult]) -> str:
         failures=str(failures),
         errors=str(errors),
     )
-    for r in results:
+    if seconds is not None:
+        suite.set("time", f"{sum(seconds):.3f}")
+    for i, r in enumerate(results):
         case = ET.SubElement(suite, "testcase", classname="auvform.certify", name=r.file)
+        if seconds is not None:
+            case.set("time", f"{seconds[i]:.3f}")
         detail = "\n".join(
-            f"{c.name}{' (paper)' if c.paper else ''}: {'-' if c.holds is None else c.holds}: {c.summary}"
+            f"{c.name}{' (paper)' if c.paper else ''}: {'undecided' if c.holds is None else ('yes' if c.holds else 'no')}: {c.summary}"
             for c in r.checks
         )
         if r.verdict == "invalid":

@@ -11,7 +11,7 @@ from rich.text import Text
 from auvform.certify import CertifyResult
 from auvform.topology import TopologyAnalysis
 
-__all__ = ["render_text", "render_topology"]
+__all__ = ["render_result", "render_text", "render_topology"]
 
 _STYLE = {
     "certified": "bold green",
@@ -23,43 +23,50 @@ _STYLE = {
 
 def _mark(holds: bool | None) -> Text:
     if holds is None:
-        return Text("–", style="dim")
+        return Text("undecided", style="yellow")
     return Text("yes", style="green") if holds else Text("no", style="red")
 
 
 def render_text(results: Sequence[CertifyResult], console: Console) -> None:
     for r in results:
-        title = Text.assemble(
-            (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (r.file, "bold")
+        render_result(r, console)
+
+
+def render_result(r: CertifyResult, console: Console) -> None:
+    """One file's verdict, message, checks (yes, no, undecided) and proven convergence rate."""
+    title = Text.assemble(
+        (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (r.file, "bold")
+    )
+    if r.name:
+        title.append(f"  ({r.name})", style="dim")
+    console.print(title)
+    console.print(Text("  " + r.message))
+    if r.checks:
+        table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
+        table.add_column("  check", no_wrap=True)
+        table.add_column("holds", no_wrap=True)
+        table.add_column("detail")
+        for c in r.checks:
+            name = f"  {c.name}" + (" (paper)" if c.paper else "")
+            table.add_row(Text(name), _mark(c.holds), Text(c.summary))
+        console.print(table)
+    if r.rate is not None and r.settling_samples is not None:
+        secs = r.settling_seconds
+        console.print(
+            f"  convergence: rate {r.rate:.6f} per sample, error to 2 % in about "
+            f"{r.settling_samples:.0f} samples" + (f" ({secs:.1f} s)" if secs is not None else "")
         )
-        if r.name:
-            title.append(f"  ({r.name})", style="dim")
-        console.print(title)
-        console.print(Text("  " + r.message))
-        if r.checks:
-            table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
-            table.add_column("  check", no_wrap=True)
-            table.add_column("holds", no_wrap=True)
-            table.add_column("detail")
-            for c in r.checks:
-                name = f"  {c.name}" + (" (paper)" if c.paper else "")
-                table.add_row(name, _mark(c.holds), c.summary)
-            console.print(table)
-        if r.rate is not None and r.settling_samples is not None:
-            secs = r.settling_seconds
-            console.print(
-                f"  convergence: rate {r.rate:.6f} per sample, error to 2 % in about "
-                f"{r.settling_samples:.0f} samples"
-                + (f" ({secs:.1f} s)" if secs is not None else "")
-            )
-        console.print()
+    console.print()
 
 
 def render_topology(file: str, analyses: Sequence[TopologyAnalysis], console: Console) -> None:
     console.print(Text(file, style="bold"))
     for a in analyses:
         table = Table(
-            title=f"topology {a.name!r}", title_justify="left", box=None, show_header=False
+            title=Text(f"topology {a.name!r}"),
+            title_justify="left",
+            box=None,
+            show_header=False,
         )
         table.add_column("key", style="bold")
         table.add_column("value")

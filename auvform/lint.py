@@ -1,0 +1,48 @@
+"""Input that is accepted but has no effect: warnings, never errors (stderr, JSON "warnings").
+
+Each warning names its source the way errors do: ``file:line: key: ...`` for the fleet file,
+the flag for a command-line option.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["fleet_warnings", "simulate_option_warnings"]
+
+
+def _where(fleet: Any, *keys: str) -> str:
+    for k in keys:
+        line = fleet.line_of(k)
+        if line is not None:
+            return f"{fleet.path}:{line}"
+    return str(fleet.path)
+
+
+def fleet_warnings(fleet: Any) -> list[str]:
+    """Keys of a loaded fleet file that are ignored."""
+    out: list[str] = []
+    sw = fleet.switching
+    if sw is not None and sw.dwell is not None and len(fleet.topologies) == 1:
+        out.append(
+            f"{_where(fleet, 'switching.dwell', 'switching')}: switching.dwell: ignored: "
+            "the file has a single topology, so nothing switches"
+        )
+    return out
+
+
+def simulate_option_warnings(
+    fleet: Any, delay_schedule: str | None, topology_schedule: str | None
+) -> list[str]:
+    """`simulate` options that the file makes meaningless."""
+    out: list[str] = []
+    if delay_schedule is not None and fleet.delay is None:
+        out.append(
+            f"--delay-schedule {delay_schedule}: ignored: {fleet.path} has no delay section "
+            "(controller (9) without delay is simulated)"
+        )
+    if topology_schedule is not None and len(fleet.topologies) == 1:
+        out.append(
+            f"--topology-schedule {topology_schedule}: ignored: {fleet.path} has a single topology"
+        )
+    return out
