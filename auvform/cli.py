@@ -932,3 +932,66 @@ def sweep(
         raise typer.Exit(0)
     best = doc["best"]
     raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
+
+
+# --------------------------------------------------------------------------- margins
+
+
+@app.command()
+def margins(
+    file: Annotated[Path, typer.Argument(help="A fleet file with gains.")],
+    alpha: AlphaOption = None,
+    beta: BetaOption = None,
+    T: PeriodOption = None,
+    format: TextJsonFormat = "text",
+    steps: Annotated[
+        str, typer.Option(metavar="N", help="Bisection steps per gain margin (0–20).")
+    ] = "5",
+    max_delay: Annotated[
+        str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
+    ] = "8",
+) -> None:
+    """Margins of the file's gains: the largest delay still certified, and the gain box.
+
+    Each margin is a certified statement: certify (without simulation) holds at every point
+    tested and at the corners named; the output says what is and is not proven.
+
+    Exit codes: 0 the file's own gains are certified; 1 they are not (no margin); 2 invalid
+    file or option.
+
+    Example: auvform margins configs/paper-example-3.yaml
+    """
+    from auvform.options import OptionError, parse_integer
+
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        steps_v = parse_integer(steps, "--steps", lo=0, hi=20)
+        max_delay_v = parse_integer(max_delay, "--max-delay", lo=0, hi=50)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    assert steps_v is not None and max_delay_v is not None
+    from auvform.config import ConfigError
+    from auvform.margins import margins as run_margins
+
+    try:
+        fleet = _load(str(file)).with_gains(a, b, t)
+        with _Progress(False, None).phase(f"bisecting the margins of {file}"):
+            m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    except ValueError as exc:
+        _fail(str(exc), fmt)
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+            from auvform.report.margins import margins_to_dict
+
+            _write_stdout(json.dumps(jsonable(margins_to_dict(m)), indent=2))
+        else:
+            from auvform.report.margins import render_margins
+
+            render_margins(m, _out())
+    raise typer.Exit(0 if m.verdict == "certified" else 1)

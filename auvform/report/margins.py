@@ -1,0 +1,108 @@
+"""Rendering of `auvform margins`: each margin as a certified statement with its method, and
+what is and is not proven."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import Any
+
+from rich.console import Console
+from rich.text import Text
+
+from auvform.margins import GainMargin, Margins
+
+__all__ = ["margins_to_dict", "render_margins", "statements"]
+
+_SYMBOL = {"alpha": "α", "beta": "β", "T": "T"}
+
+
+def _gain_statement(m: Margins, g: GainMargin) -> str:
+    pct = f"{100 * g.delta:.3g} %"
+    if g.name == "joint":
+        head = (
+            f"jointly ±{pct}: certified at all 8 corners of α {m.alpha:g} ± {m.alpha * g.delta:.4g}, "
+            f"β {m.beta:g} ± {m.beta * g.delta:.4g}, T {m.T:g} ± {m.T * g.delta:.4g}"
+        )
+    else:
+        x = {"alpha": m.alpha, "beta": m.beta, "T": m.T}[g.name]
+        head = (
+            f"{_SYMBOL[g.name]} alone ±{pct} ({x:g} ± {x * g.delta:.4g}): certified at "
+            f"{x * (1 - g.delta):.4g} and {x * (1 + g.delta):.4g}"
+        )
+    if g.delta == 0:
+        head = f"{_SYMBOL.get(g.name, 'jointly')}: no margin certified (not certified at ±1/64)"
+    tail = []
+    if g.failed_delta is not None and g.failed_at is not None:
+        a, b, t = g.failed_at
+        tail.append(
+            f"{g.failed_verdict} at ±{100 * g.failed_delta:.3g} % (α = {a:.4g}, β = {b:.4g}, "
+            f"T = {t:.4g})"
+        )
+    elif g.delta > 0:
+        tail.append("the search cap")
+    if g.whole_box_proven:
+        tail.append("whole box proven by Theorem 1's closed form")
+    return head + ("; " + "; ".join(tail) if tail else "")
+
+
+def statements(m: Margins) -> list[str]:
+    """One line per margin, each a statement about certified points."""
+    out = []
+    for d in m.delay:
+        kind = "time-varying" if d.varying else "constant"
+        if d.largest is None:
+            s = f"delay ({kind}) in [{d.d_min}, d_max]: not certified even at d_max = {d.first_failed}"
+        else:
+            s = (
+                f"delay ({kind}) in [{d.d_min}, {d.largest}] samples: certified "
+                f"(so is every smaller d_max)"
+            )
+            if d.first_failed is not None:
+                s += f"; d_max = {d.first_failed}: {d.failed_verdict}"
+            else:
+                s += f"; searched up to {d.limit}"
+        out.append(s)
+    out += [_gain_statement(m, g) for g in m.gains]
+    return out
+
+
+def _proof_note(m: Margins) -> str:
+    note = (
+        "Proven: each statement holds at the points named and at every point tested on the way "
+        "(each a verified certify verdict). Not proven: points between them; the certified "
+        "region of a delayed or switched loop need not be convex."
+    )
+    if any(g.whole_box_proven for g in m.gains):
+        note += (
+            " Where marked, the whole box is proven: one undirected topology without delay, "
+            "where Theorem 1 is exact and closed-form (design notes §2)."
+        )
+    return note
+
+
+def margins_to_dict(m: Margins) -> dict[str, Any]:
+    doc = asdict(m)
+    doc["statements"] = statements(m)
+    doc["proven"] = _proof_note(m)
+    return doc
+
+
+def render_margins(m: Margins, console: Console) -> None:
+    style = "bold green" if m.verdict == "certified" else "bold red"
+    console.print(
+        Text.assemble(
+            ("MARGINS", "bold"),
+            "  ",
+            (m.file, "bold"),
+            f"  ({m.name})" if m.name else "",
+            f"  gains α = {m.alpha:g}, β = {m.beta:g}, T = {m.T:g}: ",
+            (m.verdict, style),
+        )
+    )
+    for s in statements(m):
+        console.print(Text("  " + s))
+    console.print(Text(f"  method (delay): {m.method_delay}", style="dim"))
+    console.print(
+        Text(f"  method (gains): {m.method_gains}; {m.certify_calls} certify calls", style="dim")
+    )
+    console.print(Text("  " + _proof_note(m)))
