@@ -11,7 +11,26 @@ import numpy as np
 
 from auvform.simulate import CHANNELS, SimulationResult
 
-__all__ = ["plot_simulation"]
+__all__ = ["error_axis_limits", "plot_actuators", "plot_simulation", "plot_sweep"]
+
+SCHEDULE_ZOOM = 120
+"""Samples shown in the zoomed step plot of a schedule."""
+
+ERROR_DECADES = 3.0
+"""Decades below the tolerance shown on an error axis (below that is rounding, not formation)."""
+
+
+def error_axis_limits(errors: np.ndarray, tolerance: float) -> tuple[float, float]:
+    """The useful range of an error axis: from the smallest error reached (but at most
+    `ERROR_DECADES` decades below the tolerance) to a little above the largest error."""
+    e = np.asarray(errors, dtype=float)
+    e = e[np.isfinite(e) & (e > 0)]
+    if e.size == 0:
+        return tolerance / 10, tolerance * 10
+    top = max(float(e.max()), tolerance) * 2.0
+    floor = tolerance * 10.0**-ERROR_DECADES
+    bottom = max(float(e.min()), floor) / 2.0
+    return min(bottom, tolerance / 2.0), top
 
 
 def _pyplot():
@@ -123,29 +142,58 @@ def plot_simulation(
         k = np.arange(r.t.size)
         e0 = float(r.follower_error[0].max())
         ax.semilogy(r.t, e0 * rate**k, "k--", lw=1, label=f"certified rate ρᵏ, ρ = {rate:.5f}")
-    ax.axhline(float(r.tolerance[0]), color="0.5", lw=0.8, ls=":", label="tolerance")
+    tol = float(r.tolerance[0])
+    ax.axhline(tol, color="0.5", lw=0.8, ls=":", label="tolerance")
+    lo, hi = error_axis_limits(r.follower_error, tol)
+    ax.set_ylim(lo, hi)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("‖position error‖ (m)")
     ax.set_title(f"{title} formation errors".strip())
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
     written += _save(fig, out, "errors", formats)
     plt.close(fig)
 
-    # schedules
-    rows = (r.delays is not None) + (len(r.topology_names) > 1)
+    # schedules: how often each value occurs (histogram) and the first samples (zoomed steps);
+    # a random delay drawn every step drawn over the whole run is a solid block
+    rows = [
+        (name, vals, labels)
+        for name, vals, labels in (
+            ("delay d(k)", r.delays, None),
+            ("topology", r.topology if len(r.topology_names) > 1 else None, r.topology_names),
+        )
+        if vals is not None
+    ]
     if rows:
-        fig, axes = plt.subplots(rows, 1, figsize=(8, 2.2 * rows), sharex=True, squeeze=False)
-        i = 0
-        if r.delays is not None:
-            axes[i, 0].step(r.t[:-1], r.delays, where="post", lw=0.8)
-            axes[i, 0].set_ylabel("delay d(k)")
-            i += 1
-        if len(r.topology_names) > 1:
-            axes[i, 0].step(r.t[:-1], r.topology, where="post", lw=0.8)
-            axes[i, 0].set_yticks(range(len(r.topology_names)), r.topology_names)
-            axes[i, 0].set_ylabel("topology")
-        axes[-1, 0].set_xlabel("t (s)")
-        axes[0, 0].set_title(f"{title} schedule (run 0)".strip())
+        fig, axes = plt.subplots(
+            len(rows),
+            2,
+            figsize=(9, 2.4 * len(rows)),
+            squeeze=False,
+            gridspec_kw={"width_ratios": [1, 3]},
+        )
+        zoom = min(r.t.size - 1, SCHEDULE_ZOOM)
+        for i, (name, vals, labels) in enumerate(rows):
+            vals = np.asarray(vals)
+            values, counts = np.unique(vals, return_counts=True)
+            hax, sax = axes[i, 0], axes[i, 1]
+            hax.barh(values, 100 * counts / vals.size, color="C0", height=0.6)
+            hax.set_xlabel("% of samples")
+            hax.set_ylabel(name)
+            sax.step(r.t[:zoom], vals[:zoom], where="post", lw=1, color="C0")
+            sax.set_xlim(0, r.t[zoom - 1] if zoom > 1 else 1)
+            ticks = np.arange(int(values.min()), int(values.max()) + 1)
+            for ax_ in (hax, sax):
+                if labels is not None:
+                    ax_.set_yticks(range(len(labels)), labels)
+                else:
+                    ax_.set_yticks(ticks)
+            sax.set_title(
+                f"first {zoom} of {vals.size} samples" + (" (run 0)" if i == 0 else ""),
+                fontsize=9,
+            )
+        axes[-1, 1].set_xlabel("t (s)")
+        fig.suptitle(f"{title} schedule".strip())
+        fig.tight_layout()
         written += _save(fig, out, "schedule", formats)
         plt.close(fig)
     return written
@@ -153,26 +201,38 @@ def plot_simulation(
 
 def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
     """The feasible region in the (α, β) plane for up to four T slices, coloured by worst-case ρ,
-    with the boundary of the paper's region, the best point and the file's gains."""
+    with the boundary of the paper's region, the best point and the file's gains.
+
+    Each marker is drawn on the slice of its own T (the file's T, when not on the grid, on the
+    nearest slice, and the panel says so); one legend below the panels, so it hides no point;
+    markers on the grid's edge are not clipped.
+    """
     plt = _pyplot()
     if result.rho is None:
         raise ValueError("the grid was too large to keep for plotting")
     g = result.grid
     Ts = g.T
-    must = [int(np.argmin(np.abs(Ts - x["T"]))) for x in (best, paper) if x]
+
+    def slice_of(x):
+        return int(np.argmin(np.abs(Ts - x["T"])))
+
+    must = sorted({slice_of(x) for x in (best, paper) if x})
     even = np.linspace(0, Ts.size - 1, min(4, Ts.size)).round().astype(int).tolist()
-    idx = sorted(set(must + [k for k in even[::-1] if k not in must][: max(0, 4 - len(set(must)))]))
-    fig, axes = plt.subplots(1, len(idx), figsize=(4.2 * len(idx), 4), squeeze=False)
-    for ax, k in zip(axes[0], idx):
+    idx = sorted(set(must + [k for k in even[::-1] if k not in must][: max(0, 4 - len(must))]))
+    fig, axes = plt.subplots(
+        1,
+        len(idx),
+        figsize=(3.6 * len(idx) + 1.2, 4.4),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
+    vmin = float(np.nanmin(result.rho))
+    handles = {}
+    for j, (ax, k) in enumerate(zip(axes[0], idx)):
         rho = np.ma.masked_where(result.rho[:, :, k] >= 1, result.rho[:, :, k]).T
         mesh = ax.pcolormesh(
-            g.alpha,
-            g.beta,
-            rho,
-            shading="auto",
-            cmap="viridis_r",
-            vmin=float(np.nanmin(result.rho)),
-            vmax=1.0,
+            g.alpha, g.beta, rho, shading="auto", cmap="viridis_r", vmin=vmin, vmax=1.0
         )
         if g.alpha.size > 1 and g.beta.size > 1:
             ax.contour(
@@ -183,21 +243,42 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
                 colors="red",
                 linewidths=1.2,
             )
-        if best and int(np.argmin(np.abs(Ts - best["T"]))) == k:
-            ax.plot(best["alpha"], best["beta"], "w*", ms=14, mec="k", label="best")
-        if paper and int(np.argmin(np.abs(Ts - paper["T"]))) == k:
-            ax.plot(paper["alpha"], paper["beta"], "ro", ms=7, mec="k", label="file's gains")
-        ax.set_title(f"T = {Ts[k]:.3g} s")
+            handles["paper"] = plt.Line2D([], [], color="red", lw=1.2, label="paper's region")
+        note = ""
+        if best and slice_of(best) == k:
+            verdict = best.get("verdict")
+            label = "best point" + (f" ({verdict})" if verdict else " (not certified)")
+            ax.plot(best["alpha"], best["beta"], "w*", ms=15, mec="k", clip_on=False, zorder=5)
+            handles["best"] = plt.Line2D(
+                [], [], marker="*", color="w", mec="k", ms=12, ls="", label=label
+            )
+        if paper and slice_of(paper) == k:
+            ax.plot(
+                paper["alpha"], paper["beta"], "o", color="red", ms=7, mec="k", clip_on=False,
+                zorder=5,
+            )  # fmt: skip
+            handles["file"] = plt.Line2D(
+                [], [], marker="o", color="red", mec="k", ls="", label="file's gains"
+            )
+            if abs(Ts[k] - paper["T"]) > 1e-9 * max(1.0, abs(paper["T"])):
+                note = f"\n(nearest slice to the file's T = {paper['T']:g})"
+        ax.set_title(f"T = {Ts[k]:.4g} s{note}", fontsize=10)
         ax.set_xlabel("α")
-        ax.set_ylabel("β")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", fontsize=8)
+        if j == 0:
+            ax.set_ylabel("β")
+        ax.tick_params(labelsize=8)
     fig.colorbar(mesh, ax=axes[0].tolist(), label="worst-case ρ (exact; white: unstable)")
-    fig.suptitle(
-        f"{title}: feasible region (colour) and the paper's region (red boundary)".strip(": ")
-    )
+    if handles:
+        fig.legend(
+            handles=list(handles.values()),
+            loc="outside lower center",
+            ncol=len(handles),
+            fontsize=9,
+            frameon=False,
+        )
+    fig.suptitle(f"{title}: feasible region (colour) and the paper's region".strip(": "))
     p = Path(path)
-    fig.savefig(p, dpi=120, bbox_inches="tight")
+    fig.savefig(p, dpi=120)
     plt.close(fig)
     return p
 
