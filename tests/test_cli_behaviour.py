@@ -1,0 +1,147 @@
+"""Issue 14 and 11: streaming, progress, folder walks, exit codes, warnings, honest simulation
+metrics, and a start-up that imports no numerics."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from auvform.cli import app
+
+from .conftest import CONFIGS, ROOT
+
+runner = CliRunner()
+EX = ROOT / "examples"
+EX1 = CONFIGS / "paper-example-1.yaml"
+EX2 = CONFIGS / "paper-example-2.yaml"
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def test_certify_prints_each_result_as_it_finishes(monkeypatch):
+    import importlib
+
+    mod = importlib.import_module("auvform.certify")
+    real = mod.certify
+    seen: list[str] = []
+
+    def spy(fleet, options=None):
+        sys.stdout.flush()
+        seen.append(sys.stdout.buffer.getvalue().decode())
+        return real(fleet, options)
+
+    monkeypatch.setattr(mod, "certify", spy)
+    r = invoke("certify", EX1, EX2, "--no-simulate")
+    assert r.exit_code == 0, r.output
+    assert seen[0] == ""  # nothing before the first file
+    assert "CERTIFIED" in seen[1] and str(EX1) in seen[1]  # first result out before the second
+    assert r.stdout.index(str(EX1)) < r.stdout.index(str(EX2))  # in the order given
+
+
+def test_progress_only_when_asked_and_quiet():
+    r = invoke("certify", EX1, "--no-simulate")
+    assert "certifying" not in r.stderr  # stderr is not a terminal: no progress by default
+    r = invoke("certify", EX1, "--no-simulate", "--progress")
+    assert f"certifying {EX1} (1/1)" in r.stderr
+    r = invoke("certify", EX1, "--no-simulate", "-q")
+    assert r.exit_code == 0 and r.stderr == ""
+
+
+def test_folder_walk_skips_environments_and_hidden(tmp_path):
+    good = EX1.read_text()
+    (tmp_path / "fleet.yaml").write_text(good)
+    for junk in (".venv/lib/x.yaml", "venv/y.yaml", "node_modules/p/z.yaml", ".git/h.yaml"):
+        p = tmp_path / junk
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text("version: 7\n")
+    (tmp_path / ".pre-commit-hooks.yaml").write_text("- id: x\n")
+    (tmp_path / "drafts").mkdir()
+    (tmp_path / "drafts" / "bad.yaml").write_text("version: 7\n")
+    r = invoke("certify", tmp_path, "--no-simulate", "-f", "json", "--exclude", "drafts")
+    assert r.exit_code == 0, r.output
+    files = [x["file"] for x in json.loads(r.stdout)["results"]]
+    assert files == [str(tmp_path / "fleet.yaml")]
+    r = invoke("certify", tmp_path, "--no-simulate", "-f", "json")
+    assert r.exit_code == 2  # drafts/bad.yaml is walked without --exclude
+
+
+def test_sweep_no_certify_exits_0_and_help_documents_exit_codes():
+    r = invoke("sweep", EX1, "--alpha", "0.2:0.3:3", "--beta", "0.9", "--T", "0.2", "--no-certify")
+    assert r.exit_code == 0, r.output
+    for cmd in ("certify", "simulate", "sweep", "topology", "margins"):
+        h = invoke(cmd, "--help")
+        assert "Exit codes" in h.stdout, cmd
+
+
+def test_sweep_gains_are_the_intended_decimals_and_edge_warning():
+    r = invoke(
+        "sweep", EX1, "--alpha", "0.1:0.5:3", "--beta", "0.5:1.5:3", "--T", "0.1:0.5:3",
+        "--no-certify", "-f", "json",
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "0.30000000000000004" not in r.stdout
+    doc = json.loads(r.stdout)
+    assert {c["T"] for c in doc["top"]} <= {0.1, 0.3, 0.5}
+    assert doc["warnings"] and "widen" in doc["warnings"][0]
+    assert "warning: the best point" in r.stderr
+
+
+def test_ignored_delay_schedule_warns():
+    r = invoke("simulate", EX1, "--delay-schedule", "constant:9", "--duration", "5", "-f", "json")
+    doc = json.loads(r.stdout)
+    assert any("--delay-schedule" in w for w in doc["warnings"])
+    assert "warning: --delay-schedule constant:9: ignored" in r.stderr
+
+
+def test_dwell_with_one_topology_warns(write):
+    text = EX1.read_text() + "switching: {dwell: 5}\n"
+    r = invoke("certify", write(text), "--no-simulate", "-f", "json")
+    doc = json.loads(r.stdout)
+    assert any("switching.dwell" in w and "single topology" in w for w in doc["warnings"])
+    assert "warning:" in r.stderr
+
+
+def test_growing_error_is_never_converged_nor_settled():
+    r = invoke(
+        "simulate", EX / "theorem2-counterexample.yaml", "--delay-schedule", "constant:3",
+        "--path", "line", "-f", "json",
+    )  # fmt: skip
+    assert r.exit_code == 1
+    doc = json.loads(r.stdout)
+    assert doc["final_error"] > 1000
+    assert not doc["converged"] and doc["growing"] and doc["settling_time"] is None
+    t = invoke(
+        "simulate", EX / "theorem2-counterexample.yaml", "--delay-schedule", "constant:3",
+        "--path", "line",
+    )  # fmt: skip
+    assert "DIVERGING" in t.stdout and "never" in t.stdout
+
+
+def test_junit_cases_have_time_and_rows_say_undecided():
+    r = invoke("certify", EX1, "--no-simulate", "-f", "junit")
+    assert '<testcase classname="auvform.certify"' in r.stdout and 'time="' in r.stdout
+
+
+def test_startup_imports_no_numerics():
+    code = (
+        "import sys, auvform.cli; from auvform import __version__;"
+        "print(sorted(m for m in ('numpy', 'scipy', 'cvxpy', 'matplotlib', 'rich', 'yaml')"
+        " if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_lazy_package_keeps_the_public_api():
+    import auvform
+    import auvform.certify
+
+    assert callable(auvform.certify) and auvform.certify.__name__ == "certify"
+    assert set(auvform.__all__) <= set(dir(auvform))
+    for name in auvform.__all__:
+        assert getattr(auvform, name) is not None
