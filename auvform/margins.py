@@ -238,7 +238,10 @@ def margins(
         failure: dict[float, tuple[tuple[float, float, float], str]] = {}
 
         def passes(
-            delta: float, name: str = name, tested_g: list = tested_g, failure: dict = failure
+            delta: float,
+            name: str = name,
+            tested_g: list[tuple[float, bool]] = tested_g,
+            failure: dict[float, tuple[tuple[float, float, float], str]] = failure,
         ) -> bool:
             for p in points(name, delta):
                 v = verdict(*p, fleet.delay)

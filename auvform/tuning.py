@@ -80,6 +80,7 @@ def sweep_document(
         one = run_sweep(
             fleet, Grid(np.array([g.alpha]), np.array([g.beta]), np.array([g.T])), top=1
         )
+        assert one.rho is not None and one.theorem is not None  # a one-point grid is kept
         rho_file = float(one.rho.ravel()[0])
         info: dict[str, Any] = {
             "alpha": g.alpha,

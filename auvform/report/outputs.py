@@ -92,9 +92,9 @@ def check_dir_target(path: Path, flag: str) -> Path:
     return path
 
 
-def _write(path: Path, flag: str, mode: str, body: Callable[[IO[Any]], None]) -> None:
+def _write(path: Path, flag: str, mode: str, body: Callable[[IO[Any]], object]) -> None:
     try:
-        with open(path, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+        with open(path, mode, encoding=None if "b" in mode else "utf-8") as fh:
             body(fh)
     except OSError as exc:
         raise OutputError(f"{flag}: cannot write {str(path)!r}: {describe_os_error(exc)}") from None
@@ -106,7 +106,7 @@ def write_text(path: Path, text: str, flag: str) -> None:
     _write(path, flag, "w", lambda fh: fh.write(data))
 
 
-def write_binary(path: Path, body: Callable[[IO[bytes]], None], flag: str) -> None:
+def write_binary(path: Path, body: Callable[[IO[bytes]], object], flag: str) -> None:
     """Write a binary file through ``body(fh)`` to exactly ``path``."""
     _write(path, flag, "wb", body)
 
