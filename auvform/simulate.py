@@ -25,7 +25,7 @@ Example
 >>> from auvform.simulate import simulate, spec_from_fleet
 >>> fleet = load("configs/paper-example-1.yaml")
 >>> r = simulate(fleet, spec_from_fleet(fleet))
->>> bool(r.converged.all()), r.final_error[0] < 0.05
+>>> bool(r.converged.all()), bool(r.final_error[0] < 0.05)
 (True, True)
 """
 
