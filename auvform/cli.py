@@ -679,7 +679,7 @@ def simulate(
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     warnings = fleet_warnings(fleet) + simulate_option_warnings(
-        fleet, delay_schedule, topology_schedule
+        fleet, delay_schedule, topology_schedule, delay_v
     )
     _warn(warnings)
     try:

@@ -32,10 +32,27 @@ def fleet_warnings(fleet: Any) -> list[str]:
 
 
 def simulate_option_warnings(
-    fleet: Any, delay_schedule: str | None, topology_schedule: str | None
+    fleet: Any,
+    delay_schedule: str | None,
+    topology_schedule: str | None,
+    delays: str | tuple[int, ...] | None = None,
 ) -> list[str]:
-    """`simulate` options that the file makes meaningless."""
+    """`simulate` options that the file makes meaningless, or that leave its delay range
+    (``delays``: the parsed ``--delay-schedule``)."""
     out: list[str] = []
+    d = fleet.delay
+    if d is not None and delays is not None:
+        vals: tuple[int, ...] = ()
+        if isinstance(delays, tuple):
+            vals = delays
+        elif delays.startswith("constant:"):
+            vals = (int(delays.split(":", 1)[1]),)
+        outside = sorted({v for v in vals if not d.min <= v <= d.max})
+        if outside:
+            out.append(
+                f"--delay-schedule {delay_schedule}: delays {', '.join(map(str, outside))} lie "
+                f"outside the file's delay range [{d.min}, {d.max}]: no certificate covers them"
+            )
     if delay_schedule is not None and fleet.delay is None:
         out.append(
             f"--delay-schedule {delay_schedule}: ignored: {fleet.path} has no delay section "

@@ -145,3 +145,13 @@ def test_lazy_package_keeps_the_public_api():
     assert set(auvform.__all__) <= set(dir(auvform))
     for name in auvform.__all__:
         assert getattr(auvform, name) is not None
+
+
+def test_delay_schedule_outside_the_files_range_warns():
+    r = invoke(
+        "simulate", EX / "theorem2-counterexample.yaml", "--delay-schedule", "constant:9",
+        "--duration", "5", "-f", "json",
+    )  # fmt: skip
+    assert any(
+        "outside the file's delay range [1, 4]" in w for w in json.loads(r.stdout)["warnings"]
+    )
