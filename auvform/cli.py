@@ -40,6 +40,7 @@ app = typer.Typer(
     ),
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
+    rich_markup_mode=None,  # plain help and usage errors: rich is not imported for --help
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
