@@ -218,7 +218,7 @@ def _write_or_fail(fn: Any, *args: Any) -> Any:
 
 def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:
     """The --alpha/--beta/--T overrides, with the fleet file's bounds."""
-    from auvform.config import MAX_GAIN, MAX_PERIOD
+    from auvform.limits import MAX_GAIN, MAX_PERIOD
     from auvform.options import OptionError, parse_number
 
     try:

@@ -167,7 +167,7 @@ def margins(
     """
     from auvform.certify import CertifyOptions
     from auvform.certify import certify as run_certify
-    from auvform.config import MAX_LIFTED
+    from auvform.limits import MAX_LIFTED
 
     cert = certify or run_certify
     opts = CertifyOptions(simulate=False)

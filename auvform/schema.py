@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from auvform.config import MAX_DELAY, MAX_FOLLOWERS, MAX_GAIN, MAX_PERIOD, MAX_TOPOLOGIES
+from auvform.limits import MAX_DELAY, MAX_FOLLOWERS, MAX_GAIN, MAX_PERIOD, MAX_TOPOLOGIES
 
 __all__ = ["SCHEMA_ID", "fleet_schema"]
 

@@ -155,3 +155,24 @@ def test_delay_schedule_outside_the_files_range_warns():
     assert any(
         "outside the file's delay range [1, 4]" in w for w in json.loads(r.stdout)["warnings"]
     )
+
+
+def test_limits_agree_with_the_loader():
+    import auvform.config as config
+    import auvform.limits as limits
+
+    for name in limits.__all__:
+        assert getattr(config, name) == getattr(limits, name), name
+
+
+def test_schema_starts_without_numpy():
+    code = (
+        "import sys, io, contextlib; from auvform.cli import app;"
+        "buf = io.StringIO();\n"
+        "with contextlib.redirect_stdout(buf):\n"
+        "    try: app(['schema'])\n"
+        "    except SystemExit: pass\n"
+        "print('numpy' in sys.modules, len(buf.getvalue()) > 100)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.strip() == "False True", out.stdout + out.stderr
