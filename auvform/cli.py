@@ -546,7 +546,18 @@ def schema() -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point.
+
+    ``auvform schema`` alone is answered without building the Typer command: Typer 0.29 imports
+    pydantic (about as long as the rest of start-up together) to convert the parameters of any
+    subcommand it invokes, and the schema has none. The output is the same (tested).
+    """
+    if sys.argv[1:] == ["schema"]:
+        try:
+            schema()
+        except typer.Exit as exc:
+            sys.exit(exc.exit_code)
+        return
     app()
 
 

@@ -176,3 +176,13 @@ def test_schema_starts_without_numpy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.stdout.strip() == "False True", out.stdout + out.stderr
+
+
+def test_schema_fast_path_prints_what_the_command_prints():
+    via_typer = invoke("schema").stdout
+    out = subprocess.run(
+        [sys.executable, "-c", "import sys; sys.argv = ['auvform', 'schema'];"
+         "import auvform.cli; auvform.cli.main(); print('pydantic' in sys.modules, file=sys.stderr)"],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0 and out.stdout == via_typer and out.stderr.strip() == "False"
