@@ -12,6 +12,8 @@ e.g. ``git worktree add /tmp/before <commit>``; its ``--version`` is timed from 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -34,10 +36,14 @@ CASES = [
 ]
 
 
-def wall(cmd: list[str], cwd: Path = ROOT) -> float:
+def wall(cmd: list[str], cwd: Path = ROOT) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) of one process."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - t0
+    t = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return t, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main() -> None:
@@ -52,14 +58,20 @@ def main() -> None:
     rows = []
     for name, cmd, cwd in cases:
         wall(cmd, cwd)  # warm the file cache
-        times = [wall(cmd, cwd) for _ in range(runs)]
-        rows.append((name, statistics.median(times), min(times)))
+        runs_ = [wall(cmd, cwd) for _ in range(runs)]
+        times = [w for w, _ in runs_]
+        cpu = [c for _, c in runs_]
+        rows.append((name, statistics.median(times), min(times), statistics.median(cpu)))
     base = rows[0][1]
-    print(f"{'command':34} {'median s':>9} {'min s':>7} {'over python':>12} {'× python':>9}")
-    for name, med, lo in rows:
-        print(f"{name:34} {med:9.3f} {lo:7.3f} {med - base:12.3f} {med / base:9.1f}")
+    print(
+        f"{'command':34} {'median s':>9} {'min s':>7} {'CPU s':>7} {'over python':>12} "
+        f"{'× python':>9}"
+    )
+    for name, med, lo, cpu_ in rows:
+        print(f"{name:34} {med:9.3f} {lo:7.3f} {cpu_:7.3f} {med - base:12.3f} {med / base:9.1f}")
+    print(f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     version = rows[1][1]
-    for name, med, _ in rows[5:]:
+    for name, med, _, _ in rows[5:]:
         print(f"--version is {med / version:.1f}× faster than {name}")
 
 
