@@ -1,7 +1,7 @@
 """auvform: certify, tune and simulate leader-follower formation control of AUVs.
 
 The public API is small; everything else lives in the submodules (`auvform.topology`,
-`auvform.theorems`, `auvform.spectra`, `auvform.switching`, `auvform.certify`, …).
+`auvform.theorems`, `auvform.spectra`, `auvform.switching`, `auvform.certification`, …).
 
 Example
 -------
@@ -20,14 +20,12 @@ Example
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from auvform._version import __version__
 
 if TYPE_CHECKING:  # the names below, for type checkers; at run time they load on first use
-    from auvform.certify import CertifyOptions, CertifyResult, Check, certify
+    from auvform.certification import CertifyOptions, CertifyResult, Check, certify
     from auvform.config import ConfigError, Delay, FleetConfig, Gains, Switching, load, loads
     from auvform.switching import QuadraticCertificate, SwitchingAnalysis, analyze_switching
     from auvform.theorems import theorem1, theorem2
@@ -36,10 +34,10 @@ if TYPE_CHECKING:  # the names below, for type checkers; at run time they load o
 # public name -> submodule; importing ``auvform`` loads none of them (PEP 562), so
 # ``auvform --version`` and ``from auvform import __version__`` never pay for numpy or scipy
 _LAZY = {
-    "CertifyOptions": "certify",
-    "CertifyResult": "certify",
-    "Check": "certify",
-    "certify": "certify",
+    "CertifyOptions": "certification",
+    "CertifyResult": "certification",
+    "Check": "certification",
+    "certify": "certification",
     "ConfigError": "config",
     "Delay": "config",
     "FleetConfig": "config",
@@ -71,23 +69,6 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
-
-
-class _Package(types.ModuleType):
-    """Keeps ``auvform.certify`` the function when the submodule of that name is imported.
-
-    The import system sets ``auvform.certify = <module auvform.certify>`` after loading the
-    submodule; the eager package used to rebind the name to the function right after, and so
-    does this.
-    """
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if isinstance(value, types.ModuleType) and _LAZY.get(name) == name:
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 __all__ = [

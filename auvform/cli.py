@@ -288,10 +288,14 @@ def certify(
         str,
         typer.Option(metavar="K", help="Longest switching product searched for a witness (1–40)."),
     ] = "8",
-    time_budget: Annotated[
+    product_work: Annotated[
         str,
-        typer.Option(metavar="S", help="Seconds allowed per file for the switching analysis."),
-    ] = "20",
+        typer.Option(
+            metavar="W",
+            help="Work allowed per product search, in N³ units of matrix work (not seconds: "
+            "verdicts never depend on the machine's speed); at least 1e6.",
+        ),
+    ] = "4e9",
     save_certificate: Annotated[
         Path | None,
         typer.Option(help="Write the verified Lyapunov matrices and modes to this .npz file."),
@@ -333,7 +337,7 @@ def certify(
     a, b, t = _gains(alpha, beta, T, fmt)
     try:
         depth = parse_integer(search_depth, "--search-depth", lo=1, hi=40)
-        budget = parse_number(time_budget, "--time-budget", lo=0.1, lo_inclusive=True)
+        work = parse_number(product_work, "--product-work", lo=1e6, lo_inclusive=True)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     _check_output(output, "--output")
@@ -342,14 +346,14 @@ def certify(
     if not files:
         _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
 
-    from auvform.certify import CertifyOptions, internal_error_result, invalid_result
-    from auvform.certify import certify as run_certify
+    from auvform.certification import CertifyOptions, internal_error_result, invalid_result
+    from auvform.certification import certify as run_certify
     from auvform.config import ConfigError
     from auvform.lint import fleet_warnings
     from auvform.report.outputs import OutputError, describe_os_error
 
-    assert depth is not None and budget is not None
-    opts = CertifyOptions(simulate=simulate, search_depth=depth, time_budget=budget)
+    assert depth is not None and work is not None
+    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
     bar = _Progress(quiet, progress)
     sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
     if output is not None:
@@ -739,10 +743,10 @@ def simulate(
 
         rate = None
         if fleet.gains.complete():
-            from auvform.certify import CertifyOptions
-            from auvform.certify import certify as run_certify
+            from auvform.certification import CertifyOptions
+            from auvform.certification import certify as run_certify
 
-            verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
+            verdict = run_certify(fleet, CertifyOptions(simulate=False))
             rate = verdict.rate if verdict.verdict == "certified" else None
         try:
             plot.mkdir(exist_ok=True)
@@ -775,13 +779,16 @@ def simulate(
 
 
 def _witness_for(fleet: FleetConfig) -> list[Any]:
-    from auvform.certify import CertifyOptions
-    from auvform.certify import certify as run_certify
+    from auvform.certification import CertifyOptions
+    from auvform.certification import certify as run_certify
 
     res = run_certify(fleet, CertifyOptions(simulate=False))
-    if res.witness is None or "sequence" not in res.witness:
+    from auvform.report.evidence import witness_steps
+
+    steps = witness_steps(res.witness)
+    if steps is None:
         raise ValueError(f"no switching or delay witness to replay (verdict: {res.verdict})")
-    return list(res.witness["sequence"])
+    return steps
 
 
 # --------------------------------------------------------------------------- sweep

@@ -1,6 +1,6 @@
 """Stability margins of a fleet file's gains: how much delay and how much gain error they survive.
 
-Every number is a statement about `auvform.certify.certify` verdicts (``simulate=False``) at
+Every number is a statement about `auvform.certification.certify` verdicts (``simulate=False``) at
 points actually tested; nothing is interpolated.
 
 Delay margin
@@ -165,8 +165,8 @@ def margins(
     delay search (the lifted loop grows as 2n(d_max + 1)); ``max_delta`` caps δ (gains stay
     positive). Deterministic: the tested points depend only on the verdicts.
     """
-    from auvform.certify import CertifyOptions
-    from auvform.certify import certify as run_certify
+    from auvform.certification import CertifyOptions
+    from auvform.certification import certify as run_certify
     from auvform.limits import MAX_LIFTED
 
     cert = certify or run_certify

@@ -1,6 +1,6 @@
 """Communication topologies: B, A, D, L and M = B + L (paper §2.2), reachability, eigenvalues.
 
-Conventions (design notes §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
+Conventions (docs/theory.md §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
 ``adjacency`` a_ij = 1 when follower i receives from follower j (row = receiver);
 D = diag(Σ_j a_ij) is the in-degree matrix; the ``laplacian`` is L = D − A.
 
@@ -85,12 +85,12 @@ class Topology:
     @property
     def laplacian(self) -> np.ndarray:
         """L = D − A."""
-        return self.D - self.adjacency
+        return np.asarray(self.D - self.adjacency, dtype=float)
 
     @property
     def M(self) -> np.ndarray:
         """M = B + L, the matrix whose eigenvalues enter Theorems 1 and 2."""
-        return self.B + self.laplacian
+        return np.asarray(self.B + self.laplacian, dtype=float)
 
     @property
     def edges(self) -> list[tuple[int, int]]:
@@ -108,7 +108,7 @@ def unreachable_followers(topology: Topology) -> tuple[int, ...]:
 
     Breadth-first search from the followers with b_i0 = 1 along reversed receive edges:
     if j is informed and a_ij = 1 then i is informed. M = B + L is nonsingular exactly
-    when this returns an empty tuple (design notes §1).
+    when this returns an empty tuple (docs/theory.md §1).
     """
     n = topology.n
     informed = topology.leader_links > 0
@@ -126,14 +126,26 @@ def unreachable_followers(topology: Topology) -> tuple[int, ...]:
 def eigenvalues(topology: Topology) -> np.ndarray:
     """Eigenvalues of M = B + L, sorted by real then imaginary part (complex array).
 
-    A symmetric M (undirected follower graph) uses the symmetric solver, so the spectrum is
-    exactly real.
+    M is block triangular over the strongly connected components of the follower graph
+    (`auvform.structure`), so its spectrum is the union of the blocks' spectra: a singleton
+    block gives its diagonal entry exactly (a directed chain or tree has all its eigenvalues
+    exact, where a dense solver smears an n-fold Jordan block by ε^(1/n)); a symmetric block
+    uses the symmetric solver, so its spectrum is exactly real.
     """
+    from auvform.structure import components  # structure builds on this module
+
     M = topology.M
-    if np.array_equal(M, M.T):
-        lam = np.linalg.eigvalsh(M).astype(complex)
-    else:
-        lam = np.linalg.eigvals(M).astype(complex)
+    parts: list[np.ndarray] = []
+    for comp in components(topology):
+        idx = np.array(comp.followers) - 1
+        block = M[np.ix_(idx, idx)]
+        if comp.size == 1:
+            parts.append(block.reshape(1).astype(complex))
+        elif np.array_equal(block, block.T):
+            parts.append(np.linalg.eigvalsh(block).astype(complex))
+        else:
+            parts.append(np.linalg.eigvals(block).astype(complex))
+    lam = np.concatenate(parts) if parts else np.zeros(0, dtype=complex)
     order = np.lexsort((lam.imag, lam.real))
     return lam[order]
 

@@ -2,7 +2,7 @@
 
 Runs each command several times as a fresh process and prints the median and the minimum wall
 time, the interpreter's own start-up as the baseline, and what auvform adds on top of it. The
-eager baseline is `python -c "import auvform.certify, auvform.cli"`: what every command paid
+eager baseline is `python -c "import auvform.certification, auvform.cli"`: what every command paid
 before the imports were made lazy (numpy, scipy, cvxpy through auvform/__init__.py).
 
 Run: python bench/startup.py [--runs N] [--before DIR]   (DIR: a checkout of the code before,
@@ -31,7 +31,7 @@ CASES = [
     ("auvform certify --help", [*CLI, "certify", "--help"]),
     (
         "eager imports (what main paid)",
-        [sys.executable, "-c", "import auvform.certify, auvform.cli"],
+        [sys.executable, "-c", "import auvform.certification, auvform.cli"],
     ),
 ]
 

@@ -26,7 +26,7 @@ def invoke(*args):
 def test_certify_prints_each_result_as_it_finishes(monkeypatch):
     import importlib
 
-    mod = importlib.import_module("auvform.certify")
+    mod = importlib.import_module("auvform.certification")
     real = mod.certify
     seen: list[str] = []
 
@@ -139,7 +139,6 @@ def test_startup_imports_no_numerics():
 
 def test_lazy_package_keeps_the_public_api():
     import auvform
-    import auvform.certify
 
     assert callable(auvform.certify) and auvform.certify.__name__ == "certify"
     assert set(auvform.__all__) <= set(dir(auvform))

@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from rich.console import Console
 
-from auvform.certify import CertifyResult, Check
+from auvform.certification import CertifyResult, Check
 from auvform.report.json import tidy_decimal
 from auvform.report.junit import render_junit
 from auvform.report.outputs import OutputError, check_dir_target, check_file_target, save_npz

@@ -31,15 +31,20 @@ GRID_SUFFIXES = (".csv", ".npz")
 
 
 def certificate_arrays(results: Sequence[Any]) -> dict[str, np.ndarray]:
-    """The verified Lyapunov matrices P, their bounds γ and the modes, keyed ``label.P`` (with
-    ``name.`` in front when there are several files)."""
+    """The verified Lyapunov matrices (P and its bound γ, or the dwell-time family P0, P1, …
+    and τ) and the modes, keyed ``label.P`` (``name.`` in front when there are several files)."""
     arrays: dict[str, np.ndarray] = {}
     for r in results:
-        for label, cert, mats in r.certificates:
-            prefix = f"{r.name}.{label}" if len(results) > 1 else label
-            arrays[f"{prefix}.P"] = cert.P
-            arrays[f"{prefix}.gamma"] = np.array(cert.gamma)
-            for j, A in enumerate(mats):
+        for ev in r.certificates:
+            prefix = f"{r.name}.{ev.label}" if len(results) > 1 else ev.label
+            if ev.quadratic is not None:
+                arrays[f"{prefix}.P"] = ev.quadratic.P
+                arrays[f"{prefix}.gamma"] = np.array(ev.quadratic.gamma)
+            if ev.dwell is not None:
+                for j, P in enumerate(ev.dwell.Ps):
+                    arrays[f"{prefix}.P{j}"] = P
+                arrays[f"{prefix}.dwell"] = np.array(ev.dwell.tau)
+            for j, A in enumerate(ev.matrices):
                 arrays[f"{prefix}.mode{j}"] = A
     return arrays
 
