@@ -399,30 +399,299 @@ def ranked_candidates(result: SweepResult) -> list[dict]:
     ]
 
 
-def certify_best(
-    fleet: FleetConfig, result: SweepResult, top: int = 5, budget: float = 60.0
-) -> tuple[list[dict], dict | None, list[str]]:
-    """Run the full `certify` on the best-ranked points until one is certified.
+@dataclass(frozen=True)
+class CertifyBudget:
+    """How much work `certify_best` may spend, in work units (never seconds).
 
-    The ``top`` best points are tried first, then every tenth of the remaining candidates, as
-    long as ``budget`` seconds allow: with time-varying delay the fastest constant-delay gains
-    are often not provably stable for every delay sequence, and a certified point further down
-    the ranking is the honest answer. A point certified without simulation is confirmed with it.
+    ``candidates`` bounds the candidates examined, ``solves`` the SDP solves (each one Clarabel
+    run on one diagonal block), ``patience`` the consecutive failed solves tolerated while looking
+    for a better-ranked certified point. ``time_limit`` is an optional, explicit wall-clock limit
+    in seconds: off by default; when it expires the result says so, because it then depends on
+    the machine's speed.
+    """
+
+    candidates: int = 200
+    solves: int = 40
+    patience: int = 4
+    time_limit: float | None = None
+
+
+TOL = 1e-9  # certified only when the verified bound is below 1 − TOL (as `certify`)
+DECIDE_TARGET = 1.0 - 1e-5  # the permissive SDP question: any quadratic function below 1?
+
+
+@dataclass
+class _Point:
+    """One candidate's block-triangular mode set (see `_block_modes`)."""
+
+    full: list[np.ndarray]  # the analysis modes certify uses (reduced lifts, or P of (10))
+    blocks: list[list[np.ndarray]]  # diagonal blocks of the permuted modes, one list per block
+    same_as: list[int]  # block c equals block same_as[c] (identical matrices: solved once)
+    rho: list[float]  # max spectral radius per block
+
+
+def _switched_modes(fleet: FleetConfig, a: float, b: float, T: float) -> list[np.ndarray]:
+    """The matrices `certify` analyses as one switched system (reduced lifts, or P of (10))."""
+    from auvform.spectra import closed_loop_matrix, reduced_delay_matrix
+
+    if fleet.delay is None:
+        return [closed_loop_matrix(t.M, a, b, T) for t in fleet.topologies]
+    dm = fleet.delay.max
+    return [
+        reduced_delay_matrix(t, a, b, T, d, dm)
+        for t in fleet.topologies
+        for d in fleet.delay.values
+    ]
+
+
+def _block_modes(fleet: FleetConfig, mats: list[np.ndarray]) -> _Point:
+    """Split a single topology's delay modes into the diagonal blocks of its SCC cascade.
+
+    With one topology, every reduced mode is block lower triangular after the permutation of
+    `auvform.delayblocks.permutation` (proof in that module's doc). The zero pattern is checked
+    exactly on these very matrices; if it does not hold (or there are several topologies, or no
+    delay) the whole mode set is one block.
+
+    Soundness: for a block lower triangular family the joint spectral radius is the largest one
+    of its diagonal-block families (Jungers 2009, Prop. 1.5: a product's block (i, j) is a sum of
+    at most k^(c−1) products of diagonal and off-diagonal blocks, so ‖Π_k‖ ≤ C k^(c−1) γ^k with
+    γ the largest block bound). A verified quadratic certificate with γ_c < 1 for every block's
+    family therefore proves JSR ≤ max γ_c < 1: stability under every delay sequence.
+    """
+    rho_of = [float(np.abs(np.linalg.eigvals(A)).max()) for A in mats]
+    whole = _Point(mats, [mats], [0], [max(rho_of)])
+    if fleet.delay is None or len(fleet.topologies) != 1:
+        return whole
+    from auvform.delayblocks import permutation
+
+    perm, slices = permutation(fleet.topologies[0], fleet.delay.max)
+    if len(slices) == 1:
+        return whole
+    permuted = [A[np.ix_(perm, perm)] for A in mats]
+    for R in permuted:
+        for i, si in enumerate(slices):
+            for sj in slices[i + 1 :]:
+                if np.any(R[si, sj] != 0.0):
+                    return whole  # pragma: no cover - excluded by the delayblocks proof
+    blocks = [[R[s, s] for R in permuted] for s in slices]
+    same_as: list[int] = []
+    for c, blk in enumerate(blocks):
+        twin = next(
+            (
+                j
+                for j in range(c)
+                if same_as[j] == j
+                and blocks[j][0].shape == blk[0].shape
+                and all(np.array_equal(x, y) for x, y in zip(blocks[j], blk))
+            ),
+            c,
+        )
+        same_as.append(twin)
+    rho = [max(float(np.abs(np.linalg.eigvals(A)).max()) for A in blk) for blk in blocks]
+    return _Point(mats, blocks, same_as, rho)
+
+
+def _product_witness(
+    mats: list[np.ndarray], max_products: int = 100
+) -> tuple[float, tuple[int, ...]]:
+    """max ρ(Π)^(1/k) over every product of length k while the count stays ≤ ``max_products``.
+
+    A lower bound on the joint spectral radius; the sequence is in time order.
+    """
+    m = len(mats)
+    best, seq = -1.0, (0,)
+    level: list[tuple[tuple[int, ...], np.ndarray]] = [((i,), A) for i, A in enumerate(mats)]
+    total = 0
+    k = 1
+    while level and total + len(level) <= max_products:
+        total += len(level)
+        rho = np.abs(np.linalg.eigvals(np.array([P for _, P in level]))).max(axis=-1) ** (1 / k)
+        i = int(np.argmax(rho))
+        if rho[i] > best:
+            best, seq = float(rho[i]), level[i][0]
+        level = [((*s, j), mats[j] @ P) for s, P in level for j in range(m)]
+        k += 1
+    return best, seq
+
+
+def _certify_blocks(
+    pt: _Point,
+    cache: list[list],
+    work: list[int],
+    max_solves: int,
+    decide: bool = True,
+) -> tuple[list | None, bool]:
+    """Verified certificates for every block of ``pt`` (or None), and whether a solve ran out.
+
+    Cheapest sufficient certificate first: each block tries the certificates already found for
+    the same block position at other candidates (``cache``, newest first) with
+    `verify_quadratic_certificate` on this block's own matrices, and only then one SDP solve
+    (`auvform.quadsdp`), hardest block first; the first block that fails ends the attempt.
+    ``work[0]`` counts the solves.
+    """
+    from auvform.quadsdp import quadratic_certificate
+    from auvform.switching import verify_quadratic_certificate
+
+    certs: list = [None] * len(pt.blocks)
+    order = sorted(range(len(pt.blocks)), key=lambda c: -pt.rho[c])
+    for c in order:
+        if pt.same_as[c] != c:
+            continue
+        blk = pt.blocks[c]
+        found = None
+        for P in reversed(cache[c]):
+            v = verify_quadratic_certificate(P, blk, method="reused")
+            if v is not None and v.gamma < 1.0 - TOL:
+                found = v
+                break
+        if found is None:
+            if work[0] >= max_solves:
+                return None, True
+            lo = pt.rho[c]
+            targets = [DECIDE_TARGET] if decide and c == order[0] else []
+            if not targets:
+                targets = [lo + 0.5 * (1.0 - lo), DECIDE_TARGET]
+            for g in targets:
+                if work[0] >= max_solves:
+                    return None, True
+                work[0] += 1
+                v = quadratic_certificate(blk, [g])
+                if v is not None and v.gamma < 1.0 - TOL:
+                    found = v
+                    break
+            if found is None:
+                return None, False
+            cache[c].append(found.P)
+        certs[c] = found
+    for c in range(len(pt.blocks)):
+        if certs[c] is None:
+            certs[c] = certs[pt.same_as[c]]
+    return certs, False
+
+
+def _tighten(pt: _Point, certs: list, work: list[int], max_solves: int, steps: int = 4) -> list:
+    """Bisect each distinct block's γ between its spectral radius and its verified bound.
+
+    Only for the reported best point: a tighter proven rate gives an honest settling time.
+    """
+    from auvform.quadsdp import quadratic_certificate
+
+    out = list(certs)
+    for c in range(len(pt.blocks)):
+        if pt.same_as[c] != c:
+            out[c] = out[pt.same_as[c]]
+            continue
+        lo, hi = pt.rho[c], out[c].gamma
+        for _ in range(steps):
+            if work[0] >= max_solves or hi - lo < 1e-4:
+                break
+            mid = 0.5 * (lo + hi)
+            work[0] += 1
+            v = quadratic_certificate(pt.blocks[c], [mid])
+            if v is not None and v.gamma < out[c].gamma:
+                out[c] = v
+                hi = min(mid, v.gamma)
+            else:
+                lo = mid
+    for c in range(len(pt.blocks)):
+        if pt.same_as[c] != c:
+            out[c] = out[pt.same_as[c]]
+    return out
+
+
+def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str):
+    """`certify`'s simulation confirmation (worst cases, every constant delay, random delays)
+    applied to a verdict reached here; returns the confirmed `CertifyResult`."""
+    from auvform.certification import CertifyOptions, CertifyResult, Check, _confirm
+
+    g = fleet.gains
+    pre = CertifyResult(
+        file=fleet.path,
+        name=fleet.name,
+        verdict="certified",
+        checks=(Check("switching", True, summary, {"gamma": rate}),),
+        witness=None,
+        message=summary,
+        rate=rate,
+        T=g.T,
+    )
+    return _confirm(fleet, pre, CertifyOptions(simulate=True))
+
+
+def _is_switched(fleet: FleetConfig) -> bool:
+    """One switched system over every mode (varying delay, or topology switching without a
+    dwell time): the modes `certify` hands to `analyze_switching` as a single group."""
+    d = fleet.delay
+    if d is not None:
+        return d.varying and (len(d.values) > 1 or len(fleet.topologies) > 1)
+    return len(fleet.topologies) > 1 and not (fleet.switching and fleet.switching.dwell)
+
+
+def certify_best(
+    fleet: FleetConfig,
+    result: SweepResult,
+    top: int = 5,
+    budget: CertifyBudget | int | None = None,
+    clock: Callable[[], float] = time.monotonic,
+) -> tuple[list[dict], dict | None, list[str]]:
+    """Find the best-ranked certified point, spending work units, never seconds.
+
+    ``budget`` is a `CertifyBudget` or a number of SDP solves. Ranking is by worst-case ρ
+    (`SweepResult.candidates`); "best" is the certified point of smallest rank found.
+
+    For a mode set that is one switched system (time-varying delay, topology switching) each
+    candidate gets, cheapest first: a product witness (ρ(Π)^(1/k) > 1 over short products:
+    rejected, replayed on the full lifted matrices), the certificates already found at other
+    candidates re-verified on its own block modes, then one SDP per diagonal block of its SCC
+    cascade (`_block_modes`). Candidates are taken in rank order for the ``top`` best, then every
+    tenth until a first point is certified; after that, among the untried points ranked better
+    than the best so far, the one whose modes the known certificates bound most tightly goes
+    first (a verified γ slightly above 1 predicts that an SDP will find one below 1), until
+    ``patience`` consecutive solves fail or the budget is spent. The best point's bound is then
+    tightened by bisection and confirmed by simulation as in `certify`.
+
+    Other fleets (one mode, constant delay) use `certify` itself, one candidate per work unit.
+    ``clock`` is only read for the explicit ``time_limit``.
+
     Returns (ranked candidates with the verdicts found, the best certified point or None, notes).
     """
-    from auvform.certification import CertifyOptions, certify
-
+    if budget is None:
+        budget = CertifyBudget()
+    elif not isinstance(budget, CertifyBudget):
+        budget = CertifyBudget(solves=int(budget))
     ranked = ranked_candidates(result)
-    notes: list[str] = []
     if not ranked:
         return ranked, None, ["no grid point is exactly feasible"]
-    stride = max(1, (len(ranked) - top) // 10)
-    order = list(range(min(top, len(ranked)))) + list(range(top, len(ranked), stride))
-    deadline = time.monotonic() + budget
-    for i in order:
-        if time.monotonic() > deadline:
-            notes.append(f"certification budget of {budget:g} s used up after {i} candidates")
+    deadline = None if budget.time_limit is None else clock() + budget.time_limit
+    from auvform._threads import single_blas
+
+    with single_blas():
+        if not _is_switched(fleet):
+            return _certify_best_direct(fleet, ranked, top, budget, clock, deadline)
+        return _certify_best_switched(fleet, ranked, top, budget, clock, deadline)
+
+
+def _stride_order(n: int, top: int) -> list[int]:
+    stride = max(1, (n - top) // 10)
+    return list(range(min(top, n))) + list(range(top, n, stride))
+
+
+def _certify_best_direct(fleet, ranked, top, budget, clock, deadline):
+    from auvform.certification import CertifyOptions, certify
+
+    notes: list[str] = []
+    tried = 0
+    for i in _stride_order(len(ranked), top):
+        if tried >= budget.candidates:
+            notes.append(f"work budget of {budget.candidates} candidates used up")
             break
+        if deadline is not None and clock() > deadline:
+            notes.append(
+                f"explicit time limit of {budget.time_limit:g} s expired after {tried} "
+                "candidates: this result depends on the machine's speed"
+            )
+            break
+        tried += 1
         c = ranked[i]
         gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
         r = certify(gains, CertifyOptions(simulate=False, quick=True))
@@ -440,3 +709,148 @@ def certify_best(
                 return ranked, dict(c), notes
     notes.append("no candidate tried could be certified; the best ranked point is reported")
     return ranked, None, notes
+
+
+def _certify_best_switched(fleet, ranked, top, budget, clock, deadline):
+    from auvform.switching import replay_growth
+
+    n = min(len(ranked), budget.candidates)
+    notes: list[str] = []
+    work = [0]  # SDP solves
+    points: dict[int, _Point] = {}
+    certs: dict[int, list] = {}
+    cache: list[list] | None = None
+    best: int | None = None
+    examined = 0
+    stopped = ""
+
+    def point(i: int) -> _Point:
+        if i not in points:
+            c = ranked[i]
+            points[i] = _block_modes(fleet, _switched_modes(fleet, c["alpha"], c["beta"], c["T"]))
+        return points[i]
+
+    def attempt(i: int) -> bool | None:
+        """Decide candidate i: True certified, False not, None out of budget."""
+        nonlocal cache, examined
+        c = ranked[i]
+        pt = point(i)
+        if cache is None:
+            cache = [[] for _ in pt.blocks]
+        examined += 1
+        lower, seq = _product_witness(pt.full)
+        if lower > 1.0 + TOL:
+            from auvform.spectra import lifted_delay_matrix
+
+            if fleet.delay is not None:
+                full = [
+                    lifted_delay_matrix(t, c["alpha"], c["beta"], c["T"], d, fleet.delay.max)
+                    for t in fleet.topologies
+                    for d in fleet.delay.values
+                ]
+            else:
+                full = pt.full
+            grows = replay_growth(full, list(seq))
+            c["verdict"] = "rejected" if grows > 1.0 else "inconclusive"
+            c["witness"] = {"sequence": list(seq), "growth": lower, "replayed_growth": grows}
+            return False
+        got, out = _certify_blocks(pt, cache, work, budget.solves)
+        if got is None:
+            if out:
+                return None
+            c["verdict"] = "inconclusive"
+            return False
+        certs[i] = got
+        c["verdict"] = "certified"
+        c["rate"] = max(v.gamma for v in got)
+        return True
+
+    def out_of_time() -> bool:
+        return deadline is not None and clock() > deadline
+
+    # 1. rank order for the `top` best, then every tenth, until one is certified
+    for i in _stride_order(n, top):
+        if out_of_time():
+            stopped = "time"
+            break
+        ok = attempt(i)
+        if ok is None:
+            stopped = "solves"
+            break
+        if ok:
+            best = i
+            break
+    # 2. better-ranked untried points, most tightly bounded by the known certificates first
+    if best is not None and not stopped:
+        from auvform.switching import verify_quadratic_certificate
+
+        proxy: dict[int, float] = {}
+        folded: set[int] = set()  # certificates already folded into `proxy`
+        failures = 0
+        while failures < budget.patience:
+            if out_of_time():
+                stopped = "time"
+                break
+            todo = [i for i in range(best) if "verdict" not in ranked[i]]
+            if not todo:
+                break
+            for j in sorted(certs):
+                if j in folded:
+                    continue
+                folded.add(j)
+                for i in todo:
+                    # the hardest block decides; the others are rarely the obstacle
+                    pt = point(i)
+                    c0 = int(np.argmax(pt.rho))
+                    v = verify_quadratic_certificate(certs[j][c0].P, pt.blocks[c0])
+                    g = math.inf if v is None else v.gamma
+                    proxy[i] = min(proxy.get(i, math.inf), g)
+            i = min(todo, key=lambda j: (proxy.get(j, math.inf), j))
+            ok = attempt(i)
+            if ok is None:
+                stopped = "solves"
+                break
+            if ok:
+                best, failures = i, 0
+            else:
+                failures += 1
+    if stopped == "time":
+        notes.append(
+            f"explicit time limit of {budget.time_limit:g} s expired after {examined} "
+            "candidates: this result depends on the machine's speed"
+        )
+    elif stopped == "solves":
+        notes.append(f"work budget of {budget.solves} SDP solves used up")
+    notes.append(
+        f"examined {examined} candidates with {work[0]} SDP solves "
+        "(block-triangular SCC cascade, certificates reused across candidates)"
+    )
+    if best is None:
+        notes.append("no candidate tried could be certified; the best ranked point is reported")
+        return ranked, None, notes
+    c = ranked[best]
+    pt = points[best]
+    tight = _tighten(pt, certs[best], work, budget.solves + 8)
+    rate = max(v.gamma for v in tight)
+    c["rate"] = rate
+    summary = (
+        f"stable under every switching sequence: {len(pt.blocks)} diagonal block"
+        f"{'s' if len(pt.blocks) > 1 else ''}, verified quadratic bound max γ = {rate:.6f}"
+    )
+    gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
+    confirmed = _confirm_by_simulation(gains, rate, summary)
+    c["verdict"] = confirmed.verdict
+    c["settling_time"] = confirmed.settling_seconds
+    c["certificate"] = {
+        "method": "common quadratic Lyapunov function per diagonal block (SCC cascade)",
+        "blocks": [int(b[0].shape[0]) for b in pt.blocks],
+        "gammas": [float(v.gamma) for v in tight],
+    }
+    if best >= top:
+        notes.append(
+            f"the {top} best points were not certified; the best certified one is rank {best + 1}"
+        )
+    if confirmed.verdict != "certified":
+        notes.append("the simulation did not confirm the best point (please report)")
+        return ranked, None, notes
+    return ranked, dict(c), notes

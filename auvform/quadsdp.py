@@ -1,0 +1,166 @@
+"""Common quadratic Lyapunov functions by a direct Clarabel SDP (no cvxpy), for gain sweeps.
+
+`auvform.switching.sdp_certificate` builds its SDP with cvxpy, which costs about a second to
+import and a second or more per problem to canonicalize. A sweep that certifies candidates one
+after another needs the same SDP many times, so this module writes it straight into Clarabel's
+conic form ``min cᵀx  s.t.  A x + s = b,  s ∈ K``:
+
+    find P̃ = P̃ᵀ, t:  minimize t  subject to  P̃ − I ⪰ 0,  t I − P̃ ⪰ 0,
+                                              γ² P̃ − Ãᵢᵀ P̃ Ãᵢ ⪰ 0  for every mode i,
+
+in preconditioned coordinates Ãᵢ = L₀ᵀ Aᵢ L₀⁻ᵀ (the same formulation and the same
+preconditioner as `auvform.switching.sdp_certificate`). PSD constraints use Clarabel's
+``PSDTriangleConeT``: the upper triangle, column by column, off-diagonal entries scaled by √2
+(``svec``), so ⟨svec X, svec Y⟩ = tr(XY).
+
+The solver is never evidence: every P it returns is mapped back, P = L₀ P̃ L₀ᵀ, and checked by
+`auvform.switching.verify_quadratic_certificate` on the caller's own matrices. Clarabel runs
+single-threaded (``max_threads = 1``) so that its iterates, and hence the verdicts, do not depend
+on thread timing.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from auvform.switching import (
+    QuadraticCertificate,
+    _pnorm_factor,
+    _precondition,
+    _transform,
+    verify_quadratic_certificate,
+)
+
+__all__ = ["SdpWork", "quadratic_certificate", "smat", "svec", "svec_map"]
+
+
+def _svec_index(N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows, columns and √2-scales of svec's entries: upper triangle, column-major."""
+    rows, cols = [], []
+    for j in range(N):
+        for i in range(j + 1):
+            rows.append(i)
+            cols.append(j)
+    r, c = np.array(rows), np.array(cols)
+    scale = np.where(r == c, 1.0, math.sqrt(2.0))
+    return r, c, scale
+
+
+def svec(X: np.ndarray) -> np.ndarray:
+    """The upper triangle of symmetric X, column by column, off-diagonals times √2."""
+    r, c, s = _svec_index(X.shape[0])
+    return np.asarray(X[r, c] * s, dtype=float)
+
+
+def smat(x: np.ndarray, N: int) -> np.ndarray:
+    """Inverse of `svec`."""
+    r, c, s = _svec_index(N)
+    X = np.zeros((N, N))
+    X[r, c] = x / s
+    X[c, r] = x / s
+    return X
+
+
+def svec_map(A: np.ndarray) -> np.ndarray:
+    """The matrix of P ↦ svec(Aᵀ P A) acting on svec(P) (dense, N(N+1)/2 square).
+
+    vec(AᵀPA) = (Aᵀ ⊗ Aᵀ) vec(P) (column-major); svec P ↦ vec P duplicates and unscales.
+    """
+    N = A.shape[0]
+    r, c, s = _svec_index(N)
+    m = r.size
+    # D: svec -> vec (column-major index i + N j), both (i, j) and (j, i)
+    D = np.zeros((N * N, m))
+    D[r + N * c, np.arange(m)] = 1.0 / s
+    D[c + N * r, np.arange(m)] = 1.0 / s
+    K = np.kron(A.T, A.T)  # acts on column-major vec: vec(AᵀPA) = (Aᵀ ⊗ Aᵀ) vec P
+    return np.asarray((K @ D)[r + N * c] * s[:, None], dtype=float)
+
+
+class SdpWork:
+    """Counts the SDP solves a caller has spent (work units, not seconds)."""
+
+    def __init__(self) -> None:
+        self.solves = 0
+
+
+def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
+    """Clarabel on the preconditioned SDP for one target γ; P̃ or None."""
+    import clarabel
+
+    N = tm[0].shape[0]
+    m = N * (N + 1) // 2
+    eye = svec(np.eye(N))
+    I_m = np.eye(m)
+    blocks_A: list[np.ndarray] = []
+    blocks_b: list[np.ndarray] = []
+    # x = [svec P̃, t]; each PSD constraint is s = b − A x ∈ PSD
+    zero_t = np.zeros((m, 1))
+    blocks_A.append(np.hstack([-I_m, zero_t]))  # P̃ − I
+    blocks_b.append(-eye)
+    blocks_A.append(np.hstack([I_m, -eye[:, None]]))  # t I − P̃
+    blocks_b.append(np.zeros(m))
+    for A in tm:
+        G = gamma * gamma * I_m - svec_map(A)
+        blocks_A.append(np.hstack([-G, zero_t]))
+        blocks_b.append(np.zeros(m))
+    Amat = sp.csc_matrix(np.vstack(blocks_A))
+    b = np.concatenate(blocks_b)
+    q = np.zeros(m + 1)
+    q[-1] = 1.0
+    Pq = sp.csc_matrix((m + 1, m + 1))
+    cones = [clarabel.PSDTriangleConeT(N) for _ in range(2 + len(tm))]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_threads = 1
+    settings.max_iter = 100
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        solver = clarabel.DefaultSolver(Pq, q, Amat, b, cones, settings)
+        sol = solver.solve()
+    x = np.asarray(sol.x, dtype=float)
+    if x.size != m + 1 or not np.all(np.isfinite(x)):
+        return None
+    return smat(x[:m], N)
+
+
+def quadratic_certificate(
+    matrices: Sequence[np.ndarray],
+    targets: Sequence[float],
+    work: SdpWork | None = None,
+    max_solves: int | None = None,
+) -> QuadraticCertificate | None:
+    """The best verified common quadratic Lyapunov function found for the targets γ, in order.
+
+    Stops at the first target whose candidate verifies below 1. Each target is one Clarabel
+    solve, counted in ``work``; no solve is started once ``work.solves`` reaches ``max_solves``.
+    Returns None when nothing verifies (positive definite P); the caller compares ``gamma``.
+    """
+    mats = [np.asarray(A, dtype=float) for A in matrices]
+    P0 = _precondition(mats)
+    L0 = _pnorm_factor(P0)
+    if L0 is None:  # pragma: no cover - the average of PD matrices is PD
+        L0 = np.eye(mats[0].shape[0])
+    tm = [_transform(L0, A) for A in mats]
+    best: QuadraticCertificate | None = None
+    for g in targets:
+        if work is not None and max_solves is not None and work.solves >= max_solves:
+            break
+        if work is not None:
+            work.solves += 1
+        Pt = _solve(tm, g)
+        if Pt is None:
+            continue
+        cert = verify_quadratic_certificate(L0 @ Pt @ L0.T, mats, method="sdp (clarabel)")
+        if cert is None:
+            continue
+        if best is None or cert.gamma < best.gamma:
+            best = cert
+        if cert.gamma < 1.0:
+            break
+    return best
