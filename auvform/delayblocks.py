@@ -48,6 +48,7 @@ from auvform.topology import Topology
 __all__ = [
     "Component",
     "components",
+    "delay_pieces",
     "family_polynomial",
     "permutation",
     "virtual_topology",
@@ -166,3 +167,67 @@ def family_polynomial(
     pA[d + 1] += -beta * T  # −βT z
     pA[d + 2] += -alpha * T * T + beta * T
     return p0 + kappa * pK + mu * pA
+
+
+def _companion_parts(
+    kappa: float, mu: complex, T: float, d: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Companion matrix of the monic family polynomial, affine in (α, β): C0 + αCα + βCβ."""
+
+    def comp(a: float, b: float) -> np.ndarray:
+        p = family_polynomial(kappa, mu, a, b, T, d)
+        N = p.size - 1
+        C = np.zeros((N, N), dtype=complex)
+        C[0, :] = -p[1:] / p[0]
+        C[np.arange(1, N), np.arange(N - 1)] = 1.0
+        return C
+
+    C0 = comp(0.0, 0.0)
+    Ca, Cb = comp(1.0, 0.0) - C0, comp(0.0, 1.0) - C0
+    if abs(complex(mu).imag) == 0.0:
+        return C0.real.copy(), Ca.real.copy(), Cb.real.copy()
+    return C0, Ca, Cb
+
+
+def _families(A: np.ndarray) -> list[complex] | None:
+    """The distinct eigenvalues of A (one of each conjugate pair), or None if A is not safely
+    diagonalizable (eigenvector condition above 1e6: its computed eigenvalues may be off)."""
+    if A.shape[0] == 1:
+        return [complex(A[0, 0])]
+    w, V = np.linalg.eig(A)
+    if not np.all(np.isfinite(w)) or np.linalg.cond(V) > 1e6:
+        return None
+    out: list[complex] = []
+    for z in w:
+        z = complex(z)
+        if z.imag < -1e-12:
+            continue  # its conjugate gives the conjugate polynomial: the same moduli
+        if not any(abs(z - y) <= 1e-9 * max(1.0, abs(z)) for y in out):
+            out.append(z)
+    return out
+
+
+def delay_pieces(
+    top: Topology, d: int, T: float, families: bool = True
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Small matrices, affine in (α, β), whose spectra together give ρ of Φ_d (module doc).
+
+    One reduced mode of size n_c(d + 2) per distinct component, or, when K_c = κI (and
+    ``families``), one companion matrix of size d + 2 per distinct eigenvalue of A_c. Each piece
+    is (R0, Rα, Rβ) with the matrix R0 + αRα + βRβ; ρ(Φ_d) = max over pieces of its ρ.
+    """
+    from auvform.spectra import reduced_delay_matrix
+
+    out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for c in components(top):
+        kappa = c.scalar_K
+        mus = _families(c.topology.adjacency) if families and kappa is not None else None
+        if kappa is not None and mus is not None and c.topology.n > 1:
+            out.extend(_companion_parts(kappa, mu, T, d) for mu in mus)
+            continue
+        vt = c.topology
+        R0 = reduced_delay_matrix(vt, 0.0, 0.0, T, d, d)
+        Ra = reduced_delay_matrix(vt, 1.0, 0.0, T, d, d) - R0
+        Rb = reduced_delay_matrix(vt, 0.0, 1.0, T, d, d) - R0
+        out.append((R0, Ra, Rb))
+    return out

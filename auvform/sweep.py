@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvform.config import Delay, FleetConfig
+from auvform.delayblocks import delay_pieces
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
@@ -172,16 +173,6 @@ def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
     np.maximum(acc, comp, out=acc)
 
 
-def _lifted_parts(top: Topology, d: int, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Φ_d (reduced, size n(d+2)) is affine in (α, β) at fixed T: R0 + αRα + βRβ."""
-    from auvform.spectra import reduced_delay_matrix
-
-    R0 = reduced_delay_matrix(top, 0.0, 0.0, T, d, d)
-    Ra = reduced_delay_matrix(top, 1.0, 0.0, T, d, d) - R0
-    Rb = reduced_delay_matrix(top, 0.0, 1.0, T, d, d) - R0
-    return R0, Ra, Rb
-
-
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -293,39 +284,54 @@ def sweep(
                     heapq.heapreplace(heap, item)
     else:
         ds = delay.values
-        kb = max(1, min(Nb, chunk // 64))
-        for k, T in enumerate(grid.T):
-            parts = {
-                (ti, d): _lifted_parts(tp, d, float(T))
+        # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
+        # releases the GIL inside the batched eigenvalue calls
+        kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
+        parts = [
+            {
+                (ti, d): delay_pieces(tp, d, float(T))
                 for ti, tp in enumerate(fleet.topologies)
                 for d in ds
             }
-            for j0 in range(0, Nb, kb):
-                bb = grid.beta[j0 : j0 + kb]
-                A_, B_ = np.meshgrid(grid.alpha, bb, indexing="ij")  # (Na, kb)
-                a_flat, b_flat = A_.ravel(), B_.ravel()
-                worst = np.zeros(a_flat.size)
-                thm = np.ones(a_flat.size, dtype=bool)
-                for ti, lam in enumerate(spectra):
-                    for d in ds:
-                        R0, Ra, Rb = parts[ti, d]
+            for T in grid.T
+        ]
+        tasks = [(k, j0) for k in range(Nt) for j0 in range(0, Nb, kb)]
+
+        def delay_work(task: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+            k, j0 = task
+            T = float(grid.T[k])
+            A_, B_ = np.meshgrid(grid.alpha, grid.beta[j0 : j0 + kb], indexing="ij")
+            a_flat, b_flat = A_.ravel(), B_.ravel()
+            worst = np.zeros(a_flat.size)
+            thm = np.ones(a_flat.size, dtype=bool)
+            for ti, lam in enumerate(spectra):
+                for d in ds:
+                    for R0, Ra, Rb in parts[k][ti, d]:
                         mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
                         r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
-                        worst = np.maximum(worst, r)
-                        thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
+                        np.maximum(worst, r, out=worst)
+                    thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
+            return worst, thm
+
+        from auvform._threads import single_blas
+
+        workers = 2 if len(tasks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+        with single_blas(), ThreadPoolExecutor(max_workers=workers) as ex:
+            for (k, j0), (worst, thm) in zip(tasks, ex.map(delay_work, tasks)):
+                nb = min(kb, Nb - j0)
                 ok = worst < 1.0
                 feasible += int(np.count_nonzero(ok))
                 theorem_feasible += int(np.count_nonzero(thm))
                 off = np.abs(worst - 1.0) > BOUNDARY
                 accepts_unstable += int(np.count_nonzero(off & thm & ~ok))
                 rejects_stable += int(np.count_nonzero(off & ~thm & ok))
-                w3 = worst.reshape(Na, bb.size, 1)
+                w3 = worst.reshape(Na, nb, 1)
                 _push(heap, w3, limit, top, grid, 0, j0, k)
                 if keep:
-                    rho_all[k, :, j0 : j0 + bb.size] = w3[:, :, 0]
-                    thm_all[k, :, j0 : j0 + bb.size] = thm.reshape(Na, bb.size)
+                    rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
+                    thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
                 if progress:
-                    progress(a_flat.size, N)
+                    progress(worst.size, N)
         if delay.varying:
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
