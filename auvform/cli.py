@@ -621,8 +621,17 @@ def sweep(
         bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
     ] = True,
     budget: Annotated[
-        float, typer.Option(min=0.0, help="Seconds allowed for certifying candidates.")
-    ] = 60.0,
+        int,
+        typer.Option(
+            min=1, help="SDP solves allowed for certifying candidates (work units, not seconds)."
+        ),
+    ] = 40,
+    time_limit: Annotated[
+        float | None,
+        typer.Option(
+            min=0.0, help="Optional wall-clock limit (s) for certifying; its expiry is reported."
+        ),
+    ] = None,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
@@ -683,7 +692,11 @@ def sweep(
             margin=margin,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    doc = _sweep_doc(fleet, result, top, certify_best, budget)
+    from auvform.sweep import CertifyBudget
+
+    doc = _sweep_doc(
+        fleet, result, top, certify_best, CertifyBudget(solves=budget, time_limit=time_limit)
+    )
     if out_file is not None:
         _write_grid(result, out_file)
         err.print(f"auvform: wrote {out_file}")
@@ -701,7 +714,7 @@ def sweep(
     raise typer.Exit(0 if doc["best"] and doc["best"].get("verdict") == "certified" else 1)
 
 
-def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool, budget: float) -> dict:
+def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool, budget) -> dict:
     import numpy as np
 
     from auvform.sweep import Grid, ranked_candidates

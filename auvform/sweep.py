@@ -50,7 +50,15 @@ from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
 
-__all__ = ["Grid", "SweepResult", "certify_best", "parse_range", "ranked_candidates", "sweep"]
+__all__ = [
+    "CertifyBudget",
+    "Grid",
+    "SweepResult",
+    "certify_best",
+    "parse_range",
+    "ranked_candidates",
+    "sweep",
+]
 
 BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
 
@@ -418,7 +426,7 @@ class CertifyBudget:
 
     candidates: int = 200
     solves: int = 40
-    patience: int = 4
+    patience: int = 3
     time_limit: float | None = None
 
 
@@ -576,16 +584,21 @@ def _certify_blocks(
 
 
 def _tighten(pt: _Point, certs: list, work: list[int], max_solves: int, steps: int = 4) -> list:
-    """Bisect each distinct block's γ between its spectral radius and its verified bound.
+    """Bisect the γ of the block(s) that set the rate, between ρ and the verified bound.
 
-    Only for the reported best point: a tighter proven rate gives an honest settling time.
+    Only for the reported best point: a tighter proven rate gives an honest settling time. A
+    block already below the others' bound cannot lower the rate and is left alone.
     """
     from auvform.quadsdp import quadratic_certificate
 
     out = list(certs)
-    for c in range(len(pt.blocks)):
+    for c in sorted(range(len(pt.blocks)), key=lambda c: -out[c].gamma):
         if pt.same_as[c] != c:
-            out[c] = out[pt.same_as[c]]
+            continue
+        others = max(
+            (out[j].gamma for j in range(len(pt.blocks)) if pt.same_as[j] != c), default=0.0
+        )
+        if out[c].gamma <= others:
             continue
         lo, hi = pt.rho[c], out[c].gamma
         for _ in range(steps):
@@ -768,7 +781,7 @@ def _certify_best_switched(fleet, ranked, top, budget, clock, deadline):
             return False
         certs[i] = got
         c["verdict"] = "certified"
-        c["rate"] = max(v.gamma for v in got)
+        c["rate"] = float(max(v.gamma for v in got))
         return True
 
     def out_of_time() -> bool:
@@ -837,7 +850,7 @@ def _certify_best_switched(fleet, ranked, top, budget, clock, deadline):
     c = ranked[best]
     pt = points[best]
     tight = _tighten(pt, certs[best], work, budget.solves + 8)
-    rate = max(v.gamma for v in tight)
+    rate = float(max(v.gamma for v in tight))
     c["rate"] = rate
     summary = (
         f"stable under every switching sequence: {len(pt.blocks)} diagonal block"

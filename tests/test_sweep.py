@@ -257,3 +257,85 @@ def test_quick_screening_still_certifies_example_3():
     full = certify(fleet, CertifyOptions(simulate=False))
     assert quick.verdict == full.verdict == "certified"
     assert full.rate <= quick.rate < 1  # the full analysis tightens the bound
+
+
+# --------------------------------------------------------------------------- certify_best
+
+
+def _delay_sweep_small():
+    from auvform.cli import _default_fleet
+
+    fleet = load(_default_fleet()).with_delay(Delay(1, 4, True))
+    g = Grid(np.linspace(0.12, 0.2, 5), np.linspace(1.6, 2.0, 5), np.array([0.3]))
+    return fleet, sweep(fleet, g, top=200)
+
+
+def _verdicts(ranked):
+    return [(c["rank"], c.get("verdict")) for c in ranked if "verdict" in c]
+
+
+def test_certify_best_does_not_depend_on_the_clock(monkeypatch):
+    import time as _time
+
+    from auvform.sweep import CertifyBudget, certify_best
+
+    fleet, r = _delay_sweep_small()
+    ranked, best, notes = certify_best(fleet, r, top=3, budget=CertifyBudget(solves=12))
+    assert best is not None and best["verdict"] == "certified"
+    # a clock that jumps 1000 s per reading: the machine looks 10⁶ times slower
+    now = [0.0]
+
+    def slow() -> float:
+        now[0] += 1000.0
+        return now[0]
+
+    monkeypatch.setattr(_time, "monotonic", slow)
+    fleet2, r2 = _delay_sweep_small()
+    ranked2, best2, notes2 = certify_best(
+        fleet2, r2, top=3, budget=CertifyBudget(solves=12), clock=slow
+    )
+    assert _verdicts(ranked2) == _verdicts(ranked)
+    assert best2 == best and notes2 == notes
+    # an explicit wall-clock limit is the only thing the clock can change, and it says so
+    _r, best3, notes3 = certify_best(
+        fleet2, r2, top=3, budget=CertifyBudget(solves=12, time_limit=1.0), clock=slow
+    )
+    assert best3 is None and any("explicit time limit of 1 s expired" in n for n in notes3)
+
+
+def test_certify_best_counts_solves_not_seconds():
+    from auvform.sweep import CertifyBudget, certify_best
+
+    fleet, r = _delay_sweep_small()
+    ranked, _best, notes = certify_best(fleet, r, top=3, budget=CertifyBudget(solves=1))
+    assert any("work budget of 1 SDP solves used up" in n for n in notes)
+    assert len(_verdicts(ranked)) <= 1
+
+
+def test_certify_best_block_certificates_verify_on_the_points_own_modes():
+    from auvform.sweep import _block_modes, _certify_blocks, _switched_modes
+    from auvform.switching import verify_quadratic_certificate
+
+    fleet, r = _delay_sweep_small()
+    from auvform.sweep import certify_best
+
+    _ranked, best, _notes = certify_best(fleet, r, top=3)
+    assert best is not None
+    mats = _switched_modes(fleet, best["alpha"], best["beta"], best["T"])
+    pt = _block_modes(fleet, mats)
+    assert len(pt.blocks) == 3  # {1, 2}, {3}, {4}: the SCC cascade of the paper's topology
+    certs, _ = _certify_blocks(pt, [[] for _ in pt.blocks], [0], 10)
+    for blk, cert in zip(pt.blocks, certs):
+        v = verify_quadratic_certificate(cert.P, blk)
+        assert v.gamma < 1 - 1e-9
+    # the cascade's blocks bound the whole: every short product of the full modes is below
+    # max γ_c to the power of its length (JSR ≤ max γ_c)
+    g = max(c.gamma for c in certs)
+    for i in range(len(mats)):
+        for j in range(len(mats)):
+            Pij = mats[j] @ mats[i]
+            assert np.abs(np.linalg.eigvals(Pij)).max() <= g**2 + 1e-12
+    # a planted defect: the same gains, modes scaled past the unit circle, cannot certify
+    bad = _block_modes(fleet, [1.03 * A for A in mats])
+    got, _ = _certify_blocks(bad, [[c.P] for c in certs], [0], 10)
+    assert got is None
