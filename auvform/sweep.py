@@ -619,9 +619,10 @@ def _tighten(pt: _Point, certs: list, work: list[int], max_solves: int, steps: i
 
 
 def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str):
-    """`certify`'s simulation confirmation (worst cases, every constant delay, random delays)
+    """`auvform.certification.confirm` (worst cases, every constant delay, random delays)
     applied to a verdict reached here; returns the confirmed `CertifyResult`."""
-    from auvform.certification import CertifyOptions, CertifyResult, Check, _confirm
+    from auvform.certification.confirm import confirm
+    from auvform.certification.evidence import CertifyOptions, CertifyResult, Check
 
     g = fleet.gains
     pre = CertifyResult(
@@ -633,8 +634,9 @@ def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str):
         message=summary,
         rate=rate,
         T=g.T,
+        method="sweep: block-triangular cascade",
     )
-    return _confirm(fleet, pre, CertifyOptions(simulate=True))
+    return confirm(fleet, pre, CertifyOptions(simulate=True))
 
 
 def _is_switched(fleet: FleetConfig) -> bool:
