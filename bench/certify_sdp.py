@@ -10,7 +10,6 @@ Run: python bench/certify_sdp.py
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
 
 
 def plain() -> tuple[float, float]:
@@ -42,33 +42,42 @@ def plain() -> tuple[float, float]:
     return secs, (cert.gamma if cert else float("nan"))
 
 
-def ours() -> float:
-    t0 = time.perf_counter()
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "auvform",
-            "certify",
-            str(ROOT / "configs" / "paper-example-3.yaml"),
-            "--no-simulate",
-        ],
-        capture_output=True,
-        text=True,
+def ours(repeat: int = 3) -> float:
+    from _common import whole_process
+
+    secs, r = whole_process(
+        ["certify", str(ROOT / "configs" / "paper-example-3.yaml"), "--no-simulate"], repeat=repeat
     )
-    secs = time.perf_counter() - t0
     assert r.returncode == 0, r.stdout + r.stderr
     return secs
 
 
-def main() -> None:
-    ours_s = min(ours() for _ in range(3))
+def run(quick: bool = False) -> list:
+    """Rows for bench/run.py (see its docstring)."""
+    from _common import Row
+
+    if quick:  # the plain 40 × 40 SDP alone takes 15 s or more: full runs only
+        print("bench/certify_sdp.py: skipped with --quick", file=sys.stderr)
+        return []
+    ours_s = ours(3)
     plain_s, plain_gamma = plain()
-    print(
-        f"plain cvxpy/Clarabel SDP on the full 40x40 lift (solve only): {plain_s:7.2f} s  (verified gamma {plain_gamma:.6f})"
-    )
-    print(f"auvform certify, whole process (best of 3):                   {ours_s:7.2f} s")
-    print(f"ratio plain / auvform: {plain_s / ours_s:.1f}x")
+    return [
+        Row(
+            "certify Example 3 (4 delay modes, common Lyapunov function)",
+            "cvxpy/Clarabel SDP on the full 40 × 40 lifts (solve only)",
+            plain_s,
+            "`auvform certify --no-simulate` (whole process)" + ("" if quick else ", best of 3"),
+            ours_s,
+            f"plain SDP's verified γ = {plain_gamma:.6f}",
+        )
+    ]
+
+
+def main() -> None:
+    (r,) = run(quick="--quick" in sys.argv)
+    print(f"{r.baseline}: {r.baseline_seconds:7.2f} s  ({r.note})")
+    print(f"{r.ours}: {r.ours_seconds:7.2f} s")
+    print(f"ratio plain / auvform: {r.ratio:.1f}x")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,6 @@ Run: python bench/simulate.py
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
 RUNS = 1000
 SAMPLE = 3
 
@@ -65,13 +65,11 @@ def plain_loop(runs: int) -> float:
     return time.perf_counter() - t0
 
 
-def ours() -> float:
-    t0 = time.perf_counter()
-    r = subprocess.run(
+def ours(repeat: int = 3) -> float:
+    from _common import whole_process
+
+    secs, r = whole_process(
         [
-            sys.executable,
-            "-m",
-            "auvform",
             "simulate",
             str(ROOT / "configs" / "paper-example-3.yaml"),
             "--runs",
@@ -79,22 +77,35 @@ def ours() -> float:
             "-f",
             "json",
         ],
-        capture_output=True,
-        text=True,
+        repeat=repeat,
     )
     assert r.returncode == 0, r.stderr
-    return time.perf_counter() - t0
+    return secs
+
+
+def run(quick: bool = False) -> list:
+    """Rows for bench/run.py (see its docstring)."""
+    from _common import Row
+
+    sample = 1 if quick else SAMPLE
+    ours_s = ours(1 if quick else 3)
+    plain = plain_loop(sample) / sample * RUNS
+    return [
+        Row(
+            f"simulate Example 3, {RUNS:,} runs × 5,200 steps (whole process)",
+            f"per-vehicle Python loop ({sample} run{'s' if sample > 1 else ''}, scaled)",
+            plain,
+            f"`auvform simulate --runs {RUNS}`" + ("" if quick else ", best of 3"),
+            ours_s,
+        )
+    ]
 
 
 def main() -> None:
-    ours_s = min(ours() for _ in range(3))
-    sample = plain_loop(SAMPLE)
-    plain = sample / SAMPLE * RUNS
-    print(
-        f"plain per-vehicle Python loop: {sample:.2f} s for {SAMPLE} runs -> {plain:.0f} s for {RUNS} runs"
-    )
-    print(f"auvform simulate --runs {RUNS}, whole process (best of 3): {ours_s:.2f} s")
-    print(f"ratio plain / auvform: {plain / ours_s:.0f}x")
+    (r,) = run(quick="--quick" in sys.argv)
+    print(f"{r.baseline}: {r.baseline_seconds:.0f} s for {RUNS} runs")
+    print(f"{r.ours}: {r.ours_seconds:.2f} s")
+    print(f"ratio plain / auvform: {r.ratio:.0f}x")
 
 
 if __name__ == "__main__":

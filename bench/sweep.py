@@ -7,13 +7,12 @@ full grid. auvform: `sweep()`'s grid-evaluation time (`seconds` in the JSON) and
 For delay sweeps the lifted spectra dominate: their cost per point is printed beside a naive
 per-point eigvals of the full lifted matrices Φ_d (2n(d_max+1) square).
 
-Run: python bench/sweep.py
+Run: python bench/sweep.py [--quick], or every benchmark with python bench/run.py
 """
 
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from auvform.theorems import theorem1, theorem2
 from auvform.topology import eigenvalues
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
 FILE = ROOT / "configs" / "paper-example-2.yaml"
 GRID = ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
 
@@ -75,68 +75,137 @@ def naive_delay_per_point(fleet, grid: Grid, delay: Delay, sample: int = 100) ->
     return (time.perf_counter() - t0) / sample
 
 
-def main() -> None:
-    from auvform.sweep import parse_range
+def _ours_sweep(fleet, grid, repeat: int = 3):
+    return min((sweep(fleet, grid) for _ in range(repeat)), key=lambda r: r.seconds)
 
+
+def naive_certify_walk(fleet, result, top: int = 5) -> tuple[float, int | None, int]:
+    """The walk `certify_best` replaced: `certify` (cvxpy SDP on the reduced lift) on each
+    candidate in rank order, the ``top`` best then every tenth, until one is certified (then
+    confirmed with the simulation). Returns (seconds, rank found, candidates tried)."""
+    from auvform.certification import CertifyOptions, certify
+    from auvform.sweep import ranked_candidates
+
+    ranked = ranked_candidates(result)
+    stride = max(1, (len(ranked) - top) // 10)
+    order = list(range(min(top, len(ranked)))) + list(range(top, len(ranked), stride))
+    t0 = time.perf_counter()
+    for tried, i in enumerate(order, 1):
+        c = ranked[i]
+        gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
+        if certify(gains, CertifyOptions(simulate=False, quick=True)).verdict == "certified":
+            if certify(gains, CertifyOptions(simulate=True)).verdict == "certified":
+                return time.perf_counter() - t0, i + 1, tried
+    return time.perf_counter() - t0, None, len(order)
+
+
+def run(quick: bool = False) -> list:
+    """Rows for bench/run.py (see its docstring)."""
+    from _common import Row, whole_process
+
+    from auvform.sweep import certify_best, parse_range
+
+    rows = []
     fleet = load(FILE)
     grid = Grid(*(parse_range(x, n) for x, n in zip(GRID, ("alpha", "beta", "T"))))
     M, lam = fleet.topologies[0].M, eigenvalues(fleet.topologies[0])
-    naive = naive_per_point(grid, M, lam)
-    naive_thm = naive_per_point(grid, M, lam, with_theorem=True)
-    res = min((sweep(fleet, grid) for _ in range(3)), key=lambda r: r.seconds)
-    t0 = time.perf_counter()
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "auvform",
-            "sweep",
-            str(FILE),
-            "--alpha",
-            GRID[0],
-            "--beta",
-            GRID[1],
-            "--T",
-            GRID[2],
-            "-f",
-            "json",
-        ],
-        capture_output=True,
-        text=True,
+    naive = naive_per_point(grid, M, lam, sample=500 if quick else 3000) * grid.points
+    res = _ours_sweep(fleet, grid)
+    pts = f"{grid.points:,}"
+    rows.append(
+        Row(
+            f"no-delay sweep, {pts} points (grid evaluation)",
+            "`eigvals(P)` of (10) per point",
+            naive,
+            "`sweep()`, best of 3",
+            res.seconds,
+            f"{res.seconds / grid.points * 1e9:.1f} ns per point; disagreements {res.disagreements}",
+        )
     )
-    whole = time.perf_counter() - t0
+    whole, out = whole_process(
+        ["sweep", str(FILE), "--alpha", GRID[0], "--beta", GRID[1], "--T", GRID[2], "-f", "json"],
+        repeat=1 if quick else 3,
+    )
     doc = json.loads(out.stdout)
-    naive_total = naive * grid.points
-    print(f"no-delay sweep, {grid.points} points, 4 followers:")
-    print(f"  naive eigvals(P) per point: {naive * 1e6:.1f} µs -> {naive_total:.1f} s for the grid")
-    print(f"  (with Theorem 1 per point as well: {naive_thm * 1e6:.1f} µs)")
-    print(
-        f"  auvform grid evaluation:    {res.seconds * 1e3:.1f} ms ({res.seconds / grid.points * 1e9:.1f} ns per point)"
+    rows.append(
+        Row(
+            f"no-delay sweep, {pts} points (whole process)",
+            "`eigvals(P)` per point (grid only)",
+            naive,
+            "`auvform sweep`: imports, grid, certify best, JSON",
+            whole,
+            f"best point {doc['best']['verdict']}",
+        )
     )
-    print(f"  ratio (grid evaluation):    {naive_total / res.seconds:.0f}x")
-    print(
-        f"  auvform whole process:      {whole:.2f} s (reported seconds {doc['seconds'] * 1e3:.1f} ms, best {doc['best']['verdict']})"
-    )
-    print(f"  ratio (whole process):      {naive_total / whole:.0f}x")
-    print(f"  disagreements theorem vs spectrum: {res.disagreements}")
+    # delay sweep: the default grid of `auvform sweep --delay 1:4`
+    from auvform.cli import _default_fleet
 
     delay = Delay(1, 4, True)
+    dfleet = load(_default_fleet()).with_delay(delay)
     dgrid = Grid(
         parse_range("0.01:0.5:40", "alpha"),
         parse_range("0.05:2:40", "beta"),
         parse_range("0.1:0.5:3", "T"),
     )
-    dres = sweep(fleet.with_delay(delay), dgrid)
-    dnaive = naive_delay_per_point(fleet, dgrid, delay)
-    per = dres.seconds / dgrid.points
-    print(f"delay sweep d in 1..4, {dgrid.points} points:")
-    print(f"  naive full-lift eigvals per point (4 delays): {dnaive * 1e6:.0f} µs")
-    print(
-        f"  auvform reduced-lift batched eigvals:         {per * 1e6:.0f} µs per point ({dres.seconds:.2f} s)"
+    dres = min(
+        (sweep(dfleet, dgrid, top=200) for _ in range(1 if quick else 3)), key=lambda r: r.seconds
     )
-    print(
-        f"  ratio: {dnaive / per:.1f}x; Theorem 2 accepts {dres.theorem_accepts_unstable} unstable points, rejects {dres.theorem_rejects_stable} stable ones"
+    dnaive = naive_delay_per_point(dfleet, dgrid, delay, sample=30 if quick else 200) * dgrid.points
+    rows.append(
+        Row(
+            f"delay sweep d ∈ 1..4, {dgrid.points:,} points (grid evaluation)",
+            "`eigvals` of the 4 full lifts Φ_d (40 × 40) per point",
+            dnaive,
+            "`sweep()`: SCC blocks and eigenvalue families",
+            dres.seconds,
+            f"Theorem 2 accepts {dres.theorem_accepts_unstable} unstable points",
+        )
     )
+    # certifying the best point for time-varying delay
+    if quick:  # a small grid inside the certifiable region: the old walk stays short
+        cgrid = Grid(np.linspace(0.14, 0.17, 4), np.linspace(1.6, 1.8, 4), np.array([0.3]))
+        cres = sweep(dfleet, cgrid, top=200)
+    else:
+        cgrid, cres = dgrid, dres
+    naive_s, naive_rank, naive_tried = naive_certify_walk(dfleet, cres)
+    t0 = time.perf_counter()
+    _ranked, best, notes = certify_best(dfleet, cres)
+    ours_s = time.perf_counter() - t0
+    rows.append(
+        Row(
+            f"best certified point, varying delay 1..4, {cgrid.points:,}-point grid",
+            "`certify` per candidate, ranks 1–5 then every tenth",
+            naive_s,
+            "`certify_best`: block SDPs, reuse, proxy order",
+            ours_s,
+            f"naive: rank {naive_rank} after {naive_tried} candidates; auvform: rank "
+            f"{best['rank'] if best else None} ({notes[-1] if notes else ''})",
+        )
+    )
+    if not quick:
+        whole_d, out_d = whole_process(["sweep", "--delay", "1:4", "-f", "json"], repeat=3)
+        doc_d = json.loads(out_d.stdout)
+        rows.append(
+            Row(
+                "`auvform sweep --delay 1:4` (whole process)",
+                "full-lift `eigvals` per point + the old `certify` walk",
+                dnaive + naive_s,
+                "`auvform sweep --delay 1:4`, best of 3",
+                whole_d,
+                f"best certified rank {doc_d['best'].get('rank')}, "
+                f"α = {doc_d['best']['alpha']:.4g}, β = {doc_d['best']['beta']:.4g}, "
+                f"T = {doc_d['best']['T']:.3g}",
+            )
+        )
+    return rows
+
+
+def main() -> None:
+    for r in run(quick="--quick" in sys.argv):
+        print(
+            f"{r.benchmark}: naive {r.baseline_seconds:.4g} s, auvform {r.ours_seconds:.4g} s, "
+            f"ratio {r.ratio:,.1f}x  {r.note}"
+        )
 
 
 if __name__ == "__main__":

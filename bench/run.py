@@ -1,0 +1,108 @@
+"""Run every benchmark against its naive baseline and write the table the README shows.
+
+Every ``bench/*.py`` module with a ``run(quick: bool) -> list[Row]`` function (``Row`` from
+``bench/_common.py``, or any object with the same attributes) is a benchmark; each row times a
+naive baseline and auvform *in the same run* and the table prints their ratio. Modules without
+``run`` (e.g. ``fuzz.py``) are not benchmarks and are skipped. The table goes to
+``docs/benchmarks.md`` and to stdout.
+
+    python bench/run.py            # the full benchmarks (a few minutes)
+    python bench/run.py --quick    # smaller samples, under a minute: for CI
+    python bench/run.py --only sweep,simulate
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import platform
+import sys
+import time
+import traceback
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT))
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location(f"bench_{path.stem}", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _fmt_s(x: float) -> str:
+    if x >= 100:
+        return f"{x:.0f} s"
+    if x >= 1:
+        return f"{x:.2f} s"
+    if x >= 1e-3:
+        return f"{x * 1e3:.1f} ms"
+    return f"{x * 1e6:.1f} µs"
+
+
+def table(rows, quick: bool, seconds: float) -> str:
+    head = [
+        "# Benchmarks",
+        "",
+        "Written by `python bench/run.py" + (" --quick" if quick else "") + "`; every row times a "
+        "naive baseline and auvform in the same run, on the same machine "
+        f"({platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
+        f"load average {os.getloadavg()[0]:.1f} at the end; {seconds:.0f} s in all).",
+        "",
+        "| benchmark | naive baseline | time | auvform | time | ratio |",
+        "|---|---|---:|---|---:|---:|",
+    ]
+    body = [
+        f"| {r.benchmark} | {r.baseline} | {_fmt_s(r.baseline_seconds)} | {r.ours} | "
+        f"{_fmt_s(r.ours_seconds)} | {r.ratio:,.1f}× |"
+        for r in rows
+    ]
+    notes = [f"- {r.benchmark}: {r.note}" for r in rows if r.note]
+    return "\n".join(head + body + (["", *notes] if notes else [])) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller samples (CI, < 60 s)")
+    ap.add_argument("--only", default="", help="comma-separated module names")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"))
+    args = ap.parse_args(argv)
+    only = {x for x in args.only.split(",") if x}
+    t0 = time.perf_counter()
+    rows, failed = [], []
+    for path in sorted((ROOT / "bench").glob("*.py")):
+        if path.stem.startswith("_") or path.stem == "run" or (only and path.stem not in only):
+            continue
+        mod = _load(path)
+        run = getattr(mod, "run", None)
+        if run is None:
+            continue
+        t1 = time.perf_counter()
+        try:
+            got = list(run(args.quick))
+        except Exception:  # a broken benchmark must not hide the others
+            failed.append(path.stem)
+            traceback.print_exc()
+            continue
+        rows += got
+        print(
+            f"bench/{path.name}: {len(got)} rows in {time.perf_counter() - t1:.1f} s",
+            file=sys.stderr,
+        )
+    text = table(rows, args.quick, time.perf_counter() - t0)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    if failed:
+        print(f"failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
