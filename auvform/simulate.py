@@ -214,6 +214,18 @@ def _nan_none(x: float) -> float | None:
 # --------------------------------------------------------------------------- core loop
 
 
+def _combine(Z: np.ndarray, S: np.ndarray, W: np.ndarray, cz: bool, cs: bool) -> None:
+    """W = [cz]·Z + [cs]·S in place (W = α x̃ + β v in `simulate_core`'s scaled state)."""
+    if cz and cs:
+        np.add(Z, S, out=W)
+    elif cz:
+        W[...] = Z
+    elif cs:
+        W[...] = S
+    else:
+        W.fill(0.0)
+
+
 def simulate_core(
     leader_links: np.ndarray,
     adjacency: np.ndarray,
@@ -277,34 +289,58 @@ def simulate_core(
     if keep_run0:
         traj_x = np.empty((K + 1, n, c))
         traj_v = np.empty((K + 1, n, c))
-    b_col = b_all[0][:, None]
-    deg_col = deg_all[0][:, None]
-    A0 = A_all[0]
+    # Scaled state (fewer array passes per step, the arithmetic of (7) + (17) unchanged):
+    # Z = sa·x̃ and S = sb·v with sa = α, sb = β (1 when a gain is 0), W = α x̃ + β v = Z + S,
+    # and the control u enters as sb·T·u, so every gain matrix is premultiplied by sb·T.
+    sa = alpha if alpha != 0 else 1.0
+    sb = beta if beta != 0 else 1.0
+    cz, cs = alpha != 0, beta != 0  # W = [cz]·Z + [cs]·S
+    g = sb * T  # scale of the control increment
+    kz = sa * T / sb  # Z(k+1) = Z(k) + kz·S(k)  (x̃(k+1) = x̃(k) + T v(k))
+    bS_all = g * b_all  # (m, n)
+    degS_all = g * deg_all
+    AS_all = g * A_all
+    b_col = bS_all[0][:, None]
+    deg_col = degS_all[0][:, None]
+    A0 = AS_all[0]
+    A0_minus_deg = A0 - np.diag(degS_all[0])
     aT = alpha * T
-    # the controller only ever needs α x̃ + β v of delayed states, so the ring buffer keeps that
-    # combination (and v, for the compensation term); the leader's α x0 + β v0 is precomputed
-    Wnow = alpha * Xt + beta * V
-    tmp = np.empty_like(Wnow)
-    bufW = np.tile(Wnow, (1, Lbuf))  # (n, Lbuf·B): history = initial state
-    bufV = np.tile(V, (1, Lbuf))
-    lead = alpha * leader_x + beta * leader_v  # (K+1, c)
+    # state and delay line hold [W; S] stacked: one gather and one store per step
+    WS = np.empty((2 * n, B))
+    Z = sa * Xt
+    W, S = WS[:n], WS[n:]
+    np.multiply(V, sb, out=S)
+    _combine(Z, S, W, cz, cs)
+    tmp = np.empty((n, B))
+    tmp2 = np.empty((n, B))
+    buf = np.tile(WS, (1, Lbuf))  # (2n, Lbuf·B): history = initial state
+    lead = alpha * leader_x + beta * leader_v  # (K+1, c): the leader's α x0 + β v0
     lead_flat = lead.ravel()
     chunk = 64
-    hist = np.empty((chunk + 1, n, B))  # x̃ over the chunk, for errors and divergence
-    hist[0] = Xt
+    hist = np.empty((chunk + 1, n, B))  # Z = sa·x̃ over the chunk, for errors and divergence
+    hist[0] = Z
+    ev_e2 = np.empty((chunk + 1, n, R))  # scratch of `evaluate`
+    ev_e = np.empty((chunk + 1, n, R))
+    G = np.empty((2 * n, B))  # the delayed [W; S], gathered in place
     if keep_run0:
         hist_v = np.empty((chunk + 1, n, c))
         hist_v[0] = V[:, ::R]
 
     def evaluate(k0: int, k1: int) -> None:
         """Errors of steps k0..k1−1 from hist[0 : k1−k0]; freeze runs that diverged."""
-        h = hist[: k1 - k0].reshape(k1 - k0, n, c, R)
-        lx = leader_x[k0:k1]
-        e2 = np.zeros((k1 - k0, n, R))
-        for ch in range(pos):
-            e = h[:, :, ch, :] - lx[:, None, ch, None]
-            e2 += e * e
+        steps = k1 - k0
+        h = hist[:steps].reshape(steps, n, c, R)  # sa·x̃
+        slx = sa * leader_x[k0:k1]
+        e2, e = ev_e2[:steps], ev_e[:steps]
+        # errors in the scaled units, sa·(x̃ − x0), squared and summed over the channels
+        np.subtract(h[:, :, 0, :], slx[:, None, 0, None], out=e2)
+        np.multiply(e2, e2, out=e2)
+        for ch in range(1, pos):
+            np.subtract(h[:, :, ch, :], slx[:, None, ch, None], out=e)
+            np.multiply(e, e, out=e)
+            e2 += e
         vals = np.sqrt(e2.max(axis=1))  # (steps, R)
+        vals *= 1.0 / abs(sa)
         over = ~(vals < threshold)  # NaN and inf count as diverged
         newly = alive & over.any(axis=0)
         if newly.any():
@@ -318,7 +354,9 @@ def simulate_core(
             vals[:, done] = threshold
         err_t[k0:k1] = vals
         if keep_run0:
-            traj_x[k0:k1] = h[:, :, :, 0] + (offsets[:, :c] if static_offsets else offsets[k0:k1])
+            traj_x[k0:k1] = h[:, :, :, 0] / sa + (
+                offsets[:, :c] if static_offsets else offsets[k0:k1]
+            )
             traj_v[k0:k1] = hist_v[: k1 - k0]
 
     j = 1  # next row of hist
@@ -329,49 +367,58 @@ def simulate_core(
             if delays is not None:
                 dch = delays[:, ks].T[:, run_of]  # (steps, B)
                 flat_ch = ((ks[:, None] - dch) % Lbuf) * B + cols
-                lead_ch = np.take(lead_flat, np.maximum(ks[:, None] - dch, 0) * c + ch_of)
-                coef_ch = aT * dch
+                ld_ch = np.take(lead_flat, np.maximum(ks[:, None] - dch, 0) * c + ch_of)
+                # compensation α d T (b_i0 + Σ a_ij) v_i(k−d), on S = sb·v, times sb·T
+                comp = (aT / sb) * dch  # (steps, B)
+            else:
+                ld_ch = lead[ks][:, ch_of]  # (steps, B)
             for i, k in enumerate(ks):
                 if delays is None:
-                    Wd, Vd = Wnow, V
-                    ld = lead[k][ch_of]
+                    Wd, Sd = W, S
                 else:
-                    Wd = np.take(bufW, flat_ch[i], axis=1)
-                    Vd = np.take(bufV, flat_ch[i], axis=1)
-                    ld = lead_ch[i]
+                    np.take(buf, flat_ch[i], axis=1, out=G)  # [W; S](k − d) per column
+                    Wd, Sd = G[:n], G[n:]
                 if switching:
-                    s = topology[:, k][run_of]  # (B,)
-                    nb = np.stack([A_all[q] @ Wd for q in range(m)])[s, :, cols].T
-                    b_r = b_all[s].T
-                    deg_r = deg_all[s].T
-                else:
-                    nb = A0 @ Wd
-                    b_r, deg_r = b_col, deg_col
-                # (17): b_i0 (α x0(k−d) + β v0(k−d)) + Σ a_ij (α x̃_j + β v_j)(k−d)
-                #       − (b_i0 + Σ a_ij)(α x̃_i + β v_i)(k) + α d T (b_i0 + Σ a_ij) v_i(k−d)
-                if delays is not None:
-                    np.multiply(coef_ch[i], Vd, out=tmp)
-                    tmp -= Wnow
-                else:
-                    np.negative(Wnow, out=tmp)
-                tmp *= deg_r
-                tmp += nb
-                u = np.multiply(b_r, ld, out=nb)
-                u += tmp
-                Xt += T * V  # (7)
+                    sw = topology[:, k][run_of]  # (B,)
+                    nb = np.stack([AS_all[q] @ Wd for q in range(m)])[sw, :, cols].T
+                    b_r = bS_all[sw].T
+                    deg_r = degS_all[sw].T
+                    # sb·T·u = b (α x0 + β v0)(k−d) + Σ a_ij W_j(k−d) − deg W_i(k) + comp
+                    np.multiply(deg_r, W, out=tmp2)
+                    if delays is not None:
+                        np.multiply(deg_r * comp[i], Sd, out=tmp)
+                        tmp -= tmp2
+                    else:
+                        np.negative(tmp2, out=tmp)
+                    tmp += nb
+                    np.multiply(b_r, ld_ch[i], out=tmp2)
+                    tmp += tmp2
+                elif delays is not None:
+                    # deg ∘ (comp ∘ S(k−d) − W(k)) + A W(k−d) + b (α x0 + β v0)(k−d)
+                    np.multiply(Sd, comp[i], out=tmp2)
+                    tmp2 -= W
+                    tmp2 *= deg_col
+                    np.matmul(A0, Wd, out=tmp)
+                    tmp += tmp2
+                    np.multiply(b_col, ld_ch[i], out=tmp2)
+                    tmp += tmp2
+                else:  # (A − deg) W(k) + b (α x0 + β v0)(k): one product
+                    np.matmul(A0_minus_deg, W, out=tmp)
+                    np.multiply(b_col, ld_ch[i], out=tmp2)
+                    tmp += tmp2
+                # (7): x̃(k+1) = x̃(k) + T v(k), then v(k+1) = v(k) + T u(k)
+                np.multiply(S, kz, out=tmp2)
+                Z += tmp2
                 if not static_offsets:
-                    Xt -= doff[k]
-                u *= T
-                V += u
-                np.multiply(Xt, alpha, out=Wnow)
-                Wnow += beta * V
+                    Z -= sa * doff[k]
+                S += tmp
+                _combine(Z, S, W, cz, cs)
                 if delays is not None:
                     o = ((k + 1) % Lbuf) * B
-                    bufW[:, o : o + B] = Wnow
-                    bufV[:, o : o + B] = V
-                hist[j] = Xt
+                    buf[:, o : o + B] = WS
+                hist[j] = Z
                 if keep_run0:
-                    hist_v[j] = V[:, ::R]
+                    hist_v[j] = S[:, ::R] / sb
                 j += 1
             # errors of the chunk; runs that diverged are frozen at zero (they stay reported)
             evaluate(k0, k0 + j - 1)
@@ -384,11 +431,9 @@ def simulate_core(
             j = 1
             if not alive.all():
                 dead = ~alive[run_of]
-                Xt[:, dead] = 0.0
-                V[:, dead] = 0.0
-                Wnow[:, dead] = 0.0
-                bufW.reshape(n, Lbuf, B)[:, :, dead] = 0.0
-                bufV.reshape(n, Lbuf, B)[:, :, dead] = 0.0
+                Z[:, dead] = 0.0
+                WS[:, dead] = 0.0
+                buf.reshape(2 * n, Lbuf, B)[:, :, dead] = 0.0
                 if not alive.any():
                     break
         j_last = k0

@@ -298,3 +298,79 @@ def test_simulation_section_errors(write):
     )
     r = runner.invoke(app, ["simulate", str(p)])
     assert r.exit_code == 2 and "simulation.offsets" in r.stderr
+
+
+def _reference_core(links, adj, alpha, beta, T, lx, lv, offsets, x0, v0, delays, topo, threshold):
+    """(7) + (17) run by run, step by step, with full histories: the plain reading."""
+    R, n, c = x0.shape
+    K = lx.shape[0] - 1
+    off = offsets if offsets.ndim == 3 else np.broadcast_to(offsets, (K + 1, n, c))
+    xt = np.empty((K + 1, R, n, c))  # x̃ = x − Δ(k)
+    v = np.empty((K + 1, R, n, c))
+    xt[0], v[0] = x0 - off[0], v0
+    for k in range(K):
+        for r in range(R):
+            q = 0 if topo is None else int(topo[r, k])
+            b, A = links[q], adj[q]
+            deg = b + A.sum(axis=1)
+            d = 0 if delays is None else int(delays[r, k])
+            kd = max(k - d, 0)
+            w_d = alpha * xt[kd, r] + beta * v[kd, r]
+            w_now = alpha * xt[k, r] + beta * v[k, r]
+            lead = alpha * lx[kd] + beta * lv[kd]
+            u = b[:, None] * lead + A @ w_d - deg[:, None] * w_now
+            u += alpha * d * T * deg[:, None] * v[kd, r]
+            xt[k + 1, r] = xt[k, r] + T * v[k, r] - (off[k + 1] - off[k])
+            v[k + 1, r] = v[k, r] + T * u
+    pos = min(3, c)
+    e = xt[:, :, :, :pos] - lx[:, None, None, :pos]
+    err = np.sqrt((e * e).sum(axis=3).max(axis=2)).T  # (R, K+1)
+    div = np.full(R, np.nan)
+    for r in range(R):
+        bad = np.nonzero(~(err[r] < threshold))[0]
+        if bad.size:
+            div[r] = bad[0] * T
+            err[r, bad[0] :] = threshold
+    return err, div, xt[:, 0] + off, v[:, 0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(2, 4),
+    st.integers(1, 5),
+    st.integers(1, 3),
+    st.sampled_from([None, 0, 2, 4]),
+    st.booleans(),
+    st.booleans(),
+    st.integers(0, 2**31),
+)
+def test_core_matches_plain_reading(n, R, c, dmax, switch, rotate, seed):
+    rng = np.random.default_rng(seed)
+    K = 40
+    m = 2 if switch else 1
+    links = (rng.random((m, n)) < 0.6).astype(float)
+    adj = (rng.random((m, n, n)) < 0.5).astype(float)
+    for q in range(m):
+        np.fill_diagonal(adj[q], 0.0)
+    alpha, beta, T = rng.uniform(0.05, 0.8), rng.uniform(0.1, 1.5), rng.uniform(0.05, 0.4)
+    t = np.arange(K + 1) * T
+    lx = np.column_stack([0.7 * t + 0.1 * j for j in range(c)])
+    lv = np.full((K + 1, c), 0.7)
+    offsets = rng.normal(size=(K + 1, n, c)) if rotate else rng.normal(size=(n, c))
+    x0 = rng.normal(size=(R, n, c)) * 3
+    v0 = rng.normal(size=(R, n, c))
+    delays = None if dmax is None else rng.integers(0, dmax + 1, size=(R, K))
+    topo = rng.integers(0, m, size=(R, K)) if switch else None
+    threshold = 50.0  # small enough that some runs diverge
+    out = simulate_core(
+        links, adj, alpha, beta, T, lx, lv, offsets, x0, v0, delays, topo, threshold=threshold
+    )
+    err, div, tx, tv = _reference_core(
+        links, adj, alpha, beta, T, lx, lv, offsets, x0, v0, delays, topo, threshold
+    )
+    np.testing.assert_array_equal(np.isnan(out["diverged_at"]), np.isnan(div))
+    np.testing.assert_allclose(out["diverged_at"], div)
+    np.testing.assert_allclose(out["error"], err, rtol=1e-9, atol=1e-9)
+    alive = ~np.isnan(out["traj_x"][:, 0, 0])
+    np.testing.assert_allclose(out["traj_x"][alive], tx[alive], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out["traj_v"][alive], tv[alive], rtol=1e-9, atol=1e-9)
