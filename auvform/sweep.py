@@ -181,6 +181,37 @@ def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
     np.maximum(acc, comp, out=acc)
 
 
+def _rho2_real_both(lams, a, b, t, out, s1, s2) -> None:
+    """out = max over λ in ``lams`` of ρ² of Q_λ, for real λ > 0, in few array passes.
+
+    With p = βTλ, q = αT²λ: Q_λ(s) = s² + (p − 2)s + a0, a0 = 1 − p + q, disc = p² − 4q, and
+
+        ρ² = max( ((|p − 2| + √max(disc, 0)) / 2)², a0 ).
+
+    Proof: if disc ≥ 0 the roots are real, ρ = (|p − 2| + √disc)/2, and ρ² ≥ |r₁r₂| = |a0| ≥ a0;
+    if disc < 0 they are a complex pair with ρ² = a0, while the first term is (p − 2)²/4 =
+    a0 + disc/4 < a0. So no branch mask is needed (property-tested against `_rho2_real`).
+    """
+    first = True
+    for lam in lams:
+        p = b * (t * lam)  # β-slice
+        h = 0.5 * np.abs(p - 2.0)
+        p2 = 0.25 * (p * p)
+        q = a * (t * t * lam)  # α-slice
+        np.subtract(p2, q, out=s1)  # disc / 4
+        np.maximum(s1, 0.0, out=s1)
+        np.sqrt(s1, out=s1)
+        s1 += h
+        np.multiply(s1, s1, out=s1)
+        np.add(q, 1.0 - p, out=s2)  # a0
+        if first:
+            np.maximum(s1, s2, out=out)
+            first = False
+        else:
+            np.maximum(s1, s2, out=s1)
+            np.maximum(out, s1, out=out)
+
+
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -239,31 +270,41 @@ def sweep(
                 sl = tuple(slice(0, x) for x in shape)
                 worst, tmp, s1, s2, s3 = (x[sl] for x in f)
                 thm, th, m1, m2 = (x[sl] for x in m)
-                worst.fill(0.0)
-                thm.fill(True)
+                single = len(spectra) == 1
+                if not single:
+                    worst.fill(0.0)
+                    thm.fill(True)
                 for lam in spectra:
+                    r = worst if single else tmp
                     if reduced:
-                        tmp.fill(0.0)
-                        for z in (lam[0].real, lam[-1].real):
-                            _rho2_real_into(z, a, b, t, tmp, s1, s2, s3, m1)
-                        np.sqrt(tmp, out=tmp)
-                        r = tmp
-                        theorem1_holds_real((lam[0].real, lam[-1].real), a, b, t, th, (s1, s2, m1))
+                        lo, hi = lam[0].real, lam[-1].real
+                        _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
+                        np.sqrt(r, out=r)
+                        # Θ1(λ)/λ = T(αT − 2β)λ + 4 is linear in λ > 0: (11) holds at every
+                        # λ ∈ [λ_min, λ_max] iff it holds at λ_max (property-tested)
+                        theorem1_holds_real((hi,), a, b, t, thm if single else th, (s1, s2, m1))
                     else:
-                        r = quadratic_root_moduli(lam, a, b, t).max(axis=-1)
-                        np.copyto(th, theorem1_holds(lam, a, b, t))
+                        np.copyto(r, quadratic_root_moduli(lam, a, b, t).max(axis=-1))
+                        np.copyto(thm if single else th, theorem1_holds(lam, a, b, t))
+                    verdict = thm if single else th
                     # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
+                    # (Theorem 1 is exact: almost always none, so the boundary test is rare)
                     np.less(r, 1.0, out=m1)
-                    np.not_equal(th, m1, out=m1)
-                    np.subtract(r, 1.0, out=s1)
-                    np.abs(s1, out=s1)
-                    np.greater(s1, BOUNDARY, out=m2)
-                    m1 &= m2
-                    counts[2] += int(np.count_nonzero(m1))
-                    np.maximum(worst, r, out=worst)
-                    thm &= th
-                np.less(worst, 1.0, out=m1)
-                counts[0] += int(np.count_nonzero(m1))
+                    if single:
+                        counts[0] += int(np.count_nonzero(m1))
+                    np.not_equal(verdict, m1, out=m2)
+                    if np.count_nonzero(m2):
+                        np.subtract(r, 1.0, out=s1)
+                        np.abs(s1, out=s1)
+                        np.greater(s1, BOUNDARY, out=m1)
+                        m2 &= m1
+                        counts[2] += int(np.count_nonzero(m2))
+                    if not single:
+                        np.maximum(worst, r, out=worst)
+                        thm &= th
+                if not single:
+                    np.less(worst, 1.0, out=m1)
+                    counts[0] += int(np.count_nonzero(m1))
                 counts[1] += int(np.count_nonzero(thm))
                 _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
                 if keep:

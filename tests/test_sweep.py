@@ -339,3 +339,27 @@ def test_certify_best_block_certificates_verify_on_the_points_own_modes():
     bad = _block_modes(fleet, [1.03 * A for A in mats])
     got, _ = _certify_blocks(bad, [[c.P] for c in certs], [0], 10)
     assert got is None
+
+
+@given(
+    st.lists(st.floats(1e-3, 20.0), min_size=1, max_size=3),
+    st.floats(1e-3, 3.0),
+    st.floats(1e-3, 3.0),
+    st.floats(1e-3, 1.0),
+)
+def test_branch_free_rho_and_theorem_at_lambda_max(lams, alpha, beta, T):
+    from auvform.sweep import _rho2_real_both
+
+    a, b, t = np.array([[[alpha]]]), np.array([[[beta]]]), np.array([[[T]]])
+    out, s1, s2 = np.empty((1, 1, 1)), np.empty((1, 1, 1)), np.empty((1, 1, 1))
+    _rho2_real_both(lams, a, b, t, out, s1, s2)
+    exact = float(quadratic_root_moduli(np.array(lams), alpha, beta, T).max())
+    assert abs(np.sqrt(out[0, 0, 0]) - exact) <= 1e-9 * max(1.0, exact)
+    # (11) ∧ (13) at λ_max alone decide them for every λ in [λ_min, λ_max]
+    both = theorem1_holds_real(
+        (min(lams), max(lams)), a, b, t, np.empty((1, 1, 1), dtype=bool), (s1, s2, out > 0)
+    )
+    one = theorem1_holds_real(
+        (max(lams),), a, b, t, np.empty((1, 1, 1), dtype=bool), (s1, s2, out > 0)
+    )
+    assert bool(both[0, 0, 0]) == bool(one[0, 0, 0]) == bool(theorem1(np.array(lams), alpha, beta, T).holds)
