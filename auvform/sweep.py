@@ -260,7 +260,7 @@ def sweep(
             local: list = []
             full = (kt, ka, kb)
             # scratch arrays reused by every block: no allocation (and no page faults) per block
-            f = [np.empty(full) for _ in range(5)]
+            f = [np.empty(full) for _ in range(4)]
             m = [np.empty(full, dtype=bool) for _ in range(4)]
             for k0, i0, j0 in part:
                 t = grid.T[k0 : k0 + kt, None, None]
@@ -268,7 +268,7 @@ def sweep(
                 b = grid.beta[None, None, j0 : j0 + kb]
                 shape = (t.shape[0], a.shape[1], b.shape[2])
                 sl = tuple(slice(0, x) for x in shape)
-                worst, tmp, s1, s2, s3 = (x[sl] for x in f)
+                worst, tmp, s1, s2 = (x[sl] for x in f)
                 thm, th, m1, m2 = (x[sl] for x in m)
                 single = len(spectra) == 1
                 if not single:

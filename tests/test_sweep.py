@@ -353,8 +353,21 @@ def test_branch_free_rho_and_theorem_at_lambda_max(lams, alpha, beta, T):
     a, b, t = np.array([[[alpha]]]), np.array([[[beta]]]), np.array([[[T]]])
     out, s1, s2 = np.empty((1, 1, 1)), np.empty((1, 1, 1)), np.empty((1, 1, 1))
     _rho2_real_both(lams, a, b, t, out, s1, s2)
-    exact = float(quadratic_root_moduli(np.array(lams), alpha, beta, T).max())
-    assert abs(np.sqrt(out[0, 0, 0]) - exact) <= 1e-9 * max(1.0, exact)
+    # reference: the textbook branches in 50-digit decimal arithmetic on the same doubles
+    from decimal import Decimal, localcontext
+
+    worst, tol = 0.0, 0.0
+    with localcontext() as ctx:
+        ctx.prec = 50
+        for lam in lams:
+            p = Decimal(beta) * Decimal(T) * Decimal(lam)
+            q = Decimal(alpha) * Decimal(T) * Decimal(T) * Decimal(lam)
+            disc = p * p - 4 * q
+            rho = (abs(p - 2) + disc.sqrt()) / 2 if disc >= 0 else (1 - p + q).sqrt()
+            worst = max(worst, float(rho))
+            # a double root is ill-conditioned: rounding δ in disc/4 moves it by up to √δ
+            tol = max(tol, float((16 * Decimal(2.0**-52) * (p * p / 4 + q)).sqrt()))
+    assert abs(np.sqrt(out[0, 0, 0]) - worst) <= tol + 1e-14 * (1 + worst)
     # (11) ∧ (13) at λ_max alone decide them for every λ in [λ_min, λ_max]
     both = theorem1_holds_real(
         (min(lams), max(lams)), a, b, t, np.empty((1, 1, 1), dtype=bool), (s1, s2, out > 0)
@@ -362,4 +375,8 @@ def test_branch_free_rho_and_theorem_at_lambda_max(lams, alpha, beta, T):
     one = theorem1_holds_real(
         (max(lams),), a, b, t, np.empty((1, 1, 1), dtype=bool), (s1, s2, out > 0)
     )
-    assert bool(both[0, 0, 0]) == bool(one[0, 0, 0]) == bool(theorem1(np.array(lams), alpha, beta, T).holds)
+    assert (
+        bool(both[0, 0, 0])
+        == bool(one[0, 0, 0])
+        == bool(theorem1(np.array(lams), alpha, beta, T).holds)
+    )
