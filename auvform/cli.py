@@ -838,8 +838,17 @@ def sweep(
         bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
     ] = True,
     budget: Annotated[
-        str, typer.Option(metavar="S", help="Seconds allowed for certifying candidates.")
-    ] = "60",
+        str,
+        typer.Option(
+            metavar="N", help="SDP solves allowed for certifying candidates (work, not seconds)."
+        ),
+    ] = "40",
+    time_limit: Annotated[
+        str | None,
+        typer.Option(
+            metavar="S", help="Optional wall-clock limit (s) for certifying; its expiry is reported."
+        ),
+    ] = None,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
@@ -854,7 +863,8 @@ def sweep(
     try:
         top_v = parse_integer(top, "--top", lo=1, hi=100)
         margin_v = parse_number(margin, "--margin", hi=0.5, lo_inclusive=True)
-        budget_v = parse_number(budget, "--budget", lo_inclusive=True, hi=1e6)
+        budget_v = parse_integer(budget, "--budget", lo=1, hi=100_000)
+        limit_v = None if time_limit is None else parse_number(time_limit, "--time-limit")
         delay_v = None if delay is None else parse_delay_range(delay)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
@@ -916,7 +926,11 @@ def sweep(
             margin=margin_v,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    doc = sweep_document(fleet, result, top_v, certify_best, budget_v)
+    from auvform.sweep import CertifyBudget
+
+    doc = sweep_document(
+        fleet, result, top_v, certify_best, CertifyBudget(solves=budget_v, time_limit=limit_v)
+    )
     _warn(doc["warnings"])
     if out_file is not None:
         from auvform.report.writers import write_grid
