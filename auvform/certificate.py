@@ -192,9 +192,22 @@ class Certificate:
 
     @property
     def rate(self) -> Fraction | None:
-        """The largest rate γ over the records (for a witness: its growth per step)."""
-        g = [r.gamma for r in self.records]
-        return None if not g or any(x is None for x in g) else max(x for x in g if x is not None)
+        """The rate proven for every mode: per mode the smallest γ of the records covering it,
+        then the largest over the modes; None if some mode is covered only by a record without
+        γ (an exact Schur test). For a witness: its growth per step."""
+        if self.verdict == "rejected":
+            return self.records[0].gamma
+        best: dict[ModeRef, Fraction | None] = {}
+        for r in self.records:
+            own = r.gammas if r.kind == "per-mode" else (r.gamma,) * len(r.modes)
+            for m, g in zip(r.modes, own):
+                cur = best.get(m)
+                if g is not None and (cur is None or g < cur):
+                    best[m] = g
+                elif m not in best:
+                    best[m] = None
+        vals = [v for v in best.values() if v is not None]
+        return None if not vals or len(vals) < len(best) else max(vals)
 
 
 # --------------------------------------------------------------------------- fleet data, hash
@@ -292,6 +305,16 @@ def round_up(x: float, digits: int = GAMMA_DIGITS) -> Fraction:
     """The smallest multiple of 10^−digits that is ≥ x (exactly, from the float's value)."""
     q = 10**digits
     return Fraction(math.ceil(Fraction(x) * q), q)
+
+
+def rate_below_one(x: float) -> Fraction:
+    """`round_up` with as few digits (7 to 15) as keep a rate x < 1 below 1 (an SDP's rate can
+    be 1 − 5·10⁻⁸: true, but it rounds to 1 on the 10⁻⁷ grid)."""
+    for digits in range(GAMMA_DIGITS, 16):
+        r = round_up(x, digits)
+        if r < 1:
+            return r
+    return round_up(x)
 
 
 def _matrix_doc(M: RationalMatrix) -> dict[str, Any]:
@@ -578,7 +601,7 @@ def read(path: str | Any) -> Certificate:
 
 
 def _all_modes(data: FleetData) -> list[ModeRef]:
-    """Every mode of the fleet, in the order `auvform.certify` builds them."""
+    """Every mode of the fleet, topology-major then by delay (`auvform.certification.modes`)."""
     delays: Sequence[int | None] = (
         [None] if data.delay is None else list(range(data.delay[0], data.delay[1] + 1))
     )
@@ -594,18 +617,21 @@ def _scaled(mats: Sequence[np.ndarray]) -> tuple[RationalMatrix, ...]:
 
 
 def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | None:
-    """Adapter from today's ``CertifyResult.certificates`` (label, QuadraticCertificate, modes).
+    """Adapter from a `auvform.certification.CertifyResult` to a certificate, or None.
 
-    Labels: ``"all"`` is every mode; ``"delay d"`` every topology at delay d; a topology name
-    or ``"delay-d"`` is one mode with its own Lyapunov function (collected into one
-    ``per-mode`` record). Modes certified by the exact Schur test (the ``exact`` check) become
-    an ``exact-schur`` record, a dwell-time verdict a ``dwell`` record (`dwell_record`), a
-    rejection a ``witness``. A result with a non-empty ``certificate_records`` attribute (a
-    tuple of `CertificateRecord`, for certify to fill directly) is taken as it is. Returns None
-    if there is nothing to store.
+    Each ``CertificateEvidence`` of the result becomes a record: ``quadratic`` (one P common to
+    its modes), ``per-mode`` (collected into one record, a P and a rate per mode) and ``dwell``
+    (`auvform.switching.DwellCertificate`: one P per topology; the record's rate is the larger
+    of its per-topology rates and the τ-th root of its switch bound, docs/certificates.md,
+    "dwell"). Modes proven Schur stable by the exact test (a holding ``exact`` check, method
+    "exact" or "per-mode") become an ``exact-schur`` record, which the verifier recomputes
+    itself. A rejection becomes a ``witness`` record (`_witness_certificate`). A result with a
+    non-empty ``certificate_records`` attribute (a tuple of `CertificateRecord`) is taken as
+    it is. Returns None if there is nothing to store (e.g. method "components", which keeps no
+    whole-lift certificate).
     """
     direct = getattr(result, "certificate_records", None)
-    if direct:  # certify filled the records itself (the intended end state)
+    if direct:  # certify filled the records itself
         from auvform._version import __version__
 
         data = fleet_data(fleet)
@@ -617,57 +643,69 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     from auvform._version import __version__
 
     data = fleet_data(fleet)
-    every = _all_modes(data)
     d_max = None if data.delay is None else data.delay[1]
-    top0 = data.topologies[0].name
     records: list[CertificateRecord] = []
     singles: list[tuple[ModeRef, Any]] = []
-    for label, cert, _mats in getattr(result, "certificates", ()):
-        if label == "all":
-            modes = every
-        elif isinstance(label, str) and label.startswith("delay ") and data.delay is not None:
-            d = int(label.split()[1])
-            modes = [m for m in every if m.delay == d]
-        elif isinstance(label, str) and label.startswith("delay-") and data.delay is not None:
-            singles.append((ModeRef(top0, int(label[6:])), cert))
-            continue
-        else:
-            singles.append((ModeRef(str(label), None), cert))
-            continue
-        records.append(
-            CertificateRecord(
-                "quadratic", tuple(modes), d_max, (round_up(cert.gamma),), _scaled([cert.P])
+    for ev in getattr(result, "certificates", ()):
+        modes = tuple(ModeRef(m.topology, m.delay) for m in ev.modes)
+        if ev.kind == "quadratic" and ev.quadratic is not None:
+            c = ev.quadratic
+            records.append(
+                CertificateRecord(
+                    "quadratic", modes, d_max, (rate_below_one(c.gamma),), _scaled([c.P])
+                )
             )
-        )
+        elif ev.kind == "per-mode" and ev.quadratic is not None and len(modes) == 1:
+            singles.append((modes[0], ev.quadratic))
+        elif ev.kind == "dwell" and ev.dwell is not None:
+            dc = ev.dwell
+            tau = int(dc.tau)
+            rate = max([*(float(g) for g in dc.gammas), float(dc.switch) ** (1.0 / tau)])
+            if not rate < 1:
+                return None
+            rec = CertificateRecord(
+                "dwell", modes, d_max, (rate_below_one(rate),), _scaled(list(dc.Ps)), tau
+            )
+            if data.delay is None and data.dwell:  # its own P_i may prove a better rate
+                own = dwell_record(fleet, data.dwell)
+                if own is not None and own.gammas[0] < rec.gammas[0]:
+                    rec = own
+            records.append(rec)
+        else:  # a kind this format does not know: no partial certificate
+            return None
     if singles:
         records.append(
             CertificateRecord(
                 "per-mode",
                 tuple(m for m, _ in singles),
                 d_max,
-                tuple(round_up(c.gamma) for _, c in singles),
+                tuple(rate_below_one(c.gamma) for _, c in singles),
                 tuple(_scaled([c.P])[0] for _, c in singles),
             )
         )
     exact = result.check("exact") if hasattr(result, "check") else None
     if exact is not None and exact.holds:
-        labels = list(exact.data.get("modes", []))
-        modes = []
-        for lab in labels:
-            if data.delay is not None and str(lab).startswith("delay-"):
-                modes.append(ModeRef(top0, int(str(lab)[6:])))
-            else:
-                modes.append(ModeRef(str(lab), None))
-        if modes:
-            records.append(CertificateRecord("exact-schur", tuple(modes), d_max, ()))
+        by_label = {
+            _label(m): m for m in _all_modes(data)
+        }  # the labels of `auvform.certification.ModeRef`
+        ex_modes = [
+            by_label[str(lab)] for lab in exact.data.get("modes", []) if str(lab) in by_label
+        ]
+        if ex_modes:
+            records.append(CertificateRecord("exact-schur", tuple(ex_modes), d_max, ()))
     dwell = result.check("dwell") if hasattr(result, "check") else None
     if not records and dwell is not None and dwell.holds and data.dwell and data.delay is None:
-        rec = dwell_record(fleet, data.dwell)
-        if rec is not None:
-            records.append(rec)
+        fallback = dwell_record(fleet, data.dwell)
+        if fallback is not None:
+            records.append(fallback)
     if not records:
         return None
     return Certificate(data, fleet_hash(data), tuple(records), f"auvform {__version__}")
+
+
+def _label(m: ModeRef) -> str:
+    """``str`` of the same mode as an `auvform.certification.ModeRef` ("t", or "t@d")."""
+    return m.topology if m.delay is None else f"{m.topology}@{m.delay}"
 
 
 def round_down(x: float, digits: int = GAMMA_DIGITS) -> Fraction:
@@ -680,30 +718,48 @@ def _witness_certificate(result: Any, fleet: FleetConfig) -> Certificate | None:
     """A rejection: the witness as a mode sequence (time order) and a growth g ≥ 1 per step.
 
     ``unreachable``: the topology held (ρ ≥ 1 exactly, g = 1); ``eigenvalue``: the topology held,
-    g = ρ rounded down; ``delay`` / ``switching`` / ``switching-delay``: the periodic sequence,
-    g = ρ(Π)^{1/k} rounded down (at least 1). `auvform.verify` proves ρ(Π) ≥ g^k exactly.
+    g = ρ rounded down; ``delay`` / ``switching`` / ``switching-delay``: the periodic sequence;
+    ``dwell``: its runs, sample by sample; ``product``: a stored witness re-verified by the gate.
+    For periodic sequences g is the proven growth per step (else the estimated one) rounded
+    down, at least 1. `auvform.verify` proves ρ(Π) ≥ g^k exactly.
     """
     from auvform._version import __version__
+    from auvform.report.evidence import witness_to_dict
 
-    w = getattr(result, "witness", None)
+    typed = getattr(result, "witness", None)
+    w = typed if isinstance(typed, Mapping) else witness_to_dict(typed)
     if not isinstance(w, Mapping):
         return None
     data = fleet_data(fleet)
     d_max = None if data.delay is None else data.delay[1]
     top0 = data.topologies[0].name
+
+    def proven(*keys: str) -> Fraction:
+        for k in ("proven_growth", *keys):
+            if w.get(k) is not None:
+                return round_down(float(w[k]))
+        return Fraction(1)
+
     kind = w.get("kind")
     if kind in ("unreachable", "eigenvalue"):
         seq = [ModeRef(str(w["topology"]), d_max)]
         growth = Fraction(1) if kind == "unreachable" else round_down(float(w["rho"]))
     elif kind == "delay":
-        seq = [ModeRef(str(w.get("topology", top0)), int(d)) for d in w["sequence"]]
-        growth = round_down(float(w.get("growth", w.get("rho", 1.0))))
+        seq = [ModeRef(str(w.get("topology") or top0), int(d)) for d in w["sequence"]]
+        growth = proven("growth", "rho")
     elif kind == "switching":
         seq = [ModeRef(str(t), None) for t in w["sequence"]]
-        growth = round_down(float(w["growth"]))
-    elif kind == "switching-delay":
-        seq = [ModeRef(str(x["topology"]), int(x["delay"])) for x in w["sequence"]]
-        growth = round_down(float(w["growth"]))
+        growth = proven("growth")
+    elif kind in ("switching-delay", "product"):
+        seq = [ModeRef(str(x["topology"]), x["delay"]) for x in w["sequence"]]
+        growth = proven("growth")
+    elif kind == "dwell":
+        seq = [
+            ModeRef(str(r["topology"]), r["delay"])
+            for r in w["runs"]
+            for _ in range(int(r["samples"]))
+        ]
+        growth = proven()
     else:
         return None
     growth = max(growth, Fraction(1))

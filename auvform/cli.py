@@ -1,23 +1,36 @@
-"""The `auvform` command line: parse, call the core, render. No numerics here.
+"""The `auvform` command line: parse the options, call the core, hand the result to a renderer.
 
-Results and tables go to stdout; progress, warnings and errors go to stderr, so
-``auvform certify --format json configs/ > out.json`` stays clean.
-Exit codes: 0 all certified, 1 some not certified, 2 invalid input or usage.
+No numerics and no formatting live here: renderers and file writers are in `auvform.report`,
+option parsing in `auvform.options`, the sweep's ranking in `auvform.tuning`. Results go to
+stdout; progress, warnings and errors go to stderr, so ``auvform certify -f json configs/ >
+out.json`` stays clean. Heavy modules (numpy, scipy, cvxpy, matplotlib, and auvform's own
+numerical core) are imported inside the commands that use them, so ``auvform --help``,
+``--version`` and ``schema`` start fast (bench/startup.py).
+
+Exit codes: 0 success (certified, converged, reachable), 1 a negative answer (rejected or
+inconclusive, not converged, unreachable, no certified sweep point), 2 invalid input or usage,
+or an output that cannot be written. Each command's ``--help`` says what 0 and 1 mean for it.
 """
 
 from __future__ import annotations
 
-import enum
+import contextlib
+import fnmatch
 import os
 import sys
+import time
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Annotated, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
-from rich.console import Console
 
-from auvform import __version__
-from auvform.config import ConfigError, FleetConfig, load
+from auvform._version import __version__
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from auvform.config import FleetConfig
 
 app = typer.Typer(
     name="auvform",
@@ -27,28 +40,60 @@ app = typer.Typer(
     ),
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
+    rich_markup_mode=None,  # plain help and usage errors: rich is not imported for --help
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-out = Console(highlight=False, soft_wrap=False)
-err = Console(stderr=True, highlight=False)
+_consoles: dict[str, Console] = {}
 
 
-class Format(str, enum.Enum):
-    text = "text"
-    json = "json"
-    github = "github"
-    junit = "junit"
+def _out() -> Console:
+    """The stdout console (created on first use: rich costs start-up time)."""
+    if "out" not in _consoles:
+        from rich.console import Console
+
+        _consoles["out"] = Console(highlight=False, soft_wrap=False)
+    return _consoles["out"]
 
 
-AlphaOption = Annotated[float | None, typer.Option(help="Position gain α (overrides the file).")]
-BetaOption = Annotated[float | None, typer.Option(help="Velocity gain β (overrides the file).")]
-PeriodOption = Annotated[float | None, typer.Option("--T", help="Sampling period T in seconds.")]
+def _err() -> Console:
+    if "err" not in _consoles:
+        from rich.console import Console
+
+        _consoles["err"] = Console(stderr=True, highlight=False)
+    return _consoles["err"]
+
+
+def _say(line: str) -> None:
+    """One line on stderr, printed literally (no markup, no wrapping)."""
+    _err().print(line, markup=False, highlight=False, soft_wrap=True)
+
+
+def _warn(warnings: Sequence[str]) -> None:
+    for w in warnings:
+        _say(f"auvform: warning: {w}")
+
+
+FORMATS_ALL = ("text", "json", "github", "junit")
+FORMATS_TEXT_JSON = ("text", "json")
+
+AlphaOption = Annotated[
+    str | None, typer.Option("--alpha", metavar="A", help="Position gain α (overrides the file).")
+]
+BetaOption = Annotated[
+    str | None, typer.Option("--beta", metavar="B", help="Velocity gain β (overrides the file).")
+]
+PeriodOption = Annotated[
+    str | None, typer.Option("--T", metavar="T", help="Sampling period T in seconds.")
+]
+TextJsonFormat = Annotated[
+    str, typer.Option("--format", "-f", metavar="text|json", help="Output format.")
+]
 
 
 def _version(value: bool) -> None:
     if value:
-        out.print(f"auvform {__version__}")
+        sys.stdout.write(f"auvform {__version__}\n")
         raise typer.Exit(0)
 
 
@@ -62,56 +107,158 @@ def _main(
     """Certify, tune and simulate leader-follower formation control of AUVs."""
 
 
-def expand_paths(paths: list[Path]) -> list[str]:
-    """Files as given; folders become every *.yaml / *.yml below them, sorted."""
+# --------------------------------------------------------------------------- shared helpers
+
+DEFAULT_EXCLUDES = (".*", "venv", "env", "node_modules", "__pycache__", "site-packages")
+"""Folder names skipped when a folder is walked (hidden ones, ``.venv``, ``.git``, …)."""
+
+
+def expand_paths(paths: Sequence[Path], exclude: Sequence[str] = ()) -> list[str]:
+    """Files as given; folders become every ``*.yaml`` / ``*.yml`` below them, sorted.
+
+    A walk skips hidden files and folders (``.git``, ``.venv``, ``.pre-commit-hooks.yaml``),
+    the common environments (`DEFAULT_EXCLUDES`) and anything matching an ``--exclude`` glob
+    (matched against the name and against the path relative to the folder walked). Files named
+    explicitly are always taken.
+    """
     files: list[str] = []
     for p in paths:
-        if p.is_dir() and p.suffix.lower() not in (".yaml", ".yml"):
-            found = sorted(
-                str(f)
-                for f in p.rglob("*")
-                if f.suffix.lower() in (".yaml", ".yml") and not f.is_dir()
-            )
-            files.extend(found)
-        else:
+        if not (p.is_dir() and p.suffix.lower() not in (".yaml", ".yml")):
             files.append(str(p))
+            continue
+        found: list[str] = []
+        for root, dirs, names in os.walk(p):
+            rel_root = Path(root).relative_to(p)
+
+            def skipped(name: str, rel_root: Path = rel_root) -> bool:
+                rel = (rel_root / name).as_posix()
+                return any(fnmatch.fnmatch(name, g) for g in DEFAULT_EXCLUDES) or any(
+                    fnmatch.fnmatch(name, g) or fnmatch.fnmatch(rel, g) for g in exclude
+                )
+
+            dirs[:] = sorted(d for d in dirs if not skipped(d))
+            for name in names:
+                if Path(name).suffix.lower() in (".yaml", ".yml") and not skipped(name):
+                    found.append(str(Path(root) / name))
+        files.extend(sorted(found))
     return files
 
 
-def _check_gains(alpha: float | None, beta: float | None, T: float | None) -> None:
-    """The same bounds as the fleet file's gains section, for the --alpha/--beta/--T overrides."""
-    from auvform.config import MAX_GAIN, MAX_PERIOD
-
-    for name, v, hi in (("alpha", alpha, MAX_GAIN), ("beta", beta, MAX_GAIN), ("T", T, MAX_PERIOD)):
-        if v is not None and not (0 < v <= hi):
-            err.print(f"auvform: error: --{name} must be a positive number at most {hi:g}, got {v}")
-            raise typer.Exit(2)
-
-
-def _invalid(problem: ConfigError | ValueError | str, fmt: Format) -> NoReturn:
+def _fail(message: str, fmt: str | None = None, error: Any = None) -> NoReturn:
     """Bad input: one line on stderr, an ``invalid`` document on stdout for JSON, exit 2."""
-    err.print(f"auvform: error: {problem}", markup=False, soft_wrap=True)
-    if fmt is Format.json:
+    _say(f"auvform: error: {message}")
+    if fmt == "json":
         import json
 
-        if isinstance(problem, ConfigError):
-            doc = {"file": problem.file, "line": problem.line, "key": problem.key}
-        else:
-            doc = {"file": None, "line": None, "key": None}
-        _emit(json.dumps({"verdict": "invalid", "message": str(problem), **doc}), None)
+        doc = {
+            "verdict": "invalid",
+            "message": message,
+            "file": getattr(error, "file", None),
+            "line": getattr(error, "line", None),
+            "key": getattr(error, "key", None) or getattr(error, "flag", None),
+        }
+        with _stdout_guard():
+            _write_stdout(json.dumps(doc))
     raise typer.Exit(2)
 
 
+def _format(value: str | None, allowed: Sequence[str]) -> str:
+    from auvform.options import OptionError, parse_choice
+
+    try:
+        v = parse_choice(value, "--format", allowed)
+    except OptionError as exc:
+        _fail(str(exc))
+    assert v is not None
+    return v
+
+
+@contextlib.contextmanager
+def _stdout_guard() -> Iterator[None]:
+    """Turn a failure to write stdout (closed pipe, full device) into one line and exit 2."""
+    try:
+        yield
+        sys.stdout.flush()
+    except OSError as exc:
+        from auvform.report.outputs import describe_os_error
+
+        with contextlib.suppress(Exception):  # nothing more may reach the closed stream
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        with contextlib.suppress(Exception):
+            sys.stderr.write(f"auvform: error: cannot write the output: {describe_os_error(exc)}\n")
+            sys.stderr.flush()
+        raise typer.Exit(2) from None
+
+
+def _write_stdout(text: str) -> None:
+    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+
+
+def _check_output(path: Path | None, flag: str, suffixes: Sequence[str] | None = None) -> None:
+    """Refuse an output path before the work: a folder, a missing parent, a wrong suffix."""
+    if path is None:
+        return
+    from auvform.report.outputs import OutputError, check_file_target
+
+    try:
+        check_file_target(path, flag, suffixes)
+    except OutputError as exc:
+        _fail(str(exc))
+
+
+def _write_or_fail(fn: Any, *args: Any) -> Any:
+    from auvform.report.outputs import OutputError
+
+    try:
+        return fn(*args)
+    except OutputError as exc:
+        _fail(str(exc))
+
+
+def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:
+    """The --alpha/--beta/--T overrides, with the fleet file's bounds."""
+    from auvform.limits import MAX_GAIN, MAX_PERIOD
+    from auvform.options import OptionError, parse_number
+
+    try:
+        return (
+            parse_number(alpha, "--alpha", hi=MAX_GAIN),
+            parse_number(beta, "--beta", hi=MAX_GAIN),
+            parse_number(T, "--T", hi=MAX_PERIOD),
+        )
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+
+
 def _load(file: str) -> FleetConfig:
+    from auvform.config import load
+
     return load(file)
 
 
-def _emit(text: str, output: Path | None) -> None:
-    if output is None:
-        sys.stdout.write(text if text.endswith("\n") else text + "\n")
-        sys.stdout.flush()
-    else:
-        output.write_text(text if text.endswith("\n") else text + "\n", encoding="utf-8")
+class _Progress:
+    """Progress of a long phase on stderr: a spinner on a terminal, plain lines when asked for
+    with --progress elsewhere, nothing with -q or when stderr is not a terminal."""
+
+    def __init__(self, quiet: bool, forced: bool | None) -> None:
+        err = _err()
+        self.on = not quiet and (forced if forced is not None else err.is_terminal)
+        self.live = self.on and err.is_terminal
+
+    @contextlib.contextmanager
+    def phase(self, text: str) -> Iterator[None]:
+        if not self.on:
+            yield
+        elif self.live:
+            with _err().status(text):
+                yield
+        else:
+            _say(f"auvform: {text}")
+            yield
+
+
+# --------------------------------------------------------------------------- certify
 
 
 @app.command()
@@ -123,220 +270,338 @@ def certify(
     beta: BetaOption = None,
     T: PeriodOption = None,
     format: Annotated[
-        Format | None,
-        typer.Option("--format", "-f", help="Output format (github by default on GitHub Actions)."),
+        str | None,
+        typer.Option(
+            "--format",
+            "-f",
+            metavar="text|json|github|junit",
+            help="Output format (github by default on GitHub Actions).",
+        ),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write the report here.")
+        Path | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
     simulate: Annotated[
         bool, typer.Option("--simulate/--no-simulate", help="Confirm each verdict by simulation.")
     ] = True,
     search_depth: Annotated[
-        int, typer.Option(min=1, max=40, help="Longest switching product searched for a witness.")
-    ] = 8,
-    time_budget: Annotated[
-        float, typer.Option(min=0.1, help="Seconds allowed per file for the switching analysis.")
-    ] = 20.0,
+        str,
+        typer.Option(metavar="K", help="Longest switching product searched for a witness (1–40)."),
+    ] = "8",
+    product_work: Annotated[
+        str,
+        typer.Option(
+            metavar="W",
+            help="Work allowed per product search, in N³ units of matrix work (not seconds: "
+            "verdicts never depend on the machine's speed); at least 1e6.",
+        ),
+    ] = "4e9",
     save_certificate: Annotated[
         Path | None,
         typer.Option(
-            help="Write the verified certificate of one fleet file to this file "
-            "(JSON, see `auvform verify`; a .npz name keeps the old array dump)."
+            help="Write the verified certificate of one fleet file to this .json file (see "
+            "`auvform verify`); a .npz name keeps the array dump of the Lyapunov matrices."
         ),
     ] = None,
     certificates: Annotated[
         Path | None,
         typer.Option(
             "--certificates",
+            metavar="DIR",
             help="Folder of stored certificates DIR/<stem>.cert.json: reuse each one that "
             "still verifies against its file, solve (and store) the others.",
+        ),
+    ] = None,
+    exclude: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--exclude",
+            metavar="GLOB",
+            help="Skip files and folders matching GLOB in folder walks (repeatable). Hidden "
+            "ones, venv, node_modules and __pycache__ are always skipped.",
+        ),
+    ] = None,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
+    ] = False,
+    progress: Annotated[
+        bool | None,
+        typer.Option(
+            "--progress/--no-progress",
+            help="Progress on stderr (default: only when stderr is a terminal).",
         ),
     ] = None,
 ) -> None:
     """Certify that each fleet holds formation: certified, rejected (with a witness) or inconclusive.
 
+    Each file's result is printed as soon as it is decided, in the order given.
+
+    Exit codes: 0 every file certified; 1 some file rejected or inconclusive; 2 some file invalid,
+    a bad option, or an output that cannot be written.
+
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
-    from auvform.certify import CertifyOptions, internal_error_result, invalid_result
-    from auvform.certify import certify as run_certify
+    from auvform.options import OptionError, parse_integer, parse_number
 
-    _check_gains(alpha, beta, T)
-    fmt = format or (Format.github if os.environ.get("GITHUB_ACTIONS") == "true" else Format.text)
-    files = expand_paths(paths)
-    if not files:
-        err.print("auvform: error: no *.yaml or *.yml files found in " + ", ".join(map(str, paths)))
-        raise typer.Exit(2)
+    fmt = _format(
+        format or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text"), FORMATS_ALL
+    )
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        depth = parse_integer(search_depth, "--search-depth", lo=1, hi=40)
+        work = parse_number(product_work, "--product-work", lo=1e6, lo_inclusive=True)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    _check_output(output, "--output")
+    _check_output(save_certificate, "--save-certificate", (".npz", ".json"))
     if certificates is not None and (alpha, beta, T) != (None, None, None):
-        err.print(
-            "auvform: error: --certificates cannot be combined with --alpha/--beta/--T "
-            "(the store is keyed by file)",
-            soft_wrap=True,
+        _fail(
+            "--certificates cannot be combined with --alpha/--beta/--T (the store is keyed by file)",
+            fmt,
         )
-        raise typer.Exit(2)
     if certificates is not None and certificates.exists() and not certificates.is_dir():
-        err.print(
-            f"auvform: error: --certificates: {certificates} is not a folder",
-            markup=False,
-            soft_wrap=True,
-        )
-        raise typer.Exit(2)
-    if save_certificate is not None and len(files) != 1:
-        err.print(
-            "auvform: error: --save-certificate takes one fleet file; use --certificates DIR",
-            soft_wrap=True,
-        )
-        raise typer.Exit(2)
-    opts = CertifyOptions(simulate=simulate, search_depth=search_depth, time_budget=time_budget)
-    results = []
-    fleets: dict[int, FleetConfig] = {}  # result index -> fleet, for --save-certificate
-    stored: dict[int, str] = {}  # result index -> "reused" | "solved" | "re-solved"
-    for f in files:
+        _fail(f"--certificates: {str(certificates)!r} is not a folder", fmt)
+    files = expand_paths(paths, exclude or ())
+    if not files:
+        _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
+    json_certificate = save_certificate is not None and save_certificate.suffix.lower() == ".json"
+    if json_certificate and len(files) != 1:
+        _fail("--save-certificate FILE.json takes one fleet file; use --certificates DIR", fmt)
+
+    from auvform.certification import CertifyOptions, internal_error_result, invalid_result
+    from auvform.certification import certify as run_certify
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings
+    from auvform.report.outputs import OutputError, describe_os_error
+
+    assert depth is not None and work is not None
+    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
+    bar = _Progress(quiet, progress)
+    sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
+    if output is not None:
         try:
-            fleet = _load(f).with_gains(alpha, beta, T)
-            fleets[len(results)] = fleet
-            if certificates is not None:
-                from auvform.gate import certify_with_store
+            sink = open(output, "w", encoding="utf-8")
+        except OSError as exc:
+            _fail(f"--output: cannot write {str(output)!r}: {describe_os_error(exc)}")
+    stream = _ResultStream(fmt, sink, output)
+    if certificates is not None:
+        stream.certificate_status = []
+    results: list[Any] = []
+    seconds: list[float] = []
+    warnings: list[str] = []
+    fleets: dict[int, FleetConfig] = {}  # result index -> fleet, for --save-certificate FILE.json
+    with _stdout_guard():
+        for i, f in enumerate(files, 1):
+            t0 = time.perf_counter()
+            status: str | None = None
+            try:
+                with bar.phase(f"certifying {f} ({i}/{len(files)})"):
+                    fleet = _load(f).with_gains(a, b, t)
+                    fleets[i - 1] = fleet
+                    w = fleet_warnings(fleet)
+                    _warn(w)
+                    warnings += w
+                    if certificates is not None:
+                        from auvform.gate import certify_with_store
 
-                outcome = certify_with_store(fleet, certificates, opts)
-                stored[len(results)] = outcome.status
-                results.append(outcome.result)
-            else:
-                results.append(run_certify(fleet, opts))
-        except ConfigError as exc:
-            results.append(invalid_result(exc))
-            err.print(f"auvform: error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
-            results.append(internal_error_result(f, exc))
-            err.print(
-                f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}",
-                markup=False,
-                soft_wrap=True,
+                        outcome = certify_with_store(fleet, certificates, opts)
+                        r, status = outcome.result, outcome.status
+                    else:
+                        r = run_certify(fleet, opts)
+            except ConfigError as exc:
+                r = invalid_result(exc)
+                _say(f"auvform: error: {exc}")
+            except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
+                r = internal_error_result(f, exc)
+                _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+            seconds.append(time.perf_counter() - t0)
+            results.append(r)
+            if stream.certificate_status is not None:
+                stream.certificate_status.append(status)
+            stream.add(r)
+        stream.finish(results, seconds, warnings)
+    if json_certificate and save_certificate is not None:
+        _save_json_certificate(results[0], fleets.get(0), save_certificate)
+    elif save_certificate is not None:
+        from auvform.report.writers import save_certificates
+
+        try:
+            n = save_certificates(results, save_certificate, "--save-certificate")
+        except OutputError as exc:
+            _fail(str(exc))
+        if n:
+            _say(f"auvform: wrote {n} arrays to {save_certificate}")
+        else:
+            _say(
+                "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
+                f"function); {save_certificate} not written"
             )
-    if certificates is not None and fmt is Format.json:
-        import json
-
-        from auvform import report
-
-        doc = json.loads(report.results_to_json(results))
-        for i, r in enumerate(doc["results"]):
-            r["certificate"] = stored.get(i)
-        _emit(json.dumps(doc, indent=2), output)
-    else:
-        _render(results, fmt, output)
-    if save_certificate is not None:
-        _save_certificates(results, save_certificate, fleets)
     counts = {
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
     }
-    err.print(
-        f"{counts['certified']} certified, {counts['rejected']} rejected, "
-        f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
-        f"in {len(results)} file{'s' if len(results) != 1 else ''}"
-    )
+    if not quiet:
+        _say(
+            f"{counts['certified']} certified, {counts['rejected']} rejected, "
+            f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
+            f"in {len(results)} file{'s' if len(results) != 1 else ''}"
+        )
     code = 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
     raise typer.Exit(code)
 
 
-def _render(results, fmt: Format, output: Path | None) -> None:
-    from auvform import report
+def _save_json_certificate(result: Any, fleet: FleetConfig | None, path: Path) -> None:
+    """``--save-certificate FILE.json``: the verified certificate or witness of one file
+    (`auvform.gate.save_certificate`), or one line saying why none is written (exit unchanged)."""
+    if fleet is None:  # the file was invalid: already reported
+        return
+    from auvform.gate import save_certificate
 
-    if fmt is Format.json:
-        _emit(report.results_to_json(results), output)
-    elif fmt is Format.github:
-        from auvform.report.github import render_github
-
-        _emit(render_github(results), output)
-    elif fmt is Format.junit:
-        from auvform.report.junit import render_junit
-
-        _emit(render_junit(results), output)
+    written, why = save_certificate(result, fleet, path)
+    if written:
+        _say(f"auvform: wrote the certificate {path}")
     else:
-        if output is not None:
-            with output.open("w", encoding="utf-8") as fh:
-                report.render_text(results, Console(file=fh, highlight=False, width=120))
-        else:
-            report.render_text(results, out)
+        _say(f"auvform: warning: no certificate written to {path}: {why}")
 
 
-def _save_certificates(results, path: Path, fleets: dict[int, FleetConfig]) -> None:
-    if path.suffix != ".npz":
-        from auvform.gate import save_certificate
+class _ResultStream:
+    """Prints each result as it is decided (text, github); JSON and JUnit are one document,
+    written when every file is done. Failures to write the -o file become one line and exit 2;
+    failures on stdout propagate to `_stdout_guard`.
 
-        if 0 not in fleets:
+    ``certificate_status`` (with ``--certificates``): per result "reused", "solved",
+    "re-solved" or None (invalid file), written into the JSON document as ``"certificate"``.
+    """
+
+    def __init__(self, fmt: str, sink: Any, output: Path | None) -> None:
+        self.fmt = fmt
+        self.sink = sink
+        self.output = output
+        self.certificate_status: list[str | None] | None = None
+        if fmt == "text" and sink is not None:
+            from rich.console import Console
+
+            self.console = Console(file=sink, highlight=False, width=120)
+        elif fmt == "text":
+            self.console = _out()
+
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[None]:
+        if self.sink is None:
+            yield
+            sys.stdout.flush()
             return
-        written, why = save_certificate(results[0], fleets[0], path)
-        if written:
-            err.print(f"auvform: wrote the certificate {path}", markup=False, soft_wrap=True)
-        else:
-            err.print(f"auvform: no certificate written: {why}", markup=False, soft_wrap=True)
-        return
-    import numpy as np
+        try:
+            yield
+            if not self.sink.closed:
+                self.sink.flush()
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
 
-    arrays = {}
-    for r in results:
-        for i, (label, cert, mats) in enumerate(r.certificates):
-            prefix = f"{r.name}.{label}" if len(results) > 1 else label
-            arrays[f"{prefix}.P"] = cert.P
-            arrays[f"{prefix}.gamma"] = np.array(cert.gamma)
-            for j, A in enumerate(mats):
-                arrays[f"{prefix}.mode{j}"] = A
-            del i
-    if not arrays:
-        err.print("auvform: no certificate to save (nothing was certified by a Lyapunov function)")
-        return
-    np.savez(path, **arrays)
-    err.print(f"auvform: wrote {len(arrays)} arrays to {path}")
+            with contextlib.suppress(OSError):
+                self.sink.close()
+            _fail(f"--output: cannot write {str(self.output)!r}: {describe_os_error(exc)}")
+
+    def _write(self, text: str) -> None:
+        fh = self.sink if self.sink is not None else sys.stdout
+        if text:
+            fh.write(text if text.endswith("\n") else text + "\n")
+
+    def add(self, r: Any) -> None:
+        with self._writing():
+            if self.fmt == "text":
+                from auvform.report.text import render_result
+
+                render_result(r, self.console)
+            elif self.fmt == "github":
+                from auvform.report.github import render_github
+
+                self._write(render_github([r]))
+
+    def finish(self, results: Sequence[Any], seconds: Sequence[float], warnings: list[str]) -> None:
+        with self._writing():
+            if self.fmt == "json":
+                from auvform.report.json import results_to_json
+
+                text = results_to_json(results, warnings)
+                if self.certificate_status is not None:
+                    import json
+
+                    doc = json.loads(text)
+                    for entry, status in zip(doc["results"], self.certificate_status):
+                        entry["certificate"] = status
+                    text = json.dumps(doc, indent=2, allow_nan=False)
+                self._write(text)
+            elif self.fmt == "junit":
+                from auvform.report.junit import render_junit
+
+                self._write(render_junit(results, seconds))
+        if self.sink is not None:
+            with self._writing():
+                self.sink.close()
+
+
+# --------------------------------------------------------------------------- topology
 
 
 @app.command()
 def topology(
     file: Annotated[Path, typer.Argument(help="A fleet file.")],
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
 ) -> None:
     """Show each topology: links, reachability, eigenvalues of B + L.
 
+    Exit codes: 0 every follower reaches the leader in every topology; 1 some cannot; 2 invalid
+    file or option.
+
     Example: auvform topology configs/paper-example-2.yaml
     """
+    fmt = _format(format, FORMATS_TEXT_JSON)
     import json
 
-    from auvform.report import render_topology
+    from auvform.config import ConfigError
     from auvform.report.json import jsonable
+    from auvform.report.text import render_topology
     from auvform.topology import analyze_topology
 
     try:
         fleet = _load(str(file))
     except ConfigError as exc:
-        _invalid(exc, format)
+        _fail(str(exc), fmt, exc)
     analyses = [analyze_topology(t) for t in fleet.topologies]
-    if format is Format.json:
-        doc = {
-            "file": fleet.path,
-            "name": fleet.name,
-            "followers": fleet.followers,
-            "topologies": [
-                {
-                    "name": a.name,
-                    "leader": list(a.leader),
-                    "edges": [list(e) for e in a.edges],
-                    "undirected": a.undirected,
-                    "reachable": a.reachable,
-                    "unreachable": list(a.unreachable),
-                    "eigenvalues": [[z.real, z.imag] for z in a.eigenvalues],
-                }
-                for a in analyses
-            ],
-        }
-        _emit(json.dumps(jsonable(doc), indent=2), None)
-    else:
-        render_topology(fleet.path, analyses, out)
+    with _stdout_guard():
+        if fmt == "json":
+            doc = {
+                "file": fleet.path,
+                "name": fleet.name,
+                "followers": fleet.followers,
+                "topologies": [
+                    {
+                        "name": a.name,
+                        "leader": list(a.leader),
+                        "edges": [list(e) for e in a.edges],
+                        "undirected": a.undirected,
+                        "reachable": a.reachable,
+                        "unreachable": list(a.unreachable),
+                        "eigenvalues": [[z.real, z.imag] for z in a.eigenvalues],
+                    }
+                    for a in analyses
+                ],
+            }
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            render_topology(fleet.path, analyses, _out())
     raise typer.Exit(0 if all(a.reachable for a in analyses) else 1)
+
+
+# --------------------------------------------------------------------------- schema
 
 
 @app.command()
 def schema() -> None:
     """Print the JSON Schema (draft 2020-12) of the fleet file format, for editors.
+
+    Exit code 0.
 
     Example: auvform schema > fleet.schema.json
     """
@@ -344,287 +609,253 @@ def schema() -> None:
 
     from auvform.schema import fleet_schema
 
-    _emit(json.dumps(fleet_schema(), indent=2), None)
+    with _stdout_guard():
+        _write_stdout(json.dumps(fleet_schema(), indent=2))
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point.
+
+    ``auvform schema`` alone is answered without building the Typer command: Typer 0.29 imports
+    pydantic (about as long as the rest of start-up together) to convert the parameters of any
+    subcommand it invokes, and the schema has none. The output is the same (tested).
+    """
+    if sys.argv[1:] == ["schema"]:
+        try:
+            schema()
+        except typer.Exit as exc:
+            sys.exit(exc.exit_code)
+        return
     app()
 
 
-class Plant(str, enum.Enum):
-    double_integrator = "double-integrator"
-    remus100 = "remus100"
+# --------------------------------------------------------------------------- simulate
 
 
 @app.command()
 def simulate(
     file: Annotated[Path, typer.Argument(help="A fleet file.")],
     runs: Annotated[
-        int | None, typer.Option(min=1, max=100_000, help="Monte-Carlo runs (seeded).")
+        str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Write PNG and SVG figures into this folder.")
+        Path | None,
+        typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
     ] = None,
     save: Annotated[
         Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
     ] = None,
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
     path: Annotated[
-        str | None, typer.Option(help="Leader path: paper-2d, paper-3d, line, waypoints.")
+        str | None,
+        typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
     ] = None,
-    duration: Annotated[float | None, typer.Option(min=0.0, help="Seconds to simulate.")] = None,
+    duration: Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")] = None,
     seed: Annotated[
-        int | None, typer.Option(min=0, help="Seed for initial states and delay draws.")
+        str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
     ] = None,
     delay_schedule: Annotated[
         str | None,
         typer.Option(
-            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2."
+            metavar="S",
+            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
         ),
     ] = None,
     topology_schedule: Annotated[
-        str | None, typer.Option(help="random, witness, or name:samples,name:samples.")
+        str | None,
+        typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
     ] = None,
     tolerance: Annotated[
-        float | None, typer.Option(min=0.0, help="Formation tolerance in metres.")
+        str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
     ] = None,
     alpha: AlphaOption = None,
     beta: BetaOption = None,
     T: PeriodOption = None,
     plant: Annotated[
-        Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
-    ] = Plant.double_integrator,
+        str,
+        typer.Option(
+            metavar="double-integrator|remus100",
+            help="double-integrator (the paper's model (7)) or remus100.",
+        ),
+    ] = "double-integrator",
     params: Annotated[
-        str, typer.Option(help="REMUS parameter set: prestero or fossen.")
+        str, typer.Option(metavar="prestero|fossen", help="REMUS parameter set.")
     ] = "prestero",
     saturation: Annotated[
         bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
     ] = True,
     lag: Annotated[
-        float | None, typer.Option(min=0.0, help="First-order actuator lag in seconds (remus100).")
+        str | None,
+        typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
     ] = None,
     substeps: Annotated[
-        int, typer.Option(min=1, max=1000, help="RK4 substeps per sample period (remus100).")
-    ] = 4,
+        str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
+    ] = "4",
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
-    Exit 0 when every run converged to its formation, 1 otherwise. With --plant remus100 the
-    fleet is a nonlinear 5-DOF torpedo AUV under feedback linearization (run 0 only); T_v and
-    T_w are virtual thrusters (a REMUS has none).
+    Settling is the last entry into the tolerance band; a run whose error grows is DIVERGING,
+    one past 10⁸ m DIVERGED. With --plant remus100 the fleet is a nonlinear 5-DOF torpedo AUV
+    under feedback linearization (run 0 only); T_v and T_w are virtual thrusters.
+
+    Exit codes: 0 every run converged (stays in the tolerance band to the end, error not
+    growing); 1 some run did not; 2 invalid file or option, or an output that cannot be written.
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """
-    import json
+    from auvform.options import (
+        OptionError,
+        parse_choice,
+        parse_delay_schedule,
+        parse_integer,
+        parse_number,
+        parse_topology_schedule,
+    )
 
-    from auvform.report.json import jsonable
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        overrides: dict[str, Any] = {
+            "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
+            "duration": parse_number(duration, "--duration", hi=1e7),
+            "seed": parse_integer(seed, "--seed", lo=0, hi=2**63 - 1),
+            "tolerance": parse_number(tolerance, "--tolerance", hi=1e9),
+        }
+        plant_v = parse_choice(plant, "--plant", ("double-integrator", "remus100"))
+        params_v = parse_choice(params, "--params", ("prestero", "fossen"))
+        lag_v = parse_number(lag, "--lag", hi=1e3, lo_inclusive=True)
+        substeps_v = parse_integer(substeps, "--substeps", lo=1, hi=1000)
+        if path is not None:
+            from auvform.paths import PATHS
+
+            overrides["path"] = parse_choice(path, "--path", PATHS)
+        delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    if plot is not None:
+        from auvform.report.outputs import OutputError, check_dir_target
+
+        try:
+            check_dir_target(plot, "--plot")
+        except OutputError as exc:
+            _fail(str(exc))
+    _check_output(save, "--save", (".npz", ".csv"))
+
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings, simulate_option_warnings
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
 
-    overrides: dict = {
-        "runs": runs,
-        "path": path,
-        "duration": duration,
-        "seed": seed,
-        "tolerance": tolerance,
-    }
     try:
-        fleet = _load(str(file)).with_gains(alpha, beta, T)
-        if delay_schedule is not None:
-            overrides["delay_schedule"] = _parse_delay_schedule(delay_schedule)
+        fleet = _load(str(file)).with_gains(a, b, t)
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    try:
+        if delay_v is not None:
+            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
         if topology_schedule is not None:
-            overrides["topology_schedule"] = _parse_topology_schedule(topology_schedule)
+            ts = parse_topology_schedule(topology_schedule, [tp.name for tp in fleet.topologies])
+            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    warnings = fleet_warnings(fleet) + simulate_option_warnings(
+        fleet, delay_schedule, topology_schedule, delay_v
+    )
+    _warn(warnings)
+    try:
         if "witness" in (delay_schedule or "", topology_schedule or ""):
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
-        if plant is Plant.remus100:
+        if plant_v == "remus100":
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
-                err.print("auvform: warning: --plant remus100 simulates run 0 only")
-            with _progress("simulating through the REMUS 100 plant"):
+                _say("auvform: warning: --plant remus100 simulates run 0 only")
+                warnings.append("--plant remus100 simulates run 0 only")
+            with _Progress(False, None).phase("simulating through the REMUS 100 plant"):
                 result = run_plant(
                     fleet,
                     spec,
                     "remus100",
-                    params,
+                    params_v,
                     saturation=saturation,
-                    lag=lag or None,
-                    substeps=substeps,
+                    lag=lag_v or None,
+                    substeps=substeps_v,
                 )
             for w in result.meta.get("warnings", []):
-                err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
+                _say(f"auvform: warning: {w}")
         else:
             from rich.progress import Progress
 
+            err = _err()
             with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
                 task = bar.add_task(f"simulating {spec.runs} run(s)", total=None)
                 result = run_simulation(
                     fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
                 )
     except ConfigError as exc:
-        _invalid(exc, format)
+        _fail(str(exc), fmt, exc)
     except ValueError as exc:
-        _invalid(f"{file}: {exc}", format)
+        _fail(f"{file}: {exc}", fmt)
     summary = result.summary()
     summary["file"] = fleet.path
+    summary["warnings"] = warnings + [
+        w for w in result.meta.get("warnings", []) if w not in warnings
+    ]
     if plot is not None:
-        from auvform.plot import plot_simulation
+        from auvform.plot import plot_actuators, plot_simulation
 
         rate = None
         if fleet.gains.complete():
-            from auvform.certify import CertifyOptions
-            from auvform.certify import certify as run_certify
+            from auvform.certification import CertifyOptions
+            from auvform.certification import certify as run_certify
 
-            verdict = run_certify(fleet, CertifyOptions(simulate=False, time_budget=10.0))
+            verdict = run_certify(fleet, CertifyOptions(simulate=False))
             rate = verdict.rate if verdict.verdict == "certified" else None
-        written = plot_simulation(result, plot, rate=rate, title=fleet.name)
-        if "_inputs" in result.meta:
-            from auvform.plot import plot_actuators
+        try:
+            plot.mkdir(exist_ok=True)
+            written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+            if "_inputs" in result.meta:
+                written += plot_actuators(result, plot, title=fleet.name)
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
 
-            written += plot_actuators(result, plot, title=fleet.name)
+            _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
         summary["figures"] = [str(p) for p in written]
-        err.print(f"auvform: wrote {len(written)} figures to {plot}")
+        _say(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
-        _save_trajectories(result, save)
-        err.print(f"auvform: wrote {save}")
-    if format is Format.json:
-        _emit(json.dumps(jsonable(summary), indent=2), None)
-    else:
-        _render_simulation(summary)
+        from auvform.report.writers import save_trajectories
+
+        _write_or_fail(save_trajectories, result, save, "--save")
+        _say(f"auvform: wrote {save}")
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(summary), indent=2))
+        else:
+            from auvform.report.simulation import render_simulation
+
+            render_simulation(summary, _out())
     raise typer.Exit(0 if summary["converged"] else 1)
 
 
-def _parse_delay_schedule(text: str):
-    if "," in text or text.isdigit():
-        try:
-            return [int(x) for x in text.split(",") if x.strip()]
-        except ValueError:
-            raise typer.BadParameter(
-                f"not a list of delays: {text!r}", param_hint="--delay-schedule"
-            ) from None
-    return text
-
-
-def _parse_topology_schedule(text: str):
-    if ":" not in text:
-        return text
-    items = []
-    for part in text.split(","):
-        name, _, samples = part.partition(":")
-        try:
-            items.append([name.strip(), int(samples)])
-        except ValueError:
-            raise typer.BadParameter(
-                f"expected name:samples, got {part!r}", param_hint="--topology-schedule"
-            ) from None
-    return items
-
-
-def _witness_for(fleet: FleetConfig) -> list:
-    from auvform.certify import CertifyOptions
-    from auvform.certify import certify as run_certify
+def _witness_for(fleet: FleetConfig) -> list[Any]:
+    from auvform.certification import CertifyOptions
+    from auvform.certification import certify as run_certify
 
     res = run_certify(fleet, CertifyOptions(simulate=False))
-    if res.witness is None or "sequence" not in res.witness:
+    from auvform.report.evidence import witness_steps
+
+    steps = witness_steps(res.witness)
+    if steps is None:
         raise ValueError(f"no switching or delay witness to replay (verdict: {res.verdict})")
-    return list(res.witness["sequence"])
+    return steps
 
 
-class _progress:
-    """A rich spinner on stderr while a long simulation runs (silent when stderr is not a TTY)."""
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-        self.status = None
-
-    def __enter__(self):
-        if err.is_terminal:
-            self.status = err.status(self.text)
-            self.status.__enter__()
-        return self
-
-    def __exit__(self, *exc):
-        if self.status is not None:
-            self.status.__exit__(*exc)
-        return False
-
-
-def _render_simulation(s: dict) -> None:
-    from rich.table import Table
-
-    def m(x):
-        return "–" if x is None else f"{x:.4g}"
-
-    title = (
-        "CONVERGED" if s["converged"] else ("DIVERGED" if s["diverged_runs"] else "NOT CONVERGED")
-    )
-    style = "bold green" if s["converged"] else "bold red"
-    out.print(
-        f"[{style}]{title}[/]  {s['file']}  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, {s['runs']} run(s))"
-    )
-    t = Table(box=None, show_header=False, pad_edge=False)
-    t.add_column("metric", style="bold")
-    t.add_column("value")
-    t.add_row("  final error", f"{m(s['final_error'])} m (tolerance {m(s['tolerance'])} m)")
-    t.add_row("  settling time", f"{m(s['settling_time'])} s")
-    t.add_row("  max error after settling", f"{m(s['max_error_after_settling'])} m")
-    t.add_row("  rms error", f"{m(s['rms_error'])} m")
-    t.add_row("  diverged at", "never" if s["diverged_at"] is None else f"{s['diverged_at']:.1f} s")
-    if "plant" in s and s["plant"] == "remus100":
-        t.add_row(
-            "  plant", f"remus100 ({s['params']}), saturation {'on' if s['saturation'] else 'off'}"
-        )
-        for name, a in s.get("actuators", {}).items():
-            lim = (
-                "virtual (a REMUS has none)"
-                if a["limit"] is None
-                else f"limit {a['limit']:.3g} {a['unit']}, beyond it {100 * a['saturated_fraction']:.1f} %"
-            )
-            t.add_row(f"  {name}", f"peak {a['peak']:.3g} {a['unit']}, rms {a['rms']:.3g}; {lim}")
-        di = s.get("double_integrator", {})
-        t.add_row(
-            "  double integrator (7)",
-            f"final error {m(di.get('final_error'))} m, max difference {m(s.get('max_position_difference'))} m",
-        )
-        t.add_row("  reading", s.get("diagnosis", ""))
-    if s["runs"] > 1:
-        t.add_row("  converged runs", f"{s['converged_runs']} of {s['runs']}")
-        sp = s["spread"]["final_error"]
-        t.add_row(
-            "  final error spread",
-            f"min {m(sp['min'])}, median {m(sp['median'])}, max {m(sp['max'])} m",
-        )
-    out.print(t)
-
-
-def _save_trajectories(result, path: Path) -> None:
-    import numpy as np
-
-    if path.suffix == ".csv":
-        n = result.followers.shape[1]
-        header = ["t"] + [f"leader_{c}" for c in ("x", "y", "z", "theta", "psi")]
-        cols = [result.t[:, None], result.leader]
-        for i in range(n):
-            header += [f"auv{i + 1}_{c}" for c in ("x", "y", "z", "theta", "psi")]
-            cols.append(result.followers[:, i, :])
-        header += [f"auv{i + 1}_error" for i in range(n)]
-        cols.append(result.follower_error)
-        np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(header), comments="")
-    else:
-        np.savez(
-            path,
-            t=result.t,
-            leader=result.leader,
-            followers=result.followers,
-            leader_velocity=result.leader_velocity,
-            follower_velocity=result.follower_velocity,
-            follower_error=result.follower_error,
-            error=result.error,
-            delays=result.delays if result.delays is not None else np.zeros(0),
-            topology=result.topology,
-        )
+# --------------------------------------------------------------------------- sweep
 
 
 def _default_fleet() -> Path:
@@ -654,258 +885,217 @@ def sweep(
     varying: Annotated[
         bool | None, typer.Option("--varying/--constant", help="Time-varying or constant delay.")
     ] = None,
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
     out_file: Annotated[
         Path | None, typer.Option("--out", help="Write the grid to FILE.csv or FILE.npz.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw the feasible region to FILE.png or FILE.svg.")
+        Path | None, typer.Option(help="Draw the feasible region to FILE.png, .svg or .pdf.")
     ] = None,
     top: Annotated[
-        int, typer.Option(min=1, max=100, help="Certify up to this many best points.")
-    ] = 5,
+        str, typer.Option(metavar="K", help="Certify up to this many best points (1–100).")
+    ] = "5",
     margin: Annotated[
-        float, typer.Option(min=0.0, max=0.5, help="Rank only points with ρ ≤ 1 − margin.")
-    ] = 0.0,
+        str, typer.Option(metavar="M", help="Rank only points with ρ ≤ 1 − M (0–0.5).")
+    ] = "0",
     certify_best: Annotated[
         bool, typer.Option("--certify/--no-certify", help="Certify the best points.")
     ] = True,
     budget: Annotated[
-        float, typer.Option(min=0.0, help="Seconds allowed for certifying candidates.")
-    ] = 60.0,
+        str,
+        typer.Option(
+            metavar="N", help="SDP solves allowed for certifying candidates (work, not seconds)."
+        ),
+    ] = "40",
+    time_limit: Annotated[
+        str | None,
+        typer.Option(
+            metavar="S",
+            help="Optional wall-clock limit (s) for certifying; its expiry is reported.",
+        ),
+    ] = None,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
+    Exit codes: 0 a certified best point was found, or certification is off (--no-certify);
+    1 no point could be certified; 2 invalid file or option, or an output that cannot be written.
+
     Example: auvform sweep --delay 1:4
     """
-    import json
-    import time
+    from auvform.options import OptionError, parse_delay_range, parse_integer, parse_number
+
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    try:
+        top_v = parse_integer(top, "--top", lo=1, hi=100)
+        margin_v = parse_number(margin, "--margin", hi=0.5, lo_inclusive=True)
+        budget_v = parse_integer(budget, "--budget", lo=1, hi=100_000)
+        limit_v = None if time_limit is None else parse_number(time_limit, "--time-limit")
+        delay_v = None if delay is None else parse_delay_range(delay)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    assert top_v is not None and margin_v is not None and budget_v is not None
+    _check_output(out_file, "--out", (".csv", ".npz"))
+    _check_output(plot, "--plot", (".png", ".svg", ".pdf"))
 
     import numpy as np
 
-    from auvform.config import Delay
-    from auvform.report.json import jsonable
+    from auvform.config import ConfigError, Delay
+    from auvform.report.json import tidy_decimal
     from auvform.sweep import Grid, parse_range
     from auvform.sweep import sweep as run_sweep
+    from auvform.tuning import sweep_document
 
     t_start = time.perf_counter()
     path = file if file is not None else _default_fleet()
     try:
         fleet = _load(str(path))
-        d = fleet.delay
-        if delay is not None:
-            if delay.lower() == "none":
-                d = None
-            else:
-                lo, _, hi = delay.partition(":")
-                try:
-                    lo_i, hi_i = int(lo), int(hi or lo)
-                except ValueError:
-                    raise ValueError(f"--delay: expected MIN:MAX samples, got {delay!r}") from None
-                if not 0 <= lo_i <= hi_i <= 50:
-                    raise ValueError(f"--delay: need 0 <= MIN <= MAX <= 50, got {delay!r}")
-                d = Delay(lo_i, hi_i, True if varying is None else varying)
-        if d is not None and varying is not None:
-            d = Delay(d.min, d.max, varying)
-        fleet = fleet.with_delay(d)
-        if d is None:
-            defaults = ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
-        else:
-            defaults = ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    d = fleet.delay
+    if delay is not None:
+        d = None if delay_v is None else Delay(*delay_v, True if varying is None else varying)
+    if d is not None and varying is not None:
+        d = Delay(d.min, d.max, varying)
+    fleet = fleet.with_delay(d)
+    defaults = (
+        ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
+        if d is None
+        else ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
+    )
+
+    def axis(text: str, name: str) -> Any:
+        # the intended decimals (0.3, not linspace's 0.30000000000000004): these are what is
+        # certified and reported
+        return np.array([tidy_decimal(float(v)) for v in parse_range(text, name)])
+
+    try:
         grid = Grid(
-            parse_range(alpha or defaults[0], "alpha"),
-            parse_range(beta or defaults[1], "beta"),
-            parse_range(T or defaults[2], "T"),
+            axis(alpha or defaults[0], "alpha"),
+            axis(beta or defaults[1], "beta"),
+            axis(T or defaults[2], "T"),
         )
-        if grid.points > 10**9:
-            raise ValueError(f"grid of {grid.points} points is too large (at most 10^9)")
-    except (ConfigError, ValueError) as exc:
-        _invalid(exc, format)
+    except ValueError as exc:
+        _fail(str(exc), fmt)
+    if grid.points > 10**9:
+        _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
 
     from rich.progress import Progress
 
+    err = _err()
     with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
         task = bar.add_task("sweeping", total=grid.points)
         result = run_sweep(
             fleet,
             grid,
-            top=max(top, 200),
-            margin=margin,
+            top=max(top_v, 200),
+            margin=margin_v,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    doc = _sweep_doc(fleet, result, top, certify_best, budget)
+    from auvform.sweep import CertifyBudget
+
+    doc = sweep_document(
+        fleet, result, top_v, certify_best, CertifyBudget(solves=budget_v, time_limit=limit_v)
+    )
+    _warn(doc["warnings"])
     if out_file is not None:
-        _write_grid(result, out_file)
-        err.print(f"auvform: wrote {out_file}")
+        from auvform.report.writers import write_grid
+
+        _write_or_fail(write_grid, result, out_file, "--out")
+        _say(f"auvform: wrote {out_file}")
     if plot is not None:
         from auvform.plot import plot_sweep
 
-        plot_sweep(result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name)
-        err.print(f"auvform: wrote {plot}")
-    doc["process_seconds"] = time.perf_counter() - t_start
-    if format is Format.json:
-        _emit(json.dumps(jsonable(doc), indent=2), None)
-    else:
-        _render_sweep(doc)
-    del np
-    raise typer.Exit(0 if doc["best"] and doc["best"].get("verdict") == "certified" else 1)
-
-
-def _sweep_doc(fleet: FleetConfig, result, top: int, certify_best: bool, budget: float) -> dict:
-    import numpy as np
-
-    from auvform.sweep import Grid, ranked_candidates
-    from auvform.sweep import certify_best as certify_best_points
-    from auvform.sweep import sweep as run_sweep
-
-    doc: dict = {
-        "file": fleet.path,
-        "points": result.points,
-        "feasible": result.feasible,
-        "theorem_feasible": result.theorem_feasible,
-        "disagreements": result.disagreements if result.delay is None else None,
-        "theorem_accepts_unstable": result.theorem_accepts_unstable
-        if result.delay is not None
-        else None,
-        "theorem_rejects_stable": result.theorem_rejects_stable
-        if result.delay is not None
-        else None,
-        "grid": result.grid.describe(),
-        "delay": None
-        if result.delay is None
-        else {"min": result.delay.min, "max": result.delay.max, "varying": result.delay.varying},
-        "seconds": result.seconds,
-        "microseconds_per_point": 1e6 * result.seconds / max(1, result.points),
-        "extreme_eigenvalues_only": result.extreme_eigenvalues_only,
-        "notes": list(result.notes),
-    }
-    if certify_best:
-        ranked, best, notes = certify_best_points(fleet, result, top=top, budget=budget)
-        doc["notes"] += notes
-        if best is None and ranked:
-            best = dict(ranked[0])
-    else:
-        ranked = ranked_candidates(result)
-        best = dict(ranked[0]) if ranked else None
-    doc["best"] = best
-    doc["top"] = ranked[:top] + [c for c in ranked[top:] if "verdict" in c]
-    g = fleet.gains
-    if g.complete():
-        one = run_sweep(
-            fleet, Grid(np.array([g.alpha]), np.array([g.beta]), np.array([g.T])), top=1
-        )
-        rho_file = float(one.rho.ravel()[0])
-        info = {
-            "alpha": g.alpha,
-            "beta": g.beta,
-            "T": g.T,
-            "rho": rho_file,
-            "theorem": bool(one.theorem.ravel()[0]),
-        }
-        if result.rho is not None and rho_file < 1:
-            info["rank"] = int(np.count_nonzero(result.rho < rho_file)) + 1
-        doc["file_gains"] = info
-    return doc
-
-
-def _write_grid(result, path: Path) -> None:
-    import numpy as np
-
-    if result.rho is None:
-        raise typer.BadParameter("the grid is too large to keep; use a smaller grid with --out")
-    A, B, Tm = np.meshgrid(result.grid.alpha, result.grid.beta, result.grid.T, indexing="ij")
-    if path.suffix == ".npz":
-        np.savez(
-            path,
-            alpha=result.grid.alpha,
-            beta=result.grid.beta,
-            T=result.grid.T,
-            rho=result.rho,
-            theorem=result.theorem,
-        )
-    else:
-        data = np.column_stack(
-            [
-                A.ravel(),
-                B.ravel(),
-                Tm.ravel(),
-                result.rho.ravel(),
-                (result.rho.ravel() < 1),
-                result.theorem.ravel(),
-            ]
-        )
-        np.savetxt(
-            path,
-            data,
-            delimiter=",",
-            header="alpha,beta,T,rho,feasible,theorem",
-            comments="",
-            fmt=["%.9g", "%.9g", "%.9g", "%.9g", "%d", "%d"],
-        )
-
-
-def _render_sweep(doc: dict) -> None:
-    from rich.table import Table
-
-    g = doc["grid"]
-    out.print(
-        f"[bold]sweep[/] {doc['file']}: {doc['points']} points "
-        f"(α {g['alpha'][0]:g}…{g['alpha'][1]:g} ×{g['alpha'][2]}, β {g['beta'][0]:g}…{g['beta'][1]:g} ×{g['beta'][2]}, "
-        f"T {g['T'][0]:g}…{g['T'][1]:g} ×{g['T'][2]})"
-        + (
-            f", delay {doc['delay']['min']}–{doc['delay']['max']} ({'varying' if doc['delay']['varying'] else 'constant'})"
-            if doc["delay"]
-            else ""
-        )
-    )
-    t = Table(box=None, show_header=False, pad_edge=False)
-    t.add_column("k", style="bold")
-    t.add_column("v")
-    t.add_row(
-        "  exactly feasible",
-        f"{doc['feasible']} ({100 * doc['feasible'] / max(1, doc['points']):.1f} %)",
-    )
-    t.add_row("  paper's theorem accepts", f"{doc['theorem_feasible']}")
-    if doc["delay"] is None:
-        t.add_row("  disagreements (theorem 1 vs spectrum)", str(doc["disagreements"]))
-    else:
-        t.add_row("  Theorem 2 accepts, loop unstable", str(doc["theorem_accepts_unstable"]))
-        t.add_row("  Theorem 2 rejects, loop stable", str(doc["theorem_rejects_stable"]))
-    t.add_row(
-        "  grid evaluation",
-        f"{doc['seconds']:.3f} s ({doc['microseconds_per_point']:.3g} µs per point)",
-    )
-    out.print(t)
-    if doc["top"]:
-        tb = Table(title="best points (smallest worst-case ρ)", title_justify="left")
-        for col in ("rank", "α", "β", "T", "ρ", "verdict", "settling (s)"):
-            tb.add_column(col)
-        for c in doc["top"]:
-            st = c.get("settling_time")
-            tb.add_row(
-                str(c["rank"]),
-                f"{c['alpha']:.4g}",
-                f"{c['beta']:.4g}",
-                f"{c['T']:.4g}",
-                f"{c['rho']:.6f}",
-                c.get("verdict", "–"),
-                "–" if st is None else f"{st:.1f}",
+        try:
+            plot_sweep(
+                result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name
             )
-        out.print(tb)
-    b = doc["best"]
-    if b:
-        out.print(
-            f"best: α = {b['alpha']:.4g}, β = {b['beta']:.4g}, T = {b['T']:.4g}, ρ = {b['rho']:.6f}"
-            + (f", {b['verdict']}" if "verdict" in b else "")
-        )
-    for note in doc.get("notes", []):
-        out.print(f"note: {note}")
-    fg = doc.get("file_gains")
-    if fg:
-        out.print(
-            f"file's gains: α = {fg['alpha']:g}, β = {fg['beta']:g}, T = {fg['T']:g}, ρ = {fg['rho']:.6f}"
-            + (f", rank {fg['rank']} of {doc['feasible']} feasible points" if "rank" in fg else "")
-        )
+        except OSError as exc:
+            from auvform.report.outputs import describe_os_error
+
+            _fail(f"--plot: cannot write {str(plot)!r}: {describe_os_error(exc)}")
+        _say(f"auvform: wrote {plot}")
+    doc["process_seconds"] = time.perf_counter() - t_start
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            from auvform.report.sweep import render_sweep
+
+            render_sweep(doc, _out())
+    if not certify_best:
+        raise typer.Exit(0)
+    best = doc["best"]
+    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
+
+
+# --------------------------------------------------------------------------- margins
+
+
+@app.command()
+def margins(
+    file: Annotated[Path, typer.Argument(help="A fleet file with gains.")],
+    alpha: AlphaOption = None,
+    beta: BetaOption = None,
+    T: PeriodOption = None,
+    format: TextJsonFormat = "text",
+    steps: Annotated[
+        str, typer.Option(metavar="N", help="Bisection steps per gain margin (0–20).")
+    ] = "5",
+    max_delay: Annotated[
+        str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
+    ] = "8",
+) -> None:
+    """Margins of the file's gains: the largest delay still certified, and the gain box.
+
+    Each margin is a certified statement: certify (without simulation) holds at every point
+    tested and at the corners named; the output says what is and is not proven.
+
+    Exit codes: 0 the file's own gains are certified; 1 they are not (no margin); 2 invalid
+    file or option.
+
+    Example: auvform margins configs/paper-example-3.yaml
+    """
+    from auvform.options import OptionError, parse_integer
+
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    a, b, t = _gains(alpha, beta, T, fmt)
+    try:
+        steps_v = parse_integer(steps, "--steps", lo=0, hi=20)
+        max_delay_v = parse_integer(max_delay, "--max-delay", lo=0, hi=50)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    assert steps_v is not None and max_delay_v is not None
+    from auvform.config import ConfigError
+    from auvform.margins import margins as run_margins
+
+    try:
+        fleet = _load(str(file)).with_gains(a, b, t)
+        with _Progress(False, None).phase(f"bisecting the margins of {file}"):
+            m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
+    except ConfigError as exc:
+        _fail(str(exc), fmt, exc)
+    except ValueError as exc:
+        _fail(str(exc), fmt)
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+            from auvform.report.margins import margins_to_dict
+
+            _write_stdout(json.dumps(jsonable(margins_to_dict(m)), indent=2))
+        else:
+            from auvform.report.margins import render_margins
+
+            render_margins(m, _out())
+    raise typer.Exit(0 if m.verdict == "certified" else 1)
+
+
+# --------------------------------------------------------------------------- verify
 
 
 @app.command()
@@ -927,23 +1117,21 @@ def verify(
             help="Check the mathematics against FLEET even if its hash differs.",
         ),
     ] = False,
-    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+    format: TextJsonFormat = "text",
 ) -> None:
     """Re-check a certificate independently of the solver, in exact rational arithmetic.
 
-    Exit 0 verified, 1 not verified (which mode, by how much), 2 invalid input.
+    Exit codes: 0 verified; 1 not verified (which mode, by how much); 2 invalid input.
 
     Example: auvform verify certs/paper-example-3.cert.json configs/paper-example-3.yaml
     """
+    fmt = _format(format, FORMATS_TEXT_JSON)
     import json
-    import time
 
     from auvform.certificate import CertificateError, fleet_data, read
+    from auvform.config import ConfigError
     from auvform.verify import result_document, result_lines, verify_certificate
 
-    if format not in (Format.text, Format.json):
-        err.print(f"auvform: error: --format: verify writes text or json, not {format.value}")
-        raise typer.Exit(2)
     t0 = time.perf_counter()
     try:
         cert = read(certificate)
@@ -955,40 +1143,38 @@ def verify(
             except ValueError as exc:
                 raise ConfigError(fleet.path, fleet.line_of("gains"), "gains", str(exc)) from None
     except (CertificateError, ConfigError) as exc:
-        _invalid(exc, format)
+        _fail(str(exc), fmt, exc)
     try:
         vr = verify_certificate(cert, data, check_hash=not ignore_hash)
     except Exception as exc:  # a bug: never verified, never a traceback
-        err.print(
-            f"auvform: internal error (please report): {type(exc).__name__}: {exc}",
-            markup=False,
-            soft_wrap=True,
-        )
+        _say(f"auvform: internal error (please report): {type(exc).__name__}: {exc}")
         raise typer.Exit(1) from None
     seconds = time.perf_counter() - t0
 
     def safe(text: str) -> str:  # names come from the file: no control characters on a terminal
         return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
-    if format is Format.json:
-        doc = {
-            "certificate": str(certificate),
-            "fleet": None if fleet_file is None else str(fleet_file),
-            **result_document(vr),
-            "seconds": round(seconds, 4),
-        }
-        _emit(json.dumps(doc, indent=2), None)
-    else:
-        head = "[bold green]VERIFIED[/]" if vr.verified else "[bold red]NOT VERIFIED[/]"
-        against = "its own fleet data" if fleet_file is None else str(fleet_file)
-        out.print(f"{head}  ", end="")
-        out.print(
-            ("(a rejection)  " if vr.verdict == "rejected" else "")
-            + f"{safe(str(certificate))} against {safe(against)}",
-            markup=False,
-            soft_wrap=True,
-        )
-        for line in result_lines(vr):
-            out.print(f"  {safe(line)}", markup=False, soft_wrap=True)
-        err.print(f"verified in {seconds:.3f} s ({vr.method})" if vr.verified else "not verified")
+    with _stdout_guard():
+        if fmt == "json":
+            doc = {
+                "certificate": str(certificate),
+                "fleet": None if fleet_file is None else str(fleet_file),
+                **result_document(vr),
+                "seconds": round(seconds, 4),
+            }
+            _write_stdout(json.dumps(doc, indent=2))
+        else:
+            out = _out()
+            head = "[bold green]VERIFIED[/]" if vr.verified else "[bold red]NOT VERIFIED[/]"
+            against = "its own fleet data" if fleet_file is None else str(fleet_file)
+            out.print(f"{head}  ", end="")
+            out.print(
+                ("(a rejection)  " if vr.verdict == "rejected" else "")
+                + f"{safe(str(certificate))} against {safe(against)}",
+                markup=False,
+                soft_wrap=True,
+            )
+            for line in result_lines(vr):
+                out.print(f"  {safe(line)}", markup=False, soft_wrap=True)
+    _say(f"verified in {seconds:.3f} s ({vr.method})" if vr.verified else "not verified")
     raise typer.Exit(0 if vr.verified else 1)

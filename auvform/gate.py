@@ -33,7 +33,7 @@ from auvform.certificate import (
 from auvform.verify import VerifyResult, verify_certificate
 
 if TYPE_CHECKING:  # pragma: no cover
-    from auvform.certify import CertifyOptions, CertifyResult
+    from auvform.certification import CertifyOptions, CertifyResult
     from auvform.config import FleetConfig
 
 __all__ = ["GateOutcome", "certificate_path", "certify_with_store", "save_certificate"]
@@ -65,8 +65,10 @@ def _describe(vr: VerifyResult) -> str:
     return "; ".join(parts)
 
 
-def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) -> CertifyResult:
-    from auvform.certify import CertifyResult, Check
+def _reused(
+    fleet: FleetConfig, cert: Certificate, vr: VerifyResult, path: Path, seconds: float
+) -> CertifyResult:
+    from auvform.certification import CertifyResult, Check, ModeRef, ProductWitness
 
     rejected = vr.verdict == "rejected"
     rate = None if vr.rate is None else decimal_text(vr.rate)
@@ -88,13 +90,19 @@ def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) ->
             "growth": rate if rejected else None,
             "verify_seconds": round(seconds, 4),
         },
+        method=f"stored certificate, {vr.method} arithmetic",
     )
     arith = "exactly" if vr.method == "exact" else "rigorously"
     witness = None
     if rejected:
         rec = vr.records[0]
         label = rec.checks[0].label if rec.checks else ""
-        witness = {"kind": "product", "sequence": label, "growth": float(vr.rate or 1)}
+        stored = cert.records[0]
+        witness = ProductWitness(
+            tuple(ModeRef(m.topology, m.delay) for m in stored.modes),
+            float(vr.rate or 1),
+            str(path),
+        )
         grows = "never decays" if vr.rate == 1 else f"grows at least ×{rate} per step"
         message = (
             f"{_describe(vr)} is false: the stored witness ({label}, repeated, {grows}) "
@@ -113,6 +121,7 @@ def _reused(fleet: FleetConfig, vr: VerifyResult, path: Path, seconds: float) ->
         key="gains",
         rate=None if vr.rate is None or rejected else float(vr.rate),
         T=fleet.gains.T,
+        method="stored certificate",
     )
 
 
@@ -146,17 +155,28 @@ def save_certificate(result: CertifyResult, fleet: FleetConfig, path: Path) -> t
     """Write the certificate of a certified or rejected result after verifying it; (written, why not)."""
     cert = certificate_from_result(result, fleet)
     if cert is None:
-        why = (
-            f"{result.verdict}: no certificate or witness to store"
-            if result.verdict not in ("certified", "rejected")
-            else f"{result.verdict} without a storable certificate"
-        )
+        if result.verdict not in ("certified", "rejected"):
+            why = f"{result.verdict}: no certificate or witness to store"
+        else:
+            why = (
+                f"{result.verdict} by the {result.method or 'unknown'} decider, for which no "
+                "certificate can be written yet"
+            )
         return False, why
     vr = verify_certificate(cert, fleet_data(fleet))
     if not vr.verified:  # rounding P to the grid can eat a razor-thin margin: state what holds
         relaxed = _relaxed(cert, vr)
         if relaxed is not None:
             cert, vr = relaxed, verify_certificate(relaxed, fleet_data(fleet))
+    if not vr.verified and cert.verdict == "certified":
+        # redundant records (a per-mode P beside the exact Schur test of the same mode): keep
+        # those that verified, if they still cover every claim (verified again from scratch)
+        kept = tuple(r for r, rc in zip(cert.records, vr.records) if rc.verified)
+        if kept and len(kept) < len(cert.records):
+            trimmed = replace(cert, records=kept)
+            vt = verify_certificate(trimmed, fleet_data(fleet))
+            if vt.verified:
+                cert, vr = trimmed, vt
     if not vr.verified:
         return False, f"the certificate did not verify after rounding: {vr.problems[0]}"
     try:
@@ -171,8 +191,8 @@ def certify_with_store(
     fleet: FleetConfig, directory: Path, options: CertifyOptions | None = None
 ) -> GateOutcome:
     """Reuse ``directory``'s certificate for ``fleet`` if it verifies, else certify and store."""
-    from auvform.certify import Check
-    from auvform.certify import certify as run_certify
+    from auvform.certification import Check
+    from auvform.certification import certify as run_certify
 
     path = certificate_path(directory, fleet.path)
     status, reason = "solved", "no stored certificate"
@@ -180,7 +200,8 @@ def certify_with_store(
         status = "re-solved"
         t0 = time.perf_counter()
         try:
-            vr = verify_certificate(read(path), fleet_data(fleet))
+            stored = read(path)
+            vr = verify_certificate(stored, fleet_data(fleet))
         except CertificateError as exc:
             reason = str(exc)
         except Exception as exc:  # a verifier bug must not stop the gate: solve instead
@@ -189,7 +210,7 @@ def certify_with_store(
             seconds = time.perf_counter() - t0
             if vr.verified:
                 return GateOutcome(
-                    _reused(fleet, vr, path, seconds), "reused", path, False, "", seconds
+                    _reused(fleet, stored, vr, path, seconds), "reused", path, False, "", seconds
                 )
             reason = vr.problems[0]
     # the reason may quote names from a stored file: no control characters reach a terminal

@@ -10,7 +10,7 @@ In one run, each as a whole `auvform certify` process (imports included), best o
 Then in-process: `verify_certificate` on Example 3 (exact arithmetic, and the rigorous
 floating-point path) vs `certify(..., simulate=False)`, the solve it replaces.
 
-Run: python bench/verify.py [--repeat 3]
+Run: python bench/verify.py [--repeat 3]; `bench/run.py` calls `run` (two rows).
 """
 
 from __future__ import annotations
@@ -23,12 +23,13 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
 
 
-def run(*args: str) -> tuple[float, float]:
+def timed(*args: str) -> tuple[float, float]:
     """(wall seconds, CPU seconds of the child) for one whole process."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
@@ -41,8 +42,57 @@ def run(*args: str) -> tuple[float, float]:
 
 
 def best(repeat: int, *args: str) -> tuple[float, float]:
-    runs = [run(*args) for _ in range(repeat)]
+    runs = [timed(*args) for _ in range(repeat)]
     return min(w for w, _ in runs), min(c for _, c in runs)
+
+
+def run(quick: bool) -> list[Any]:
+    """Rows for `bench/run.py`: the gate's reuse vs solving configs/ (whole processes, no
+    simulation), and verifying Example 3's stored certificate vs solving it (in process)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from _common import Row
+
+    from auvform.certificate import fleet_data, read
+    from auvform.certification import CertifyOptions, certify
+    from auvform.config import load
+    from auvform.verify import verify_certificate
+
+    repeat = 1 if quick else 3
+    store = Path(tempfile.mkdtemp(prefix="auvform-certs-"))
+    try:
+        timed("certify", str(CONFIGS), "--certificates", str(store), "--no-simulate")
+        solve = best(repeat, "certify", str(CONFIGS), "--no-simulate")
+        reuse = best(repeat, "certify", str(CONFIGS), "--certificates", str(store))
+    finally:
+        shutil.rmtree(store)
+    fleet = load(CONFIGS / "paper-example-3.yaml")
+    t0 = time.perf_counter()
+    certify(fleet, CertifyOptions(simulate=False))
+    t_solve = time.perf_counter() - t0
+    cert, data = read(ROOT / "certs" / "paper-example-3.cert.json"), fleet_data(fleet)
+    verify_certificate(cert, data)  # warm: flint import
+    t0 = time.perf_counter()
+    for _ in range(5):
+        assert verify_certificate(cert, data).verified
+    t_verify = (time.perf_counter() - t0) / 5
+    return [
+        Row(
+            "gate: configs/ with stored certificates",
+            "auvform certify configs/ --no-simulate (solve)",
+            solve[0],
+            "auvform certify configs/ --certificates STORE (reuse)",
+            reuse[0],
+            f"whole processes, best of {repeat}; CPU {solve[1]:.2f} s vs {reuse[1]:.2f} s",
+        ),
+        Row(
+            "verify Example 3's certificate",
+            "certify(..., simulate=False)",
+            t_solve,
+            "verify_certificate (exact)",
+            t_verify,
+            "in process, 4 modes of 24×24",
+        ),
+    ]
 
 
 def main() -> None:
@@ -51,7 +101,7 @@ def main() -> None:
     a = ap.parse_args()
     store = Path(tempfile.mkdtemp(prefix="auvform-certs-"))
     try:
-        first = run("certify", str(CONFIGS), "--certificates", str(store))
+        first = timed("certify", str(CONFIGS), "--certificates", str(store))
         solve_sim = best(a.repeat, "certify", str(CONFIGS))
         solve = best(a.repeat, "certify", str(CONFIGS), "--no-simulate")
         reuse = best(a.repeat, "certify", str(CONFIGS), "--certificates", str(store))
@@ -81,7 +131,7 @@ def main() -> None:
 
     import auvform.verify as V
     from auvform.certificate import certificate_from_result, fleet_data
-    from auvform.certify import CertifyOptions, certify
+    from auvform.certification import CertifyOptions, certify
     from auvform.config import load
 
     fleet = load(CONFIGS / "paper-example-3.yaml")

@@ -126,7 +126,7 @@ def _cert_text() -> str:
         (lambda t: t.replace('"alpha": "0.25"', '"alpha": 0.25'), "exact decimal as a string"),
         (lambda t: t.replace('"alpha": "0.25"', '"alpha": "-1"'), "must be positive"),
         (lambda t: t.replace('"alpha": "0.25"', '"alpha": "abc"'), "not an exact decimal"),
-        (lambda t: t.replace('"gammas": [', '"gammas": ["0.5", '), "needs 1 rates"),
+        (lambda t: t.replace('"gammas": [', '"gammas": ["0.5", ', 1), "needs 1 rates"),
         (lambda t: t.replace('"fleet_hash": "sha256:', '"fleet_hash": "md5:'), "sha256"),
     ],
 )
@@ -228,7 +228,7 @@ def test_gate_reuses_stored_certificates_without_solving(monkeypatch):
     def boom(*a, **k):
         raise AssertionError("the solver ran")
 
-    monkeypatch.setattr(importlib.import_module("auvform.certify"), "certify", boom)
+    monkeypatch.setattr(importlib.import_module("auvform.certification"), "certify", boom)
     r = invoke("certify", CONFIGS, "--certificates", CERTS, "-f", "json")
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
@@ -295,12 +295,13 @@ def test_gate_reuses_rejections_too(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise AssertionError("the solver ran")
 
-    monkeypatch.setattr(importlib.import_module("auvform.certify"), "certify", boom)
+    monkeypatch.setattr(importlib.import_module("auvform.certification"), "certify", boom)
     r = invoke("certify", fleets, "--certificates", store, "-f", "json")
     assert r.exit_code == 1
     res = json.loads(r.stdout)["results"][0]
     assert res["verdict"] == "rejected" and res["certificate"] == "reused"
-    assert res["witness"]["growth"] > 1.019
+    assert res["witness"]["growth"] > 1.019 and res["witness"]["kind"] == "product"
+    assert res["witness"]["sequence"][0]["delay"] is not None
     r = invoke("verify", store / "theorem2-counterexample.cert.json")
     assert r.exit_code == 0 and "VERIFIED  (a rejection)" in r.stdout and "disproves" in r.stdout
 
@@ -388,8 +389,19 @@ def test_mutated_certificates_never_crash(where, value):
     if not v.verified:
         return
     g, top = fleet.gains, fleet.topologies[0]
-    assert cert.records and all(r.kind in ("per-mode", "quadratic") for r in cert.records)
+    assert cert.records and all(
+        r.kind in ("per-mode", "quadratic", "exact-schur") for r in cert.records
+    )
     for r in cert.records:
+        if r.kind == "exact-schur":  # no matrices: the modes themselves are Schur stable
+            for m in r.modes:
+                A = (
+                    closed_loop_matrix(top.M, g.alpha, g.beta, g.T)
+                    if m.delay is None
+                    else reduced_delay_matrix(top, g.alpha, g.beta, g.T, m.delay, r.d_max)
+                )
+                assert np.max(np.abs(np.linalg.eigvals(A))) < float(r.gamma or 1)
+            continue
         Ps = r.matrices if r.kind == "per-mode" else r.matrices * len(r.modes)
         gs = r.gammas if r.kind == "per-mode" else r.gammas * len(r.modes)
         for m, P, gamma in zip(r.modes, Ps, gs):
@@ -419,7 +431,9 @@ def test_unwritable_certificate_is_reported_not_a_traceback(tmp_path):
     r = invoke(
         "certify", CONFIGS / "paper-example-2.yaml", "--no-simulate", "--save-certificate", out
     )
-    assert r.exit_code == 0 and "cannot write" in r.stderr and "Traceback" not in r.output
+    # refused before any work (the output checks of `auvform certify`), in one line
+    assert r.exit_code == 2 and "cannot write" in r.stderr and "Traceback" not in r.output
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_relaxing_a_too_tight_rate_restores_a_true_statement():
@@ -470,3 +484,100 @@ def test_adapter_takes_records_certify_filled_itself():
     made = certificate_from_result(fake, fleet)
     assert made is not None and made.records == cert.records
     assert made.fleet_hash == cert.fleet_hash
+
+
+# --------------------------------------------------------------------------- adapter (typed evidence)
+
+
+def _certified(stem):
+    from auvform.certification import CertifyOptions, certify
+
+    fleet = load(CONFIGS / f"{stem}.yaml")
+    return fleet, certify(fleet, CertifyOptions(simulate=False))
+
+
+def test_exact_verdict_gets_an_exact_schur_record_that_verifies_alone():
+    """Method "exact" (a fixed topology): the adapter states the exact Schur test, which the
+    verifier recomputes itself; it proves the claim even without the per-mode P."""
+    import dataclasses
+
+    from auvform.certificate import certificate_from_result
+    from auvform.verify import verify_certificate
+
+    fleet, result = _certified("paper-example-1")
+    assert result.method == "exact"
+    cert = certificate_from_result(result, fleet)
+    assert cert is not None
+    kinds = [r.kind for r in cert.records]
+    assert "exact-schur" in kinds
+    assert verify_certificate(cert, fleet_data(fleet)).verified
+    alone = dataclasses.replace(
+        cert, records=tuple(r for r in cert.records if r.kind == "exact-schur")
+    )
+    vr = verify_certificate(alone, fleet_data(fleet))
+    assert vr.verified and alone.rate is None and cert.rate == cert.records[0].gammas[0]
+    # the exact record is about the fleet's own gains: a changed gain breaks it
+    data = fleet_data(fleet)
+    unstable = dataclasses.replace(data, beta=data.beta * 40)
+    assert not verify_certificate(alone, unstable, check_hash=False).verified
+
+
+def test_a_decider_without_a_certificate_format_writes_nothing_and_says_so(tmp_path):
+    """A verdict of the "components" decider keeps no whole-lift certificate: nothing written,
+    one line why, no crash (the gate then re-solves)."""
+    import dataclasses
+
+    from auvform.gate import save_certificate
+
+    fleet, result = _certified("paper-example-2")
+    comp = dataclasses.replace(result, method="components", certificates=(), checks=())
+    out = tmp_path / "c.cert.json"
+    written, why = save_certificate(comp, fleet, out)
+    assert not written and not out.exists()
+    assert "components" in why and "no certificate can be written" in why
+
+
+def test_rate_below_one_keeps_a_true_rate_below_one():
+    from auvform.certificate import rate_below_one
+
+    for x in (0.99999995, 0.9967530269699357, 0.5, 1 - 1e-13):
+        r = rate_below_one(x)
+        assert Fraction(x) <= r < 1
+    assert rate_below_one(0.5) == Fraction(1, 2)
+
+
+def test_dwell_evidence_alone_verifies():
+    """The dwell decider's own multiple Lyapunov functions (one P per topology) become a dwell
+    record that verifies on its own, with a rate below 1."""
+    from auvform.certificate import CertificateRecord, ModeRef, _scaled, rate_below_one
+    from auvform.certification import CertifyOptions, certify
+    from auvform.verify import verify_certificate
+
+    fleet = load(ROOT / "examples" / "switching-with-dwell.yaml")
+    result = certify(fleet, CertifyOptions(simulate=False))
+    assert result.method == "dwell"
+    (ev,) = result.certificates
+    dc = ev.dwell
+    rate = max([*dc.gammas, dc.switch ** (1 / dc.tau)])
+    rec = CertificateRecord(
+        "dwell",
+        tuple(ModeRef(m.topology, m.delay) for m in ev.modes),
+        None,
+        (rate_below_one(rate),),
+        _scaled(list(dc.Ps)),
+        dc.tau,
+    )
+    data = fleet_data(fleet)
+    from auvform.certificate import Certificate
+
+    vr = verify_certificate(Certificate(data, fleet_hash(data), (rec,)), data)
+    assert vr.verified, vr.problems
+    # a dwell longer than the fleet's is not a proof for it
+    longer = dataclasses_replace(rec, dwell=dc.tau + 1)
+    assert not verify_certificate(Certificate(data, fleet_hash(data), (longer,)), data).verified
+
+
+def dataclasses_replace(x, **k):
+    import dataclasses
+
+    return dataclasses.replace(x, **k)

@@ -398,7 +398,7 @@ def test_dwell_too_short_cannot_be_proven():
 def witnesses(tmp_path_factory):
     """Witness certificates of the rejected examples, through certify and the adapter."""
     from auvform.certificate import certificate_from_result
-    from auvform.certify import CertifyOptions, certify
+    from auvform.certification import CertifyOptions, certify
 
     out = {}
     for stem in ("theorem2-counterexample", "unreachable"):  # fast to certify
@@ -495,7 +495,7 @@ def test_every_certify_verdict_gets_a_certificate_that_verifies(top, alpha, beta
     """Random one-topology fleets: whatever certify decides, its certificate (Lyapunov, exact
     Schur or witness) verifies independently, and says the same thing."""
     from auvform.certificate import certificate_from_result
-    from auvform.certify import CertifyOptions, certify
+    from auvform.certification import CertifyOptions, certify
     from auvform.config import Delay, FleetConfig, Gains
 
     fleet = FleetConfig(
@@ -580,6 +580,7 @@ def test_the_verifier_imports_nothing_of_the_solver():
         "auvform.spectra",
         "auvform.switching",
         "auvform.certify",
+        "auvform.certification",
         "auvform.exact",
         "auvform.theorems",
         "auvform.topology",

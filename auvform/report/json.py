@@ -9,9 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from auvform.certify import VERDICTS, CertifyResult
+from auvform.certification import CertifyResult
+from auvform.report.evidence import witness_to_dict
 
-__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts"]
+VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
+
+__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts", "tidy_decimal"]
 
 
 def jsonable(x: Any) -> Any:
@@ -44,21 +47,38 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
             {"name": c.name, "holds": c.holds, "paper": c.paper, "summary": c.summary, **c.data}
             for c in r.checks
         ],
-        "witness": r.witness,
+        "witness": witness_to_dict(r.witness),
+        "method": r.method,
+        "notes": list(r.notes),
     }
     if r.rate is not None:
         out["convergence"] = {
             "rate": r.rate,
+            "kappa": r.kappa,
+            "samples_to_2_percent_bound": r.transient_samples,
             "samples_to_2_percent": r.settling_samples,
             "seconds_to_2_percent": r.settling_seconds,
         }
-    return jsonable(out)
+    doc: dict[str, Any] = jsonable(out)
+    return doc
 
 
 def summary_counts(results: Sequence[CertifyResult]) -> dict[str, int]:
     return {v: sum(r.verdict == v for r in results) for v in VERDICTS}
 
 
-def results_to_json(results: Sequence[CertifyResult]) -> str:
-    doc = {"results": [result_to_dict(r) for r in results], "summary": summary_counts(results)}
+def results_to_json(results: Sequence[CertifyResult], warnings: Sequence[str] | None = None) -> str:
+    """The `certify` document: every result, the counts and the warnings (ignored input)."""
+    doc: dict[str, Any] = {
+        "results": [result_to_dict(r) for r in results],
+        "summary": summary_counts(results),
+        "warnings": list(warnings or []),
+    }
     return json.dumps(doc, indent=2, allow_nan=False)
+
+
+def tidy_decimal(x: float) -> float:
+    """The shortest float that prints as the intended decimal of a gain: ``0.30000000000000004``
+    (from a linspace) becomes ``0.3``; 12 significant digits are kept, far below any gain's
+    meaningful precision, and the result is what ``repr`` prints and JSON carries."""
+    return float(f"{x:.12g}")
