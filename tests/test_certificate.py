@@ -581,3 +581,28 @@ def dataclasses_replace(x, **k):
     import dataclasses
 
     return dataclasses.replace(x, **k)
+
+
+def test_dwell_rejection_becomes_a_witness_that_verifies():
+    """A DwellWitness (runs of at least the dwell) becomes a witness record, sample by sample;
+    it disproves the fleet's dwell claim, and not a longer dwell (runs of 2 < 3)."""
+    import dataclasses
+
+    from auvform.certificate import certificate_from_result
+    from auvform.certification import CertifyOptions, DwellWitness, certify
+    from auvform.config import loads as load_text
+    from auvform.verify import verify_certificate
+
+    text = (ROOT / "examples" / "switching-counterexample.yaml").read_text()
+    fleet = load_text(text + "switching: {dwell: 2}\n", "dwell2.yaml")
+    result = certify(fleet, CertifyOptions(simulate=False))
+    assert result.verdict == "rejected" and isinstance(result.witness, DwellWitness)
+    cert = certificate_from_result(result, fleet)
+    assert cert is not None and cert.verdict == "rejected"
+    (rec,) = cert.records
+    assert len(rec.modes) == sum(r.samples for r in result.witness.runs)
+    assert 1 < rec.gammas[0] <= result.witness.proven_growth
+    data = fleet_data(fleet)
+    assert verify_certificate(cert, data).verified
+    longer = dataclasses.replace(data, dwell=3)
+    assert not verify_certificate(cert, longer, check_hash=False).verified
