@@ -190,45 +190,15 @@ def sdp_certificate(
     """Search a common quadratic Lyapunov function by SDP, for each target γ in turn.
 
     For target γ: minimize t subject to I ⪯ P̃ ⪯ t I and γ² P̃ − Ãᵢᵀ P̃ Ãᵢ ⪰ 0, in preconditioned
-    coordinates Ãᵢ = Lᵀ Aᵢ L⁻ᵀ. Each candidate is mapped back and verified with
+    coordinates Ãᵢ = Lᵀ Aᵢ L⁻ᵀ, written straight into Clarabel's conic form
+    (`auvform.quadsdp`). Each candidate is mapped back and verified with
     `verify_quadratic_certificate`; the best verified one is returned with the number of solves.
     """
-    import cvxpy as cp  # imported here: it costs about a second and most runs never need it
+    from auvform.quadsdp import SdpWork, quadratic_certificate
 
-    P0 = _precondition(matrices)
-    L0 = _pnorm_factor(P0)
-    if L0 is None:  # pragma: no cover - the average of PD matrices is PD
-        L0 = np.eye(matrices[0].shape[0])
-    tm = [_transform(L0, A) for A in matrices]
-    N = tm[0].shape[0]
-    best: QuadraticCertificate | None = None
-    solves = 0
-    for g in targets:
-        Pt = cp.Variable((N, N), symmetric=True)
-        t = cp.Variable()
-        cons = [Pt >> np.eye(N), Pt << t * np.eye(N)]
-        cons += [g * g * Pt - A.T @ Pt @ A >> 0 for A in tm]
-        prob = cp.Problem(cp.Minimize(t), cons)
-        solves += 1
-        try:
-            with warnings.catch_warnings():
-                # "solution may be inaccurate": irrelevant, the candidate is verified below
-                warnings.simplefilter("ignore")
-                prob.solve(solver=cp.CLARABEL)  # type: ignore[no-untyped-call]
-        except (cp.error.SolverError, ArithmeticError, ValueError):
-            continue
-        if Pt.value is None:
-            continue
-        # x̃ = L0ᵀ x, so xᵀ P x = x̃ᵀ P̃ x̃ with P = L0 P̃ L0ᵀ
-        P = L0 @ Pt.value @ L0.T
-        cert = verify_quadratic_certificate(P, matrices, method="sdp")
-        if cert is None:
-            continue
-        if best is None or cert.gamma < best.gamma:
-            best = cert
-        if cert.gamma < 1.0:
-            break
-    return best, solves
+    work = SdpWork()
+    cert = quadratic_certificate(matrices, targets, work=work)
+    return cert, work.solves
 
 
 # --------------------------------------------------------------------------- products
