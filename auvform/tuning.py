@@ -38,7 +38,7 @@ def edge_warnings(grid: Any, best: dict[str, Any] | None) -> list[str]:
 
 
 def sweep_document(
-    fleet: Any, result: Any, top: int, certify_best: bool, budget: float
+    fleet: Any, result: Any, top: int, certify_best: bool, budget: Any
 ) -> dict[str, Any]:
     """The JSON document of `auvform sweep` (without timing), as plain values."""
     from auvform.sweep import Grid, ranked_candidates
