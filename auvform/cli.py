@@ -846,7 +846,8 @@ def sweep(
     time_limit: Annotated[
         str | None,
         typer.Option(
-            metavar="S", help="Optional wall-clock limit (s) for certifying; its expiry is reported."
+            metavar="S",
+            help="Optional wall-clock limit (s) for certifying; its expiry is reported.",
         ),
     ] = None,
 ) -> None:
