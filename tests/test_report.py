@@ -107,3 +107,14 @@ def test_growing_error_is_diverging_not_converged():
     buf = io.StringIO()
     render_simulation(s, Console(file=buf, width=120))
     assert "DIVERGING" in buf.getvalue() and "never" in buf.getvalue()
+
+
+def test_error_axis_spans_the_useful_range():
+    from auvform.plot import ERROR_DECADES, error_axis_limits
+
+    errors = np.array([20.0, 1.0, 1e-13, 1e-47, 0.0])  # converged to rounding, and a ρᵏ line
+    lo, hi = error_axis_limits(errors, tolerance=0.4)
+    assert lo >= 0.4 * 10**-ERROR_DECADES / 2 and lo < 0.4 / 10
+    assert 20.0 < hi <= 40.0
+    lo, hi = error_axis_limits(np.array([5.0, 3.0, 2.0]), tolerance=0.4)  # never reaches it
+    assert lo <= 0.2 and hi == 10.0
