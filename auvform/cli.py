@@ -345,6 +345,13 @@ def simulate(
     substeps: Annotated[
         int, typer.Option(min=1, max=1000, help="RK4 substeps per sample period (remus100).")
     ] = 4,
+    actuation: Annotated[
+        str,
+        typer.Option(
+            help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
+            "or full (the paper's linearization with virtual sway and heave thrusters)."
+        ),
+    ] = "real",
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
@@ -376,7 +383,14 @@ def simulate(
         if "witness" in (delay_schedule or "", topology_schedule or ""):
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
-        if plant is Plant.remus100:
+        if actuation not in ("real", "full"):
+            raise typer.BadParameter(f"expected real or full, got {actuation!r}", param_hint="--actuation")
+        if plant is Plant.remus100 and actuation == "real":
+            from auvform.plants.bridge import run_guided
+
+            with _progress(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
+                result = run_guided(fleet, spec, params, substeps=substeps, lag=lag)
+        elif plant is Plant.remus100:
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
@@ -422,6 +436,10 @@ def simulate(
             from auvform.plot import plot_actuators
 
             written += plot_actuators(result, plot, title=fleet.name)
+        if "_log0" in result.meta:
+            from auvform.plants.remus_plot import plot_guidance
+
+            written += plot_guidance(result, plot, title=fleet.name)
         summary["figures"] = [str(p) for p in written]
         err.print(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
@@ -510,7 +528,12 @@ def _render_simulation(s: dict) -> None:
     t.add_row("  max error after settling", f"{m(s['max_error_after_settling'])} m")
     t.add_row("  rms error", f"{m(s['rms_error'])} m")
     t.add_row("  diverged at", "never" if s["diverged_at"] is None else f"{s['diverged_at']:.1f} s")
-    if "plant" in s and s["plant"] == "remus100":
+    if s.get("actuation") == "real":
+        from auvform.plants.bridge import render_rows
+
+        for k, val in render_rows(s):
+            t.add_row(k, val)
+    elif "plant" in s and s["plant"] == "remus100":
         t.add_row(
             "  plant", f"remus100 ({s['params']}), saturation {'on' if s['saturation'] else 'off'}"
         )
@@ -535,6 +558,52 @@ def _render_simulation(s: dict) -> None:
             f"min {m(sp['min'])}, median {m(sp['median'])}, max {m(sp['max'])} m",
         )
     out.print(t)
+
+
+@app.command()
+def maneuver(
+    vehicle: Annotated[str, typer.Argument(help="The vehicle: remus100.")],
+    params: Annotated[str, typer.Option(help="Parameter set: prestero or fossen.")] = "prestero",
+    rpm: Annotated[float, typer.Option(help="Propeller shaft speed (rpm).")] = 1500.0,
+    rudder: Annotated[float | None, typer.Option(help="Rudder step (degrees).")] = None,
+    stern_plane: Annotated[float | None, typer.Option(help="Stern-plane step (degrees).")] = None,
+    duration: Annotated[float, typer.Option(min=1.0, help="Seconds after the step.")] = 60.0,
+    format: Annotated[Format, typer.Option("--format", "-f", help="text or json.")] = Format.text,
+) -> None:
+    """A rudder or stern-plane step from steady running: speed, yaw rate, turning radius, pitch.
+
+    Example: auvform maneuver remus100 --params fossen --rpm 1525 --rudder 10
+    """
+    import json
+
+    from auvform.plants.maneuver import maneuver as run_maneuver
+
+    try:
+        if vehicle != "remus100":
+            raise ValueError(f"unknown vehicle {vehicle!r} (known: remus100)")
+        if (rudder is None) == (stern_plane is None):
+            raise ValueError("give exactly one of --rudder and --stern-plane")
+        res = run_maneuver(params, rpm, rudder or 0.0, stern_plane or 0.0, duration=duration)
+    except ValueError as exc:
+        _invalid(f"maneuver: {exc}", format)
+    doc = res.as_dict()
+    if format is Format.json:
+        _emit(json.dumps(doc, indent=2), None)
+        raise typer.Exit(0)
+    step = f"rudder {res.rudder:g}°" if rudder is not None else f"stern plane {res.stern_plane:g}°"
+    out.print(f"remus100 ({res.params}), {res.rpm:g} rpm, {step}, {res.duration:g} s", markup=False)
+    rad = "straight" if res.turning_radius is None else f"{res.turning_radius:.3g} m"
+    for k, val in (
+        ("speed", f"{res.speed:.4g} m/s"),
+        ("yaw rate", f"{res.yaw_rate:.4g} °/s"),
+        ("turning radius", rad),
+        ("pitch", f"{res.pitch:.4g}° (largest {res.max_abs_pitch:.3g}°)"),
+        ("depth rate", f"{res.depth_rate:.3g} m/s (positive diving)"),
+    ):
+        out.print(f"  {k:<15} {val}", markup=False)
+    if res.stopped:
+        out.print(f"  stopped: {res.stopped}", markup=False)
+    raise typer.Exit(0)
 
 
 def _save_trajectories(result, path: Path) -> None:

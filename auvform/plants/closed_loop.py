@@ -76,9 +76,9 @@ class RemusPlant:
         parts = [self.model.eta_dot(eta, nu)]
         if self.lag:
             act = state[:, 10:15]
-            parts += [self.model.nu_dot(nu, act), (applied - act) / self.lag]
+            parts += [self.model.nu_dot(eta, nu, act), (applied - act) / self.lag]
         else:
-            parts.append(self.model.nu_dot(nu, applied))
+            parts.append(self.model.nu_dot(eta, nu, applied))
         if log is not None:
             log["demand"] = demand
             log["limit"] = self.model.limits(nu)

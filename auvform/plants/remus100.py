@@ -1,55 +1,62 @@
-"""A 5-DOF torpedo AUV (REMUS 100) and the feedback linearization (5) of the paper.
+"""A 5-DOF torpedo AUV (REMUS 100): hull, fins, propeller, and the paper's linearization (5).
 
 State σ = [η, ν]: η = [x, y, z, θ, ψ] in the earth-fixed NED frame (z down), ν = [u, v, w, q, r]
-in the body frame; roll is ignored (φ = p = 0, which a symmetric hull keeps) and g(η) = 0 for a
-neutrally buoyant hull with the centre of gravity at the centre of buoyancy (paper §2.3).
+in the body frame; roll is ignored (φ = p = 0). The model (docs/remus.md §1):
 
-    η̇ = J(η) ν,        M ν̇ + C(ν) ν + D(ν) ν = τ = γ(ν) ũ,        ũ = [T_u, T_v, T_w, δ_s, δ_r]   (1)–(2)
+    η̇ = J(η) ν,        M ν̇ = h(η, ν) + τ_fin(ν, δ_s, δ_r) + τ_prop(n, ν)              (1)–(2)
 
-* M = M_RB + M_A = diag(m − X_u̇, m − Y_v̇, m − Z_ẇ, I_yy − M_q̇, I_zz − N_ṙ).
-* C(ν)ν: rigid-body and added-mass Coriolis/centripetal terms, including the Munk moments
-  (Z_ẇ − X_u̇)uw in pitch and (X_u̇ − Y_v̇)uv in yaw; νᵀC(ν)ν = 0, so C does no work.
-* D(ν)ν = −[X_uu|u|u, Y_vv|v|v, Z_ww|w|w, M_qq|q|q, N_rr|r|r] (quadratic drag, dissipative).
-* γ(ν): propeller thrust T_u in surge; stern planes Z_uuδs u²δ_s (heave) and M_uuδs u²δ_s
-  (pitch); rudder Y_uuδr u²δ_r (sway) and N_uuδr u²δ_r (yaw); T_v and T_w are **virtual**
-  thrusters in sway and heave: a REMUS has none (three actuators: propeller, rudder, stern
-  planes), the paper's full actuation assumes them, and every report labels them virtual.
+* M: rigid body about the centre of buoyancy (with the centre of gravity z_g below it, which
+  couples surge and pitch through m z_g) plus added mass.
+* h(η, ν): everything the hull does: rigid-body Coriolis, added-mass (Munk) terms, hull lift
+  from sideslip and angle of attack, linear and quadratic damping, cross-flow drag, and the
+  restoring moment −z_g W sin θ of a centre of gravity below the centre of buoyancy (and the net
+  buoyancy (W − B) where W ≠ B).
+* τ_fin: rudder δ_r (sway force and yaw moment) and stern planes δ_s (heave force and pitch
+  moment), with fin drag where the parameter set has it.
+* τ_prop: propeller thrust along the body axis from the shaft speed n (rpm).
 
-Feedback linearization (5): with y = η, ÿ = J̇ν + J M⁻¹(γũ − Cν − Dν) = B(σ) + Γ(σ)ũ, so
-ũ = Γ⁻¹(u − B) gives ÿ = u exactly (the double integrator (6)) wherever Γ is invertible. Γ is
-singular when the fins have no flow (u = 0) and J when θ = ±90°. Fallback, documented and
-counted: the inversion uses the fin effectiveness at max(|u|, u_min) (u_min per parameter set),
-so below u_min the fins deliver less than demanded and the linearization is not exact; θ within
-1° of ±90° stops the simulation with a clear error. Nothing ever returns NaN.
-
-Parameter sets (select with ``params=``):
+Two parameter sets, each cited term by term in docs/remus.md §1:
 
 * ``prestero`` (default): T. Prestero, "Verification of a six-degree of freedom simulation model
-  for the REMUS autonomous underwater vehicle", MSc thesis, MIT/WHOI, 2001 (values as collected
-  in Fossen's MSS ``remus100.m``): m = 30.48 kg, L = 1.33 m, d = 0.191 m, fins ±13.6°.
-  Thrust limit ±9 N is an assumption (about 2.3 m/s top speed with X_uu = −1.62 kg/m); the
-  thesis gives 3.86 N at 1500 rpm (1.54 m/s).
-* ``fossen``: Fossen's PythonVehicleSimulator ``remus100.py`` (Fossen, Handbook of Marine Craft
-  Hydrodynamics and Motion Control, 2nd ed., Wiley 2021, §8.4.2): a prolate spheroid of
-  L = 1.6 m, d = 0.19 m, ρ = 1026 kg/m³ (m ≈ 31 kg), added mass from Lamb's k-factors, axial drag
-  C_d = 0.42, cross-flow drag C_d = 1.1 (Hoerner, assumed here for the quadratic coefficients),
-  rudder 0.10×0.05 m² with C_L = 0.5 and stern planes 2×0.10×0.05 m² with C_L = 0.7 at x = −L/2,
-  fins ±30° (the version read; earlier versions use ±15°), propeller thrust at 1525 rpm from the
-  linear K_T(J_a) fit (about 41 N at 2.5 m/s). Drag and fin effectiveness differ from Prestero's
-  by factors of 3–7.
+  for the REMUS autonomous underwater vehicle", MSc thesis, MIT/WHOI, 2001: the combined
+  nonlinear coefficients of its Tables (Y_uv, N_uv, Y_ur, N_ur, … include body lift, Munk moment
+  and fin lift), W = 299 N, B = 306 N, z_g = 0.0196 m, fins ±13.6°, 3.86 N of thrust at
+  1500 rpm (scaled with n|n| here, an assumption) and a ±9 N thrust limit (an assumption).
+* ``fossen``: the component model of Fossen's PythonVehicleSimulator ``remus100`` and MSS
+  ``remus100.m`` (Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed.,
+  Wiley 2021, §8.4.2): prolate spheroid L = 1.6 m, d = 0.19 m, Lamb's k-factors, linear damping
+  from time constants, lift and drag of the hull as a wing at angle of attack, strip-theory
+  cross-flow drag, fins of 0.0133 m² at x = −L/2 (C_L 0.5 rudder, 0.7 stern planes) limited to
+  ±15°, Wageningen-fit propeller at up to 1525 rpm; the added-mass Coriolis terms are dropped,
+  as in that model.
+
+The paper's full actuation (inputs ũ = [T_u, T_v, T_w, δ_s, δ_r]) is kept for comparison in
+`Remus100.linearize`: ÿ = J̇ν + J M⁻¹(h + τ(ũ)) is inverted exactly, with T_v and T_w **virtual**
+sway and heave thrusters (a REMUS has none). The fins' effectiveness is evaluated at
+max(speed, u_min) (u_min per parameter set), so below u_min they deliver less than demanded;
+θ within 1° of ±90° stops the simulation with a clear error. Nothing ever returns NaN.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-__all__ = ["PARAMETER_SETS", "PlantError", "Remus100", "RemusParams", "check_params", "params"]
-
+__all__ = [
+    "PARAMETER_SETS",
+    "FossenHull",
+    "PlantError",
+    "PresteroHull",
+    "Remus100",
+    "RemusParams",
+    "check_params",
+    "params",
+]
 
 _COS_LIMIT = math.sin(math.radians(1.0))  # |cos θ| below this: within 1° of ±90° pitch
+G = 9.81
 
 
 class PlantError(RuntimeError):
@@ -57,15 +64,80 @@ class PlantError(RuntimeError):
 
 
 @dataclass(frozen=True)
+class PresteroHull:
+    """Prestero's (2001) combined nonlinear maneuvering coefficients (SI units, his names).
+
+    Forces: X = −(W−B) sin θ + X_uu u|u| + (X_wq − m) w q + X_qq q² + (X_vr + m) v r + X_rr r²;
+    Y = Y_vv v|v| + Y_rr r|r| + Y_uv u v + (Y_ur − m) u r − m z_g q r;
+    Z = (W−B) cos θ + Z_ww w|w| + Z_qq q|q| + Z_uw u w + (Z_uq + m) u q + m z_g q²;
+    M = −z_g W sin θ + M_ww w|w| + M_qq q|q| + m z_g (v r − w q) + M_uq u q + M_uw u w;
+    N = N_vv v|v| + N_rr r|r| + N_uv u v + N_ur u r (thesis eqs. (4.1)–(4.6) with p = φ = 0).
+    """
+
+    X_uu: float = -1.62
+    X_wq: float = -35.5
+    X_qq: float = -1.93
+    X_vr: float = 35.5
+    X_rr: float = -1.93
+    Y_vv: float = -1310.0
+    Y_rr: float = 0.632
+    Y_uv: float = -28.6
+    Y_ur: float = 5.22
+    Z_ww: float = -131.0
+    Z_qq: float = -0.632
+    Z_uw: float = -28.6
+    Z_uq: float = -5.22
+    M_ww: float = 3.18
+    M_qq: float = -188.0
+    M_uw: float = 24.0
+    M_uq: float = -2.0
+    N_vv: float = -3.18
+    N_rr: float = -94.0
+    N_uv: float = -24.0
+    N_ur: float = -2.0
+    Y_uudr: float = 9.64
+    N_uudr: float = -6.15
+    Z_uuds: float = -9.64
+    M_uuds: float = -6.15
+
+
+@dataclass(frozen=True)
+class FossenHull:
+    """Fossen's (2021, §8.4.2) component model of the REMUS 100 hull and fins."""
+
+    T_surge: float = 20.0  # linear-damping time constants (s) and pitch damping ratio
+    T_sway: float = 20.0
+    T_heave: float = 20.0
+    T_yaw: float = 1.0
+    zeta_pitch: float = 0.8
+    cd_axial: float = 0.42  # Allen et al. (2000)
+    oswald: float = 0.7  # Oswald efficiency of the hull as a wing
+    cd_cross: float = 1.1977  # Hoerner's 2-D cross-flow drag coefficient at B/(2T) = 0.5
+    strips: int = 20  # strip theory: 21 stations at −L/2 + i L/20, each of width L/20
+    fin_area: float = 0.0133  # 2 × 0.00665 m² for the rudder and for the stern planes
+    CL_rudder: float = 0.5
+    CL_stern: float = 0.7
+    prop_D: float = 0.14
+    prop_t: float = 0.1  # thrust deduction
+    KT_0: float = 0.4566
+    KT_max: float = 0.1798
+    Ja_max: float = 0.6632
+
+
+@dataclass(frozen=True)
 class RemusParams:
-    """Rigid-body, hydrodynamic and actuator parameters (SI units, see ``UNITS``)."""
+    """Rigid body, added mass, hull model and actuators of one parameter set (SI units)."""
 
     name: str
     source: str
-    rho: float  # water density
+    hull: PresteroHull | FossenHull
+    rho: float
     m: float
     L: float
     d: float
+    W: float
+    B: float
+    zg: float
     Iyy: float
     Izz: float
     X_udot: float
@@ -73,26 +145,37 @@ class RemusParams:
     Z_wdot: float
     M_qdot: float
     N_rdot: float
-    X_uu: float
-    Y_vv: float
-    Z_ww: float
-    M_qq: float
-    N_rr: float
-    Y_uudr: float
-    N_uudr: float
-    Z_uuds: float
-    M_uuds: float
+    Y_rdot: float
+    Z_qdot: float
+    M_wdot: float
+    N_vdot: float
     delta_max: float  # fin limit (rad)
-    thrust_static: float  # propeller thrust at full rpm and zero speed (N)
-    thrust_slope: float  # change of full-rpm thrust per m/s of speed (N s/m), <= 0
-    thrust_reverse: float  # largest braking thrust (N), >= 0
-    top_speed: float  # m/s
+    n_max: float  # propeller limit (rpm), both directions
+    fin_lag: float  # fin servo time constant (s)
+    prop_lag: float  # propeller time constant (s)
+    top_speed: float  # m/s at n_max
     u_min: float  # fin effectiveness floor for the inversion (m/s)
 
-    def thrust_limits(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(lower, upper) propeller thrust at surge speed u."""
-        hi = np.maximum(self.thrust_static + self.thrust_slope * np.maximum(u, 0.0), 0.0)
-        return np.full_like(hi, -self.thrust_reverse), hi
+    def thrust(self, n: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        """Propeller thrust (N) at shaft speed n (rpm) and vehicle speed (m/s)."""
+        h = self.hull
+        if isinstance(h, PresteroHull):
+            s = n / 1500.0
+            return 3.86 * s * np.abs(s)  # 3.86 N at 1500 rpm (thesis); n|n| scaling assumed
+        nr = n / 60.0
+        va = 0.944 * speed
+        base = self.rho * h.prop_D**4 * h.KT_0 * np.abs(nr) * nr
+        fwd = base + self.rho * h.prop_D**4 * (h.KT_max - h.KT_0) / h.Ja_max * (
+            va / h.prop_D
+        ) * np.abs(nr)
+        return (1 - h.prop_t) * np.where(nr > 0, fwd, base)
+
+    def thrust_limits(self, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) propeller thrust at vehicle speed ``speed``."""
+        s = np.asarray(speed, dtype=float)
+        return self.thrust(np.full_like(s, -self.n_max), s), self.thrust(
+            np.full_like(s, self.n_max), s
+        )
 
 
 UNITS = {
@@ -100,6 +183,9 @@ UNITS = {
     "m": "kg",
     "L": "m",
     "d": "m",
+    "W": "N",
+    "B": "N",
+    "zg": "m",
     "Iyy": "kg m^2",
     "Izz": "kg m^2",
     "X_udot": "kg",
@@ -107,32 +193,32 @@ UNITS = {
     "Z_wdot": "kg",
     "M_qdot": "kg m^2",
     "N_rdot": "kg m^2",
-    "X_uu": "kg/m",
-    "Y_vv": "kg/m",
-    "Z_ww": "kg/m",
-    "M_qq": "kg m^2",
-    "N_rr": "kg m^2",
-    "Y_uudr": "kg/(m rad)",
-    "N_uudr": "kg/rad",
-    "Z_uuds": "kg/(m rad)",
-    "M_uuds": "kg/rad",
+    "Y_rdot": "kg m",
+    "Z_qdot": "kg m",
+    "M_wdot": "kg m",
+    "N_vdot": "kg m",
     "delta_max": "rad",
-    "thrust_static": "N",
-    "thrust_slope": "N s/m",
-    "thrust_reverse": "N",
+    "n_max": "rpm",
+    "fin_lag": "s",
+    "prop_lag": "s",
     "top_speed": "m/s",
     "u_min": "m/s",
 }
 
 
 def _prestero() -> RemusParams:
+    m = 30.48
     return RemusParams(
         name="prestero",
-        source="Prestero, MIT/WHOI MSc thesis 2001 (as in Fossen's MSS remus100.m)",
+        source="Prestero, MIT/WHOI MSc thesis 2001 (combined nonlinear coefficients)",
+        hull=PresteroHull(),
         rho=1030.0,
-        m=30.48,
+        m=m,
         L=1.33,
         d=0.191,
+        W=299.0,
+        B=306.0,
+        zg=0.0196,
         Iyy=3.45,
         Izz=3.45,
         X_udot=-0.93,
@@ -140,20 +226,15 @@ def _prestero() -> RemusParams:
         Z_wdot=-35.5,
         M_qdot=-4.88,
         N_rdot=-4.88,
-        X_uu=-1.62,
-        Y_vv=-1310.0,
-        Z_ww=-131.0,
-        M_qq=-188.0,
-        N_rr=-94.0,
-        Y_uudr=9.64,
-        N_uudr=-6.15,
-        Z_uuds=-9.64,
-        M_uuds=-6.15,
+        Y_rdot=1.93,
+        Z_qdot=-1.93,
+        M_wdot=-1.93,
+        N_vdot=1.93,
         delta_max=math.radians(13.6),
-        thrust_static=9.0,
-        thrust_slope=0.0,
-        thrust_reverse=9.0,
-        top_speed=2.3,
+        n_max=1500.0 * math.sqrt(9.0 / 3.86),  # the ±9 N thrust limit (assumption)
+        fin_lag=0.1,
+        prop_lag=1.0,
+        top_speed=math.sqrt(9.0 / 1.62),
         u_min=0.3,
     )
 
@@ -170,21 +251,17 @@ def _fossen() -> RemusParams:
     k1 = alpha0 / (2 - alpha0)
     k2 = beta0 / (2 - beta0)
     kp = e**4 * (beta0 - alpha0) / ((2 - e * e) * (2 * e * e - (2 - e * e) * (beta0 - alpha0)))
-    cd_axial, cd_cross = 0.42, 1.1
-    q_r = 0.5 * rho * (0.10 * 0.05) * 0.5  # rudder: ½ρ A C_L
-    q_s = 0.5 * rho * (2 * 0.10 * 0.05) * 0.7  # stern planes
-    # propeller (1 − t) ρ D⁴ (K_T0 n² + (K_Tmax − K_T0)/J_max · (0.944 U/D) n) at 1525 rpm
-    D_p, n_rps, t_p = 0.14, 1525 / 60, 0.1
-    kt0, ktmax, jmax = 0.4566, 0.1798, 0.6632
-    static = (1 - t_p) * rho * D_p**4 * kt0 * n_rps**2
-    slope = (1 - t_p) * rho * D_p**4 * (ktmax - kt0) / jmax * (0.944 / D_p) * n_rps
     return RemusParams(
         name="fossen",
-        source="Fossen, PythonVehicleSimulator remus100.py (Handbook 2021, §8.4.2)",
+        source="Fossen, PythonVehicleSimulator remus100 / MSS remus100.m (Handbook 2021, §8.4.2)",
+        hull=FossenHull(),
         rho=rho,
         m=m,
         L=L,
         d=diam,
+        W=m * G,
+        B=m * G,
+        zg=0.02,
         Iyy=Iy,
         Izz=Iy,
         X_udot=-m * k1,
@@ -192,20 +269,15 @@ def _fossen() -> RemusParams:
         Z_wdot=-m * k2,
         M_qdot=-kp * Iy,
         N_rdot=-kp * Iy,
-        X_uu=-0.5 * rho * cd_axial * math.pi * b * b,
-        Y_vv=-0.5 * rho * cd_cross * diam * L,
-        Z_ww=-0.5 * rho * cd_cross * diam * L,
-        M_qq=-0.5 * rho * cd_cross * diam * 2 * a**4 / 4,
-        N_rr=-0.5 * rho * cd_cross * diam * 2 * a**4 / 4,
-        Y_uudr=-q_r,
-        N_uudr=(-a) * (-q_r),
-        Z_uuds=-q_s,
-        M_uuds=(-a) * (-q_s),
-        delta_max=math.radians(30.0),
-        thrust_static=static,
-        thrust_slope=slope,
-        thrust_reverse=static,
-        top_speed=2.5,
+        Y_rdot=0.0,
+        Z_qdot=0.0,
+        M_wdot=0.0,
+        N_vdot=0.0,
+        delta_max=math.radians(15.0),
+        n_max=1525.0,
+        fin_lag=0.1,
+        prop_lag=1.0,
+        top_speed=2.55,
         u_min=0.3,
     )
 
@@ -217,41 +289,38 @@ def check_params(p: RemusParams) -> None:
     """Signs, units and physical plausibility; raises ValueError naming the parameter.
 
     * every field listed in ``UNITS`` with a finite value;
-    * masses and inertias positive, added-mass derivatives and drag coefficients negative;
-    * neutral buoyancy: m within 50–105 % of ρ·(cylinder volume π d² L / 4);
+    * masses, inertias, weights and limits positive; diagonal added mass negative;
+    * near neutral buoyancy: |W − B| ≤ 5 % of W, and m within 50–105 % of ρ·(π d² L / 4);
+    * the centre of gravity below the centre of buoyancy (0 < z_g < d/2): the hull rights itself;
     * slender-body theory: −Y_v̇ and −Z_ẇ within a factor 2.5 of ρ π (d/2)² L;
     * inertia within a factor 3 of m L² / 12; fin limits within (0°, 45°].
     """
     for f in fields(p):
-        if f.name in ("name", "source"):
+        if f.name in ("name", "source", "hull"):
             continue
         if f.name not in UNITS:
             raise ValueError(f"{p.name}: parameter {f.name} has no declared unit")
         if not math.isfinite(getattr(p, f.name)):
             raise ValueError(f"{p.name}: {f.name} is not finite")
-    for k in ("rho", "m", "L", "d", "Iyy", "Izz", "top_speed", "u_min", "thrust_static"):
+    for f in fields(p.hull):
+        if not math.isfinite(getattr(p.hull, f.name)):
+            raise ValueError(f"{p.name}: hull.{f.name} is not finite")
+    for k in ("rho", "m", "L", "d", "W", "B", "Iyy", "Izz", "top_speed", "u_min", "n_max"):
         if getattr(p, k) <= 0:
             raise ValueError(f"{p.name}: {k} must be positive ({UNITS[k]})")
-    for k in (
-        "X_udot",
-        "Y_vdot",
-        "Z_wdot",
-        "M_qdot",
-        "N_rdot",
-        "X_uu",
-        "Y_vv",
-        "Z_ww",
-        "M_qq",
-        "N_rr",
-    ):
+    for k in ("fin_lag", "prop_lag"):
+        if getattr(p, k) < 0:
+            raise ValueError(f"{p.name}: {k} must be >= 0 ({UNITS[k]})")
+    for k in ("X_udot", "Y_vdot", "Z_wdot", "M_qdot", "N_rdot"):
         if getattr(p, k) >= 0:
             raise ValueError(f"{p.name}: {k} must be negative ({UNITS[k]})")
-    for k in ("Y_uudr", "N_uudr", "Z_uuds", "M_uuds"):
-        if getattr(p, k) == 0:
-            raise ValueError(f"{p.name}: {k} must be non-zero ({UNITS[k]})")
+    if abs(p.W - p.B) > 0.05 * p.W:
+        raise ValueError(f"{p.name}: W = {p.W} N and B = {p.B} N are not near neutral buoyancy")
     vol = math.pi * p.d**2 / 4 * p.L
     if not 0.5 <= p.m / (p.rho * vol) <= 1.05:
         raise ValueError(f"{p.name}: m = {p.m} kg is not near neutral buoyancy for L, d, rho")
+    if not 0 < p.zg < p.d / 2:
+        raise ValueError(f"{p.name}: zg must put the centre of gravity below the centre of buoyancy")
     slender = p.rho * math.pi * (p.d / 2) ** 2 * p.L
     for k in ("Y_vdot", "Z_wdot"):
         ratio = -getattr(p, k) / slender
@@ -263,40 +332,84 @@ def check_params(p: RemusParams) -> None:
             raise ValueError(f"{p.name}: {k} is {ratio:.2f}× m L²/12")
     if not 0 < p.delta_max <= math.radians(45):
         raise ValueError(f"{p.name}: delta_max must be in (0, 45°]")
-    if p.thrust_slope > 0 or p.thrust_reverse < 0:
-        raise ValueError(f"{p.name}: thrust_slope must be <= 0 and thrust_reverse >= 0")
+    if isinstance(p.hull, PresteroHull):
+        h = p.hull
+        for k in ("X_uu", "Y_vv", "Z_ww", "M_qq", "N_rr"):
+            if getattr(h, k) >= 0:
+                raise ValueError(f"{p.name}: hull.{k} must be negative (quadratic damping)")
+        for k in ("Y_uudr", "N_uudr", "Z_uuds", "M_uuds"):
+            if getattr(h, k) == 0:
+                raise ValueError(f"{p.name}: hull.{k} must be non-zero")
+        # a stern plane that pushes the tail up (Z < 0) must pitch the nose down (M < 0)
+        if h.Z_uuds * h.M_uuds <= 0 or h.Y_uudr * h.N_uudr >= 0:
+            raise ValueError(f"{p.name}: fin force and moment signs are inconsistent (fins aft)")
 
 
-def params(name: str) -> RemusParams:
-    """A checked parameter set by name (``prestero`` or ``fossen``)."""
+def params(name: str, **overrides: float) -> RemusParams:
+    """A checked parameter set by name (``prestero`` or ``fossen``), optionally modified."""
     try:
         p = PARAMETER_SETS[name]()
     except KeyError:
         raise ValueError(
             f"unknown parameter set {name!r} (known: {', '.join(PARAMETER_SETS)})"
         ) from None
+    if overrides:
+        p = replace(p, **overrides)  # type: ignore[arg-type]
     check_params(p)
     return p
 
 
 class Remus100:
-    """The 5-DOF model, vectorized over vehicles: arrays are (n, 5)."""
+    """The 5-DOF model, vectorized over vehicles: arrays are (N, 5) (any number of rows)."""
 
     def __init__(self, p: RemusParams) -> None:
         self.p = p
-        self.Mdiag = np.array(
-            [p.m - p.X_udot, p.m - p.Y_vdot, p.m - p.Z_wdot, p.Iyy - p.M_qdot, p.Izz - p.N_rdot]
-        )
+        m, zg = p.m, p.zg
+        M = np.zeros((5, 5))
+        if isinstance(p.hull, PresteroHull):
+            M[0, 0] = m - p.X_udot
+            M[1, 1] = m - p.Y_vdot
+            M[2, 2] = m - p.Z_wdot
+            M[3, 3] = p.Iyy - p.M_qdot
+            M[4, 4] = p.Izz - p.N_rdot
+            M[1, 4], M[4, 1] = -p.Y_rdot, -p.N_vdot
+            M[2, 3], M[3, 2] = -p.Z_qdot, -p.M_wdot
+        else:  # rigid body about the CO with the CG z_g below it, plus diagonal added mass
+            M[0, 0] = m - p.X_udot
+            M[1, 1] = m - p.Y_vdot
+            M[2, 2] = m - p.Z_wdot
+            M[3, 3] = p.Iyy + m * zg * zg - p.M_qdot
+            M[4, 4] = p.Izz - p.N_rdot
+        M[0, 3] = M[3, 0] = m * zg
+        self.M = M
+        self.Minv = np.linalg.inv(M)
+        self.Mdiag = np.diag(M).copy()
+        if isinstance(p.hull, FossenHull):
+            h = p.hull
+            w_pitch = math.sqrt(p.W * zg / M[3, 3])
+            self._dlin = np.array(
+                [
+                    M[0, 0] / h.T_surge,
+                    M[1, 1] / h.T_sway,
+                    M[2, 2] / h.T_heave,
+                    M[3, 3] * 2 * h.zeta_pitch * w_pitch,
+                    M[4, 4] / h.T_yaw,
+                ]
+            )
+            self._S = 0.7 * p.L * p.d
+            ar = p.d**2 / self._S
+            self._ar = ar
+            self._cla = math.pi * ar / (1 + math.sqrt(1 + (ar / 2) ** 2))
+            self._cd0 = h.cd_axial * math.pi * (p.d / 2) ** 2 / self._S
+            self._xs = -p.L / 2 + np.arange(h.strips + 1) * p.L / h.strips
+            self._dx = p.L / h.strips
+            self._qr = 0.5 * p.rho * h.fin_area * h.CL_rudder
+            self._qs = 0.5 * p.rho * h.fin_area * h.CL_stern
 
     # ---------------------------------------------------------------- kinematics
 
-    @staticmethod
-    def _check_pitch(eta: np.ndarray) -> None:
-        if np.any(np.abs(np.cos(eta[:, 3])) < math.sin(math.radians(1.0))):
-            raise PlantError("pitch reached ±90°: the Euler-angle kinematics J(η) are singular")
-
     def J(self, eta: np.ndarray) -> np.ndarray:
-        """η̇ = J(η) ν with φ = 0 (n, 5, 5)."""
+        """η̇ = J(η) ν with φ = 0 (N, 5, 5)."""
         th, ps = eta[:, 3], eta[:, 4]
         ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
         J = np.zeros((eta.shape[0], 5, 5))
@@ -321,20 +434,6 @@ class Remus100:
         out[:, 4] = r / ct
         return out
 
-    @staticmethod
-    def J_inverse_apply(eta: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """J(η)⁻¹ y: the transpose of the rotation block, and cos θ on the heading channel."""
-        th, ps = eta[:, 3], eta[:, 4]
-        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-        a, b, c = y[:, 0], y[:, 1], y[:, 2]
-        out = np.empty_like(y)
-        out[:, 0] = cp * ct * a + sp * ct * b - st * c
-        out[:, 1] = -sp * a + cp * b
-        out[:, 2] = cp * st * a + sp * st * b + ct * c
-        out[:, 3] = y[:, 3]
-        out[:, 4] = y[:, 4] * ct
-        return out
-
     def Jdot_nu(self, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """J̇(η, η̇) ν with θ̇ = q and ψ̇ = r / cos θ."""
         th, ps = eta[:, 3], eta[:, 4]
@@ -342,7 +441,6 @@ class Remus100:
         u, v, w, q, r = nu.T
         thd, psd = q, r / ct
         out = np.zeros_like(nu)
-        # d/dt of the rotation part, applied to [u, v, w]
         out[:, 0] = (
             (-sp * psd * ct - cp * st * thd) * u
             - cp * psd * v
@@ -357,36 +455,148 @@ class Remus100:
 
     # ---------------------------------------------------------------- kinetics
 
-    def coriolis_damping(self, nu: np.ndarray) -> np.ndarray:
-        """C(ν)ν + D(ν)ν (n, 5)."""
+    def hull_forces(self, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """h(η, ν): hull, Coriolis, damping and restoring forces (N, 5), no actuators."""
         p = self.p
+        m, zg = p.m, p.zg
         u, v, w, q, r = nu.T
-        c = np.empty_like(nu)
-        c[:, 0] = p.m * (q * w - r * v) - p.Z_wdot * w * q + p.Y_vdot * v * r
-        c[:, 1] = p.m * r * u - p.X_udot * u * r
-        c[:, 2] = -p.m * q * u + p.X_udot * u * q
-        c[:, 3] = (p.Z_wdot - p.X_udot) * u * w
-        c[:, 4] = (p.X_udot - p.Y_vdot) * u * v
-        drag = np.array([p.X_uu, p.Y_vv, p.Z_ww, p.M_qq, p.N_rr])
-        return c - drag * np.abs(nu) * nu
+        th = eta[:, 3]
+        st, ct = np.sin(th), np.cos(th)
+        out = np.empty_like(nu)
+        hull = p.hull
+        if isinstance(hull, PresteroHull):
+            h = hull
+            out[:, 0] = (
+                -(p.W - p.B) * st
+                + h.X_uu * u * np.abs(u)
+                + (h.X_wq - m) * w * q
+                + h.X_qq * q * q
+                + (h.X_vr + m) * v * r
+                + h.X_rr * r * r
+            )
+            out[:, 1] = (
+                h.Y_vv * v * np.abs(v)
+                + h.Y_rr * r * np.abs(r)
+                + h.Y_uv * u * v
+                + (h.Y_ur - m) * u * r
+                - m * zg * q * r
+            )
+            out[:, 2] = (
+                (p.W - p.B) * ct
+                + h.Z_ww * w * np.abs(w)
+                + h.Z_qq * q * np.abs(q)
+                + h.Z_uw * u * w
+                + (h.Z_uq + m) * u * q
+                + m * zg * q * q
+            )
+            out[:, 3] = (
+                -zg * p.W * st
+                + h.M_ww * w * np.abs(w)
+                + h.M_qq * q * np.abs(q)
+                + m * zg * (v * r - w * q)
+                + h.M_uq * u * q
+                + h.M_uw * u * w
+            )
+            out[:, 4] = h.N_vv * v * np.abs(v) + h.N_rr * r * np.abs(r) + h.N_uv * u * v + h.N_ur * u * r
+            return out
+        f = hull
+        U2 = u * u + v * v + w * w
+        U = np.sqrt(U2)
+        # rigid-body Coriolis −C_RB(ν)ν about the CO (p = 0); added-mass Coriolis dropped
+        out[:, 0] = -m * (q * w - r * v)
+        out[:, 1] = -m * r * (u + zg * q)
+        out[:, 2] = m * q * (u + zg * q)
+        out[:, 3] = -m * zg * (w * q - r * v)
+        out[:, 4] = 0.0
+        # linear damping, surge and sway fading with speed
+        fade = np.exp(-3.0 * U)
+        dl = self._dlin
+        out[:, 0] -= dl[0] * fade * u
+        out[:, 1] -= dl[1] * fade * v
+        out[:, 2] -= dl[2] * w
+        out[:, 3] -= dl[3] * q
+        out[:, 4] -= dl[4] * r
+        # the hull as a wing at angle of attack α (vertical plane)
+        alpha = np.arctan2(w, u)
+        cl = self._cla * alpha
+        cd = self._cd0 + cl * cl / (math.pi * f.oswald * self._ar)
+        qd = 0.5 * p.rho * U2 * self._S
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        out[:, 0] += -ca * qd * cd + sa * qd * cl
+        out[:, 2] += -sa * qd * cd - ca * qd * cl
+        # strip-theory cross-flow drag (horizontal plane)
+        vc = v[:, None] + self._xs[None, :] * r[:, None]
+        ucf = np.abs(vc) * vc
+        k = 0.5 * p.rho * p.d * f.cd_cross * self._dx
+        out[:, 1] -= k * ucf.sum(axis=1)
+        out[:, 4] -= k * (ucf * self._xs).sum(axis=1)
+        # restoring: CG z_g below the CB, neutral buoyancy
+        out[:, 0] -= (p.W - p.B) * st
+        out[:, 2] += (p.W - p.B) * ct
+        out[:, 3] -= zg * p.W * st
+        return out
 
-    def forces(self, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
-        """τ = γ(ν) ũ with the true fin effectiveness u² (n, 5)."""
+    def fin_gains(self, nu: np.ndarray, floor: float = 0.0) -> np.ndarray:
+        """Force per radian of fin, [Y/δ_r, Z/δ_s, M/δ_s, N/δ_r] (N, 4), flow speed ≥ ``floor``."""
         p = self.p
-        u2 = nu[:, 0] ** 2
+        u, v, w = nu[:, 0], nu[:, 1], nu[:, 2]
+        hull = p.hull
+        out = np.empty((nu.shape[0], 4))
+        if isinstance(hull, PresteroHull):
+            u2 = np.maximum(np.abs(u), floor) ** 2
+            out[:, 0] = hull.Y_uudr * u2
+            out[:, 1] = hull.Z_uuds * u2
+            out[:, 2] = hull.M_uuds * u2
+            out[:, 3] = hull.N_uudr * u2
+            return out
+        uh = np.maximum(u * u + v * v, floor * floor)
+        uv = np.maximum(u * u + w * w, floor * floor)
+        a = p.L / 2
+        out[:, 0] = -self._qr * uh  # Y_r = −½ρ A C_L U_rh² δ_r
+        out[:, 1] = -self._qs * uv  # Z_s = −½ρ A C_L U_rv² δ_s
+        out[:, 2] = a * out[:, 1]  # M = −x_s Z_s with x_s = −L/2
+        out[:, 3] = -a * out[:, 0]  # N = x_r Y_r with x_r = −L/2
+        return out
+
+    def fin_drag(self, nu: np.ndarray, ds: np.ndarray, dr: np.ndarray) -> np.ndarray:
+        """Surge drag of deflected fins (N,), zero for the Prestero set."""
+        p = self.p
+        if isinstance(p.hull, PresteroHull):
+            return np.zeros(nu.shape[0])
+        u, v, w = nu[:, 0], nu[:, 1], nu[:, 2]
+        return -self._qr * (u * u + v * v) * dr * dr - self._qs * (u * u + w * w) * ds * ds
+
+    def speed(self, nu: np.ndarray) -> np.ndarray:
+        return np.sqrt((nu[:, :3] ** 2).sum(axis=1))
+
+    def nu_dot_actuated(
+        self, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray, ds: np.ndarray, dr: np.ndarray
+    ) -> np.ndarray:
+        """ν̇ with the real actuators only: thrust (N), stern planes and rudder (rad)."""
+        tau = self.hull_forces(eta, nu)
+        g = self.fin_gains(nu)
+        tau[:, 0] += thrust + self.fin_drag(nu, ds, dr)
+        tau[:, 1] += g[:, 0] * dr
+        tau[:, 2] += g[:, 1] * ds
+        tau[:, 3] += g[:, 2] * ds
+        tau[:, 4] += g[:, 3] * dr
+        return tau @ self.Minv.T
+
+    def forces(self, eta: np.ndarray, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
+        """τ of the full-actuation inputs ũ = [T_u, T_v, T_w, δ_s, δ_r] (true fin effectiveness)."""
+        g = self.fin_gains(nu)
+        ds, dr = ut[:, 3], ut[:, 4]
         tau = np.empty_like(ut)
-        tau[:, 0] = ut[:, 0]
-        tau[:, 1] = ut[:, 1] + p.Y_uudr * u2 * ut[:, 4]
-        tau[:, 2] = ut[:, 2] + p.Z_uuds * u2 * ut[:, 3]
-        tau[:, 3] = p.M_uuds * u2 * ut[:, 3]
-        tau[:, 4] = p.N_uudr * u2 * ut[:, 4]
+        tau[:, 0] = ut[:, 0] + self.fin_drag(nu, ds, dr)
+        tau[:, 1] = ut[:, 1] + g[:, 0] * dr
+        tau[:, 2] = ut[:, 2] + g[:, 1] * ds
+        tau[:, 3] = g[:, 2] * ds
+        tau[:, 4] = g[:, 3] * dr
         return tau
 
-    def nu_dot(self, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
-        return (self.forces(nu, ut) - self.coriolis_damping(nu)) / self.Mdiag
-
-    def kinetic_energy(self, nu: np.ndarray) -> np.ndarray:
-        return 0.5 * (self.Mdiag * nu * nu).sum(axis=1)
+    def nu_dot(self, eta: np.ndarray, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
+        """ν̇ under the full-actuation inputs ũ (virtual T_v, T_w included)."""
+        return (self.hull_forces(eta, nu) + self.forces(eta, nu, ut)) @ self.Minv.T
 
     # ---------------------------------------------------------------- linearization (5)
 
@@ -395,77 +605,75 @@ class Remus100:
     ) -> tuple[np.ndarray, np.ndarray]:
         """ũ = Γ(σ)⁻¹(u − B(σ)) for the desired ÿ = ``accel`` (NED), and the low-speed mask.
 
-        τ = M J⁻¹(ÿ − J̇ν) + C(ν)ν + D(ν)ν, then ũ = γ⁻¹ τ with the fin effectiveness evaluated
-        at max(|u|, u_min) (the documented fallback where Γ would be singular). Written out with
-        the trigonometry computed once (this runs four times per integration substep);
-        `linearize_reference` is the same with explicit matrices.
+        τ = M J⁻¹(ÿ − J̇ν) − h(η, ν), then the pitch and yaw rows give δ_s and δ_r (fin
+        effectiveness at max(speed, u_min), the documented fallback), the heave and sway rows
+        the virtual T_w and T_v, and the surge row T_u (net of the fins' drag).
         """
         p = self.p
-        th, ps = eta[:, 3], eta[:, 4]
-        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-        if np.any(np.abs(ct) < _COS_LIMIT):
+        th = eta[:, 3]
+        if np.any(np.abs(np.cos(th)) < _COS_LIMIT):
             raise PlantError("pitch reached ±90°: the Euler-angle kinematics J(η) are singular")
-        u, v, w, q, r = nu.T
-        psd = r / ct
-        # ÿ − J̇ν (J̇ν as in `Jdot_nu`)
-        a0 = accel[:, 0] - (
-            (-sp * psd * ct - cp * st * q) * u - cp * psd * v + (-sp * psd * st + cp * ct * q) * w
-        )
-        a1 = accel[:, 1] - (
-            (cp * psd * ct - sp * st * q) * u - sp * psd * v + (cp * psd * st + sp * ct * q) * w
-        )
-        a2 = accel[:, 2] - (-ct * q * u - st * q * w)
-        a4 = accel[:, 4] - r * st * q / (ct * ct)
-        # ν̇ = J⁻¹(…): transpose of the rotation, cos θ on the heading channel
-        cd = self.coriolis_damping(nu)
-        Md = self.Mdiag
-        tau = np.empty_like(nu)
-        tau[:, 0] = Md[0] * (cp * ct * a0 + sp * ct * a1 - st * a2) + cd[:, 0]
-        tau[:, 1] = Md[1] * (-sp * a0 + cp * a1) + cd[:, 1]
-        tau[:, 2] = Md[2] * (cp * st * a0 + sp * st * a1 + ct * a2) + cd[:, 2]
-        tau[:, 3] = Md[3] * accel[:, 3] + cd[:, 3]
-        tau[:, 4] = Md[4] * (a4 * ct) + cd[:, 4]
-        speed = np.abs(u)
-        low = speed < p.u_min
-        u2 = np.maximum(speed, p.u_min) ** 2
+        rhs = accel - self.Jdot_nu(eta, nu)
+        nud = self._J_inverse_apply(eta, rhs)
+        tau = nud @ self.M.T - self.hull_forces(eta, nu)
+        low = self.speed(nu) < p.u_min
+        g = self.fin_gains(nu, floor=p.u_min)
         ut = np.empty_like(tau)
-        ut[:, 3] = tau[:, 3] / (p.M_uuds * u2)  # δ_s
-        ut[:, 4] = tau[:, 4] / (p.N_uudr * u2)  # δ_r
-        ut[:, 0] = tau[:, 0]  # T_u
-        ut[:, 1] = tau[:, 1] - p.Y_uudr * u2 * ut[:, 4]  # T_v (virtual)
-        ut[:, 2] = tau[:, 2] - p.Z_uuds * u2 * ut[:, 3]  # T_w (virtual)
+        ut[:, 3] = tau[:, 3] / g[:, 2]
+        ut[:, 4] = tau[:, 4] / g[:, 3]
+        ut[:, 2] = tau[:, 2] - g[:, 1] * ut[:, 3]
+        ut[:, 1] = tau[:, 1] - g[:, 0] * ut[:, 4]
+        ut[:, 0] = tau[:, 0] - self.fin_drag(nu, ut[:, 3], ut[:, 4])
         return ut, low
 
+    @staticmethod
+    def _J_inverse_apply(eta: np.ndarray, y: np.ndarray) -> np.ndarray:
+        th, ps = eta[:, 3], eta[:, 4]
+        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
+        a, b, c = y[:, 0], y[:, 1], y[:, 2]
+        out = np.empty_like(y)
+        out[:, 0] = cp * ct * a + sp * ct * b - st * c
+        out[:, 1] = -sp * a + cp * b
+        out[:, 2] = cp * st * a + sp * st * b + ct * c
+        out[:, 3] = y[:, 3]
+        out[:, 4] = y[:, 4] * ct
+        return out
+
     def linearize_reference(self, eta: np.ndarray, nu: np.ndarray, accel: np.ndarray) -> np.ndarray:
-        """The same inversion with explicit matrices (J, J̇ν, γ): the test oracle for `linearize`."""
+        """The same inversion with explicit matrices (J, M, Γ): the test oracle for `linearize`.
+
+        Valid with the fins' drag only where it vanishes (Prestero set); the Fossen set's drag is
+        quadratic in δ and handled in `linearize` after the fins are known.
+        """
         p = self.p
         nud = np.linalg.solve(self.J(eta), (accel - self.Jdot_nu(eta, nu))[:, :, None])[:, :, 0]
-        tau = self.Mdiag * nud + self.coriolis_damping(nu)
-        u2 = np.maximum(np.abs(nu[:, 0]), p.u_min) ** 2
+        tau = nud @ self.M.T - self.hull_forces(eta, nu)
+        g = self.fin_gains(nu, floor=p.u_min)
         out = np.empty_like(tau)
         for i in range(tau.shape[0]):
-            g = np.zeros((5, 5))
-            g[0, 0] = g[1, 1] = g[2, 2] = 1.0
-            g[1, 4] = p.Y_uudr * u2[i]
-            g[2, 3] = p.Z_uuds * u2[i]
-            g[3, 3] = p.M_uuds * u2[i]
-            g[4, 4] = p.N_uudr * u2[i]
-            out[i] = np.linalg.solve(g, tau[i])
+            gm = np.zeros((5, 5))
+            gm[0, 0] = gm[1, 1] = gm[2, 2] = 1.0
+            gm[1, 4] = g[i, 0]
+            gm[2, 3] = g[i, 1]
+            gm[3, 3] = g[i, 2]
+            gm[4, 4] = g[i, 3]
+            out[i] = np.linalg.solve(gm, tau[i])
+            out[i, 0] -= self.fin_drag(nu[i : i + 1], out[i : i + 1, 3], out[i : i + 1, 4])[0]
         return out
 
     def saturate(self, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
         """Fins within ±δ_max, propeller within its thrust envelope; T_v, T_w are virtual (free)."""
         p = self.p
         out = ut.copy()
-        lo, hi = p.thrust_limits(nu[:, 0])
+        lo, hi = p.thrust_limits(self.speed(nu))
         out[:, 0] = np.clip(out[:, 0], lo, hi)
         out[:, 3:] = np.clip(out[:, 3:], -p.delta_max, p.delta_max)
         return out
 
     def limits(self, nu: np.ndarray) -> np.ndarray:
-        """Upper magnitude limit per input (inf for the virtual T_v, T_w), (n, 5)."""
+        """Upper magnitude limit per input (inf for the virtual T_v, T_w), (N, 5)."""
         p = self.p
-        lo, hi = p.thrust_limits(nu[:, 0])
+        lo, hi = p.thrust_limits(self.speed(nu))
         lim = np.empty_like(nu)
         lim[:, 0] = np.maximum(hi, -lo)
         lim[:, 1:3] = np.inf

@@ -1,0 +1,402 @@
+"""Guidance and autopilots for the underactuated REMUS 100, and the fleet simulated through them.
+
+The paper's controller (9)/(17) runs at period T on the vehicles' sampled (and delayed) states,
+exactly as on the double integrator, and gives each follower the acceleration u_i(k). A torpedo
+cannot take an acceleration (it has a propeller, a rudder and stern planes), so u_i(k) becomes
+the velocity reference of the next sample, the step of the paper's model (7):
+
+    v_ref,i(k) = v_i(k) + T u_i(k)          (velocity-vector guidance, docs/remus.md §2)
+
+and three autopilots make the vehicle's velocity follow it with the real actuators only:
+surge speed U_d = |v_ref| on the propeller, course χ_d = atan2(v_ref,y, v_ref,x) (heading
+ψ_d = χ_d − β, β the sideslip) on the rudder, flight-path angle from the vertical rate
+ż_d = v_ref,z on the stern planes (with an integral trim for net buoyancy). The fins and the
+propeller saturate and lag. Fed back through the sampled states, the vehicle's shortfall
+ε(k) = (vehicle at k+1) − (step of (7) from its state at k) is a disturbance of the paper's
+error system: z(k+1) = P z(k) + w(k) (docs/remus.md §3, `auvform.plants.bridge`).
+
+Every array carries all vehicles of all runs in one batch: (R·n, ·) rows, one RK4 step for the
+whole batch (docs/remus.md §4).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from auvform.config import FleetConfig
+from auvform.plants.remus100 import _COS_LIMIT, PlantError, PresteroHull, Remus100, RemusParams
+from auvform.plants.remus100 import params as load_params
+from auvform.simulate import DIVERGED, SimulationResult, SimulationSpec, build_result, prepare
+
+__all__ = ["Autopilot", "GuidedFleet", "batched_consensus", "rpm_for_speed", "simulate_guided"]
+
+FLIP3 = np.array([1.0, 1.0, -1.0])  # paper channels (z up) <-> NED (z down)
+
+
+@dataclass(frozen=True)
+class Autopilot:
+    """Gains of the three loops (docs/remus.md §2); natural frequencies in rad/s."""
+
+    w_heading: float = 0.8
+    z_heading: float = 0.9
+    w_pitch: float = 1.0
+    z_pitch: float = 0.9
+    k_speed: float = 1.0  # propeller: rpm per (m/s of speed error) per (rpm/(m/s) at cruise)
+    k_trim: float = 0.2  # rad of pitch trim per metre of vertical-rate error
+    trim_max: float = math.radians(15.0)
+    gamma_max: float = math.radians(20.0)  # steepest commanded flight path
+    u_start: float = 0.5  # m/s: below it the vehicle is starting up (see `GuidedFleet`)
+    speed_floor: float = 0.8  # m/s: the slowest speed commanded after start-up
+    horizon: float = 0.5  # s: v_ref = v + max(T, horizon)·u, the lead over the inner loops' lag
+    crab_max: float = 0.7  # largest commanded course off the leader's course
+
+
+def rpm_for_speed(p: RemusParams, model: Remus100, speed: np.ndarray) -> np.ndarray:
+    """Shaft speed (rpm) whose thrust balances the straight-running drag at ``speed``."""
+    s = np.asarray(speed, dtype=float)
+    nu = np.zeros((s.size, 5))
+    nu[:, 0] = s
+    drag = -model.hull_forces(np.zeros((s.size, 5)), nu)[:, 0]
+    h = p.hull
+    if isinstance(h, PresteroHull):
+        return 1500.0 * np.sqrt(np.maximum(drag, 0.0) / 3.86)
+    a = (1 - h.prop_t) * p.rho * h.prop_D**4 * h.KT_0
+    b = (1 - h.prop_t) * p.rho * h.prop_D**4 * (h.KT_max - h.KT_0) / h.Ja_max * 0.944 * s / h.prop_D
+    nr = (-b + np.sqrt(b * b + 4 * a * np.maximum(drag, 0.0))) / (2 * a)
+    return 60.0 * nr
+
+
+def _ssa(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class GuidedFleet:
+    """The vehicles of every run as one batch: state (N, 15) = η, ν, [n, δ_s, δ_r], [θ_trim, –].
+
+    Start-up: a vehicle slower than ``u_start`` (a follower starting at rest) is commanded at
+    least the cruise speed and its trim integrator is frozen, so it first gathers the flow its
+    fins need; the fins act from the start but deliver little until then.
+    """
+
+    def __init__(self, p: RemusParams, ap: Autopilot, fin_lag: float | None = None) -> None:
+        self.p = p
+        self.model = Remus100(p)
+        self.ap = ap
+        self.fin_lag = p.fin_lag if fin_lag is None else fin_lag
+        self.prop_lag = p.prop_lag
+        self.u_hi = 0.95 * p.top_speed
+        self._drpm = float(
+            (rpm_for_speed(p, self.model, np.array([1.1]))[0] - rpm_for_speed(p, self.model, np.array([0.9]))[0])
+            / 0.2
+        )
+
+    def initial(self, x: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """At rest at positions x (paper channels, z up), pointing along ``heading``."""
+        N = x.shape[0]
+        s = np.zeros((N, 15))
+        s[:, 0:3] = x[:, :3] * FLIP3
+        s[:, 4] = heading
+        return s
+
+    def measure(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities in the paper's channels (z up), (N, 3) each."""
+        v = self.model.eta_dot(s[:, 0:5], s[:, 5:10])
+        return s[:, 0:3] * FLIP3, v[:, 0:3] * FLIP3
+
+    def commands(self, s: np.ndarray, vref: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(n_cmd, δs_cmd, δr_cmd, θ̇_trim, U_d, χ_d, ż_d) for the NED velocity reference."""
+        p, ap, model = self.p, self.ap, self.model
+        eta, nu = s[:, 0:5], s[:, 5:10]
+        th, psi = eta[:, 3], eta[:, 4]
+        u, v, w, q, r = nu.T
+        U = model.speed(nu)
+        starting = U < ap.u_start
+        Ud = np.clip(np.sqrt((vref * vref).sum(axis=1)), ap.speed_floor, self.u_hi)
+        Ud = np.where(starting, np.maximum(Ud, 1.0), Ud)
+        n_cmd = rpm_for_speed(p, model, Ud) + ap.k_speed * self._drpm * (Ud - U)
+        n_cmd = np.clip(n_cmd, -p.n_max, p.n_max)
+        chi_d = np.arctan2(vref[:, 1], vref[:, 0])
+        beta = np.arctan2(v, np.maximum(u, 1e-3))
+        e_psi = _ssa(psi - (chi_d - beta))
+        zd = vref[:, 2]
+        sg = np.clip(zd / np.maximum(U, ap.u_start), -math.sin(ap.gamma_max), math.sin(ap.gamma_max))
+        trim = s[:, 13]
+        th_d = -np.arcsin(sg) + trim
+        e_th = th - th_d
+        hull = model.hull_forces(eta, nu)
+        g = model.fin_gains(nu, floor=p.u_min)
+        M = model.M
+        rdot = -ap.w_heading**2 * e_psi - 2 * ap.z_heading * ap.w_heading * r
+        qdot = -ap.w_pitch**2 * e_th - 2 * ap.z_pitch * ap.w_pitch * q
+        dr = (M[4, 4] * rdot - hull[:, 4]) / g[:, 3]
+        ds = (M[3, 3] * qdot - hull[:, 3]) / g[:, 2]
+        dm = p.delta_max
+        dr = np.clip(dr, -dm, dm)
+        ds = np.clip(ds, -dm, dm)
+        zdot = -np.sin(th) * u + np.cos(th) * w
+        trim_rate = np.where(starting, 0.0, ap.k_trim * (zdot - zd))
+        trim_rate = np.where(
+            ((trim >= ap.trim_max) & (trim_rate > 0)) | ((trim <= -ap.trim_max) & (trim_rate < 0)),
+            0.0,
+            trim_rate,
+        )
+        return n_cmd, ds, dr, trim_rate, Ud, chi_d, zd
+
+    def derivative(self, s: np.ndarray, vref: np.ndarray) -> np.ndarray:
+        eta, nu = s[:, 0:5], s[:, 5:10]
+        n_cmd, ds_c, dr_c, trim_rate, *_ = self.commands(s, vref)
+        n, ds, dr = s[:, 10], s[:, 11], s[:, 12]
+        out = np.empty_like(s)
+        out[:, 0:5] = self.model.eta_dot(eta, nu)
+        thrust = self.p.thrust(n, self.model.speed(nu))
+        out[:, 5:10] = self.model.nu_dot_actuated(eta, nu, thrust, ds, dr)
+        out[:, 10] = (n_cmd - n) / self.prop_lag if self.prop_lag > 0 else 0.0
+        if self.fin_lag > 0:
+            out[:, 11] = (ds_c - ds) / self.fin_lag
+            out[:, 12] = (dr_c - dr) / self.fin_lag
+        else:
+            out[:, 11:13] = 0.0
+        out[:, 13] = trim_rate
+        out[:, 14] = 0.0
+        return out
+
+    def step(self, s: np.ndarray, vref: np.ndarray, h: float) -> np.ndarray:
+        if self.fin_lag <= 0:  # instantaneous fins: the state holds the current command
+            _, ds_c, dr_c, *_ = self.commands(s, vref)
+            s = s.copy()
+            s[:, 11], s[:, 12] = ds_c, dr_c
+        if self.prop_lag <= 0:
+            s = s.copy()
+            s[:, 10] = self.commands(s, vref)[0]
+        k1 = self.derivative(s, vref)
+        k2 = self.derivative(s + 0.5 * h * k1, vref)
+        k3 = self.derivative(s + 0.5 * h * k2, vref)
+        k4 = self.derivative(s + h * k3, vref)
+        out = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        if np.any(np.abs(np.cos(out[:, 3])) < _COS_LIMIT):
+            raise PlantError("pitch reached ±90°: the Euler-angle kinematics J(η) are singular")
+        return out
+
+
+def shape_reference(vraw: np.ndarray, v0: np.ndarray, ap: Autopilot, u_hi: float) -> np.ndarray:
+    """What a torpedo can be asked for: forward along the leader's course, bounded crab angle.
+
+    ``vraw`` (R, n, 3) is v + T_h u in paper channels, ``v0`` (R, 3) the leader's (delayed)
+    velocity. With ĉ the leader's horizontal course and ĉ⊥ its normal, the along-course part is
+    clipped to [speed_floor, u_hi] and the cross part to ±tan(crab_max) times it: a follower
+    ahead of its slot slows down instead of turning round, and one beside it closes at most at
+    crab_max (docs/remus.md §2). The vertical part is kept.
+    """
+    c = v0[:, None, :2]
+    norm = np.sqrt((c * c).sum(axis=2, keepdims=True))
+    c = np.where(norm > 1e-6, c / np.maximum(norm, 1e-12), np.array([1.0, 0.0]))
+    cp = np.concatenate([-c[..., 1:2], c[..., 0:1]], axis=2)
+    along = (vraw[..., :2] * c).sum(axis=2)
+    cross = (vraw[..., :2] * cp).sum(axis=2)
+    along = np.clip(along, ap.speed_floor, u_hi)
+    lim = math.tan(ap.crab_max) * along
+    cross = np.clip(cross, -lim, lim)
+    out = np.empty_like(vraw)
+    out[..., :2] = along[..., None] * c + cross[..., None] * cp
+    out[..., 2] = vraw[..., 2]
+    return out
+
+
+def batched_consensus(
+    links: np.ndarray,
+    adj: np.ndarray,
+    alpha: float,
+    beta: float,
+    T: float,
+    x: np.ndarray,
+    v: np.ndarray,
+    xd: np.ndarray,
+    vd: np.ndarray,
+    x0d: np.ndarray,
+    v0d: np.ndarray,
+    d: np.ndarray,
+) -> np.ndarray:
+    """Controller (17) ((9) when d = 0) for R runs at once.
+
+    ``links`` (R, n) and ``adj`` (R, n, n) are each run's current topology, ``x``/``v`` (R, n, c)
+    the followers' shifted states x̃ = x − Δ at k, ``xd``/``vd`` at k − d, ``x0d``/``v0d`` (R, c)
+    the leader's at k − d, ``d`` (R,) the delays. Equal to `auvform.control.consensus_input`
+    run by run (tested).
+    """
+    b = links[:, :, None]
+    deg = adj.sum(axis=2)[:, :, None]
+    u = alpha * b * (x0d[:, None, :] - x) + beta * b * (v0d[:, None, :] - v)
+    u += alpha * (np.einsum("rij,rjc->ric", adj, xd) - deg * x)
+    u += beta * (np.einsum("rij,rjc->ric", adj, vd) - deg * v)
+    u += (alpha * T * d)[:, None, None] * (b + deg) * vd
+    return u
+
+
+def simulate_guided(
+    fleet: FleetConfig,
+    spec: SimulationSpec,
+    param_set: str = "prestero",
+    substeps: int = 4,
+    lag: float | None = None,
+    autopilot: Autopilot | None = None,
+    threshold: float = DIVERGED,
+) -> SimulationResult:
+    """Every run of ``spec`` through the guidance layer and autopilots (one batch).
+
+    ``meta`` holds the actuator use (peak, limit, saturated fraction; all real, none virtual),
+    the inner-loop tracking error ε (peak and RMS of vehicle − step of (7)) and, for plots,
+    run 0's references and responses (keys starting with ``_``).
+    """
+    p = load_params(param_set)
+    ap = autopilot or Autopilot()
+    fl = GuidedFleet(p, ap, fin_lag=lag)
+    s = prepare(fleet, spec)
+    g = fleet.gains
+    n, K, T, R = fleet.followers, s.K, g.T, spec.runs
+    alpha, beta = g.alpha, g.beta
+    assert alpha is not None and beta is not None and T is not None
+    offsets = s.offsets_at()[:, :, :3]  # (K+1, n, 3)
+    lx, lv = s.leader_x[:, :3], s.leader_v[:, :3]
+    links_all = np.array([tp.leader_links for tp in fleet.topologies], dtype=float)
+    adj_all = np.array([tp.adjacency for tp in fleet.topologies], dtype=float)
+    heading0 = float(s.leader_x[0, 4])
+    state = fl.initial(s.x0[:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
+    X = np.empty((K + 1, R, n, 3))
+    V = np.empty((K + 1, R, n, 3))
+    x, v = fl.measure(state)
+    X[0], V[0] = x.reshape(R, n, 3), v.reshape(R, n, 3)
+    err = np.full((R, K + 1), threshold)
+    alive = np.ones(R, dtype=bool)
+    diverged_at = np.full(R, np.nan)
+
+    def error(k: int) -> np.ndarray:
+        e = X[k] - offsets[k] - lx[k]
+        return np.sqrt((e * e).sum(axis=2)).max(axis=1)
+
+    err[:, 0] = error(0)
+    h = T / substeps
+    ar = np.arange(R)
+    delays = s.delays if s.delays is not None else np.zeros((R, K), dtype=np.int64)
+    topo = s.topology
+    eps_x = np.zeros((K, R, n))
+    eps_v = np.zeros((K, R, n))
+    uc = np.zeros((K, R, n, 3))
+    log0 = np.full((K, n, 9), np.nan)  # U_d, U, χ_d, χ, ż_d, ż, n, δ_s, δ_r (run 0)
+    n_peak = np.zeros(3)
+    sat_count = np.zeros(3)
+    samples = 0
+    reason = None
+    last = K
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(K):
+            d = delays[:, k]
+            kd = np.maximum(k - d, 0)
+            tix = topo[:, k]
+            u = batched_consensus(
+                links_all[tix],
+                adj_all[tix],
+                alpha,
+                beta,
+                T,
+                X[k] - offsets[k],
+                V[k],
+                X[kd, ar] - offsets[kd],
+                V[kd, ar],
+                lx[kd],
+                lv[kd],
+                d,
+            )
+            uc[k] = u
+            vraw = V[k] + max(T, ap.horizon) * u
+            vref = (shape_reference(vraw, lv[kd], ap, fl.u_hi) * FLIP3).reshape(R * n, 3)
+            cmd = fl.commands(state, vref)
+            lim = np.array([p.n_max, p.delta_max, p.delta_max])
+            applied = np.stack([state[:, 10], state[:, 11], state[:, 12]], axis=1)
+            n_peak = np.maximum(n_peak, np.abs(applied).max(axis=0))
+            sat_count += (np.abs(np.stack(cmd[:3], axis=1)) >= lim * (1 - 1e-9)).sum(axis=0)
+            samples += R * n
+            eta0 = state[:n, 0:5]
+            ed0 = fl.model.eta_dot(eta0, state[:n, 5:10])
+            log0[k] = np.column_stack(
+                [
+                    cmd[4][:n],
+                    fl.model.speed(state[:n, 5:10]),
+                    cmd[5][:n],
+                    np.arctan2(ed0[:, 1], ed0[:, 0]),
+                    cmd[6][:n],
+                    ed0[:, 2],
+                    state[:n, 10],
+                    state[:n, 11],
+                    state[:n, 12],
+                ]
+            )
+            try:
+                for _ in range(substeps):
+                    state = fl.step(state, vref, h)
+            except PlantError as exc:
+                reason, last = str(exc), k
+                break
+            x, v = fl.measure(state)
+            X[k + 1], V[k + 1] = x.reshape(R, n, 3), v.reshape(R, n, 3)
+            ex = X[k + 1] - (X[k] + T * V[k])
+            ev = V[k + 1] - (V[k] + T * u)
+            eps_x[k] = np.sqrt((ex * ex).sum(axis=2))
+            eps_v[k] = np.sqrt((ev * ev).sum(axis=2))
+            e = error(k + 1)
+            bad = alive & ~(e < threshold)
+            if bad.any():
+                diverged_at[bad] = (k + 1) * T
+                alive &= ~bad
+            err[alive, k + 1] = e[alive]
+            if not alive.any():
+                reason, last = "the formation error passed the divergence threshold", k + 1
+                break
+    if last < K:
+        X[last + 1 :] = np.nan
+        V[last + 1 :] = np.nan
+        if reason and "pitch" in reason:
+            diverged_at[alive] = (last + 1) * T
+    ang = np.zeros((K + 1, n, 2))
+    traj_x = np.concatenate([X[:, 0], ang], axis=2)
+    traj_v = np.concatenate([V[:, 0], ang], axis=2)
+    kk = max(last, 1)
+    ex_all, ev_all = eps_x[:kk], eps_v[:kk]
+    names = ("n", "delta_s", "delta_r")
+    units = ("rpm", "deg", "deg")
+    scale = (1.0, 180 / math.pi, 180 / math.pi)
+    limits = (p.n_max, p.delta_max, p.delta_max)
+    actuators: dict[str, Any] = {}
+    for j, nm in enumerate(names):
+        actuators[nm] = {
+            "unit": units[j],
+            "peak": float(n_peak[j] * scale[j]),
+            "limit": float(limits[j] * scale[j]),
+            "saturated_fraction": float(sat_count[j] / max(1, samples)),
+        }
+    meta: dict[str, Any] = {
+        "plant": "remus100",
+        "actuation": "real",
+        "params": p.name,
+        "params_source": p.source,
+        "substeps": substeps,
+        "actuators": actuators,
+        "virtual_inputs": [],
+        "tracking": {
+            "position_peak": float(ex_all.max()),
+            "position_rms": float(np.sqrt(np.mean(ex_all**2))),
+            "velocity_peak": float(ev_all.max()),
+            "velocity_rms": float(np.sqrt(np.mean(ev_all**2))),
+            "unit": "m and m/s per sample period, vehicle − step of (7) from its sampled state",
+        },
+        "_log0": log0,
+        "_consensus": uc,
+        "_X": X,
+        "_V": V,
+    }
+    if reason:
+        meta["stopped"] = reason
+    return build_result(s, traj_x, traj_v, err, diverged_at, meta)
