@@ -384,7 +384,9 @@ def simulate(
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
         if actuation not in ("real", "full"):
-            raise typer.BadParameter(f"expected real or full, got {actuation!r}", param_hint="--actuation")
+            raise typer.BadParameter(
+                f"expected real or full, got {actuation!r}", param_hint="--actuation"
+            )
         if plant is Plant.remus100 and actuation == "real":
             from auvform.plants.bridge import run_guided
 

@@ -30,7 +30,7 @@ NEAR_SLOTS = [[19, 2.5], [3, 1.5], [18.5, 19], [2, 17.2]]  # leader starts at (1
 def test_parameter_sets_load_with_units_checked(name):
     p = params(name)
     for f in p.__dataclass_fields__:
-        if f not in ("name", "source"):
+        if f not in ("name", "source", "hull"):
             assert f in UNITS
     assert p.delta_max > 0 and p.source
 
@@ -38,15 +38,19 @@ def test_parameter_sets_load_with_units_checked(name):
 def test_fossen_set_differs_as_documented():
     a, b = params("prestero"), params("fossen")
     assert 30 < b.m < 32 and b.L == 1.6
-    assert 2.5 < b.X_uu / a.X_uu < 5  # axial drag
-    assert 3 < abs(a.Y_uudr / b.Y_uudr) < 10  # fin effectiveness
+    assert math.isclose(math.degrees(b.delta_max), 15.0) and b.hull.fin_area == 0.0133
+    ga = Remus100(a).fin_gains(np.array([[1.0, 0, 0, 0, 0]]))[0]
+    gb = Remus100(b).fin_gains(np.array([[1.0, 0, 0, 0, 0]]))[0]
+    # stern planes aft: a tail-up force pitches the nose down in both sets
+    assert ga[1] * ga[2] > 0 and gb[1] * gb[2] > 0
 
 
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("X_uu", 1.62, "negative"),
+        ("X_udot", 0.93, "negative"),
         ("m", 300.0, "neutral buoyancy"),
+        ("zg", -0.01, "below the centre of buoyancy"),
         ("Y_vdot", -500.0, "slender-body"),
         ("delta_max", 2.0, "delta_max"),
         ("Iyy", 50.0, "Iyy"),
@@ -76,7 +80,7 @@ def test_linearization_is_exact(seed, name):
     ut, low = m.linearize(eta, nu, a)
     assert not low.any()
     np.testing.assert_allclose(ut, m.linearize_reference(eta, nu, a), rtol=1e-9, atol=1e-9)
-    ydd = m.Jdot_nu(eta, nu) + np.einsum("nij,nj->ni", m.J(eta), m.nu_dot(nu, ut))
+    ydd = m.Jdot_nu(eta, nu) + np.einsum("nij,nj->ni", m.J(eta), m.nu_dot(eta, nu, ut))
     np.testing.assert_allclose(ydd, a, atol=1e-9)
 
 
@@ -90,29 +94,25 @@ def test_jdot_matches_finite_difference():
     np.testing.assert_allclose(m.Jdot_nu(eta, nu), np.einsum("nij,nj->ni", Jd, nu), atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["prestero", "fossen"])
-def test_energy_dissipates_with_zero_input(name):
-    m = Remus100(params(name))
-    rng = np.random.default_rng(4)
-    _, nu = random_state(rng, n=8)
-    zero = np.zeros_like(nu)
-    c = (
-        m.coriolis_damping(nu)
-        + np.array([m.p.X_uu, m.p.Y_vv, m.p.Z_ww, m.p.M_qq, m.p.N_rr]) * np.abs(nu) * nu
-    )
-    np.testing.assert_allclose((nu * c).sum(axis=1), 0.0, atol=1e-9)  # Coriolis does no work
-    energy = [m.kinetic_energy(nu)]
-    h = 0.01
-    for _ in range(2000):
-        k1 = m.nu_dot(nu, zero)
-        k2 = m.nu_dot(nu + h / 2 * k1, zero)
-        k3 = m.nu_dot(nu + h / 2 * k2, zero)
-        k4 = m.nu_dot(nu + h * k3, zero)
-        nu = nu + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        energy.append(m.kinetic_energy(nu))
-    e = np.array(energy)
-    assert np.all(np.diff(e, axis=0) <= 1e-12 * e[0])
-    assert np.all(e[-1] < 0.5 * e[0])
+def test_fossen_hull_returns_to_straight_running_prestero_is_open_loop_unstable():
+    """Linearized about straight running at 1.5 m/s (W = B): Fossen's hull is stable, Prestero's
+    combined coefficients give a directionally unstable hull (docs/remus.md §1.2)."""
+    for name, stable in (("fossen", True), ("prestero", False)):
+        p = replace(params(name), W=params(name).B)
+        m = Remus100(p)
+        x0 = np.array([1.5, 0, 0, 0, 0, 0.0])
+        thr = -m.hull_forces(np.zeros((1, 5)), x0[None, :5])[0, 0]
+
+        def f(x, m=m, thr=thr):
+            eta = np.zeros((1, 5))
+            eta[0, 3] = x[5]
+            nd = m.nu_dot_actuated(eta, x[None, :5], np.array([thr]), np.zeros(1), np.zeros(1))
+            return np.concatenate([nd[0], [x[3]]])
+
+        jac = np.column_stack([(f(x0 + 1e-6 * e) - f(x0 - 1e-6 * e)) / 2e-6 for e in np.eye(6)])
+        lat = np.linalg.eigvals(jac[np.ix_([1, 4], [1, 4])]).real.max()
+        lon = np.linalg.eigvals(jac[np.ix_([2, 3, 5], [2, 3, 5])]).real.max()
+        assert (max(lat, lon) < 0) == stable, (name, lat, lon)
 
 
 def test_low_speed_and_vertical_pitch_handled():
@@ -211,6 +211,8 @@ def test_cli_remus(tmp_path):
             str(EX1_FILE),
             "--plant",
             "remus100",
+            "--actuation",
+            "full",
             "--duration",
             "30",
             "--substeps",

@@ -117,7 +117,8 @@ def run_guided(
     last = r.error[:, k0:]
     meta: dict[str, Any] = {
         "double_integrator": {
-            k: dsum[k] for k in ("converged", "final_error", "max_error_after_settling", "rms_error")
+            k: dsum[k]
+            for k in ("converged", "final_error", "max_error_after_settling", "rms_error")
         },
         "final_straight": {
             "from_time": k0 * r.T,
@@ -163,7 +164,9 @@ def render_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     def m(x: float | None) -> str:
         return "–" if x is None else f"{x:.4g}"
 
-    rows = [("  plant", f"remus100 ({s['params']}), real actuators (propeller, rudder, stern planes)")]
+    rows = [
+        ("  plant", f"remus100 ({s['params']}), real actuators (propeller, rudder, stern planes)")
+    ]
     for name, a in s.get("actuators", {}).items():
         rows.append(
             (

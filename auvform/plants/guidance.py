@@ -90,7 +90,10 @@ class GuidedFleet:
         self.prop_lag = p.prop_lag
         self.u_hi = 0.95 * p.top_speed
         self._drpm = float(
-            (rpm_for_speed(p, self.model, np.array([1.1]))[0] - rpm_for_speed(p, self.model, np.array([0.9]))[0])
+            (
+                rpm_for_speed(p, self.model, np.array([1.1]))[0]
+                - rpm_for_speed(p, self.model, np.array([0.9]))[0]
+            )
             / 0.2
         )
 
@@ -123,15 +126,17 @@ class GuidedFleet:
         beta = np.arctan2(v, np.maximum(u, 1e-3))
         e_psi = _ssa(psi - (chi_d - beta))
         zd = vref[:, 2]
-        sg = np.clip(zd / np.maximum(U, ap.u_start), -math.sin(ap.gamma_max), math.sin(ap.gamma_max))
+        sg = np.clip(
+            zd / np.maximum(U, ap.u_start), -math.sin(ap.gamma_max), math.sin(ap.gamma_max)
+        )
         trim = s[:, 13]
         th_d = -np.arcsin(sg) + trim
         e_th = th - th_d
         hull = model.hull_forces(eta, nu)
         g = model.fin_gains(nu, floor=p.u_min)
         M = model.M
-        rdot = -ap.w_heading**2 * e_psi - 2 * ap.z_heading * ap.w_heading * r
-        qdot = -ap.w_pitch**2 * e_th - 2 * ap.z_pitch * ap.w_pitch * q
+        rdot = -(ap.w_heading**2) * e_psi - 2 * ap.z_heading * ap.w_heading * r
+        qdot = -(ap.w_pitch**2) * e_th - 2 * ap.z_pitch * ap.w_pitch * q
         dr = (M[4, 4] * rdot - hull[:, 4]) / g[:, 3]
         ds = (M[3, 3] * qdot - hull[:, 3]) / g[:, 2]
         dm = p.delta_max

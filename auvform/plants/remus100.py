@@ -320,7 +320,9 @@ def check_params(p: RemusParams) -> None:
     if not 0.5 <= p.m / (p.rho * vol) <= 1.05:
         raise ValueError(f"{p.name}: m = {p.m} kg is not near neutral buoyancy for L, d, rho")
     if not 0 < p.zg < p.d / 2:
-        raise ValueError(f"{p.name}: zg must put the centre of gravity below the centre of buoyancy")
+        raise ValueError(
+            f"{p.name}: zg must put the centre of gravity below the centre of buoyancy"
+        )
     slender = p.rho * math.pi * (p.d / 2) ** 2 * p.L
     for k in ("Y_vdot", "Z_wdot"):
         ratio = -getattr(p, k) / slender
@@ -497,7 +499,9 @@ class Remus100:
                 + h.M_uq * u * q
                 + h.M_uw * u * w
             )
-            out[:, 4] = h.N_vv * v * np.abs(v) + h.N_rr * r * np.abs(r) + h.N_uv * u * v + h.N_ur * u * r
+            out[:, 4] = (
+                h.N_vv * v * np.abs(v) + h.N_rr * r * np.abs(r) + h.N_uv * u * v + h.N_ur * u * r
+            )
             return out
         f = hull
         U2 = u * u + v * v + w * w

@@ -13,7 +13,10 @@ __all__ = ["plot_guidance"]
 
 
 def plot_guidance(
-    r: SimulationResult, outdir: str | Path, title: str = "", formats: tuple[str, ...] = ("png", "svg")
+    r: SimulationResult,
+    outdir: str | Path,
+    title: str = "",
+    formats: tuple[str, ...] = ("png", "svg"),
 ) -> list[Path]:
     """``guidance.png``: commanded speed, course and vertical rate against the vehicles' (run 0),
     and ``remus-actuators.png``: propeller, stern planes and rudder with their limits."""
