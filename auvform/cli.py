@@ -334,7 +334,7 @@ def simulate(
         Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
     ] = Plant.double_integrator,
     params: Annotated[
-        str, typer.Option(help="REMUS parameter set: prestero or fossen.")
+        str, typer.Option(help="REMUS parameter set: prestero, prestero-neutral or fossen.")
     ] = "prestero",
     saturation: Annotated[
         bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
@@ -392,6 +392,8 @@ def simulate(
 
             with _progress(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
                 result = run_guided(fleet, spec, params, substeps=substeps, lag=lag)
+            for w in result.meta.get("warnings", []):
+                err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
         elif plant is Plant.remus100:
             from auvform.plants.closed_loop import run_plant
 
@@ -565,7 +567,9 @@ def _render_simulation(s: dict) -> None:
 @app.command()
 def maneuver(
     vehicle: Annotated[str, typer.Argument(help="The vehicle: remus100.")],
-    params: Annotated[str, typer.Option(help="Parameter set: prestero or fossen.")] = "prestero",
+    params: Annotated[
+        str, typer.Option(help="Parameter set: prestero, prestero-neutral or fossen.")
+    ] = "prestero",
     rpm: Annotated[float, typer.Option(help="Propeller shaft speed (rpm).")] = 1500.0,
     rudder: Annotated[float | None, typer.Option(help="Rudder step (degrees).")] = None,
     stern_plane: Annotated[float | None, typer.Option(help="Stern-plane step (degrees).")] = None,

@@ -29,6 +29,8 @@ import scipy.linalg
 
 from auvform.config import FleetConfig
 from auvform.plants.guidance import simulate_guided
+from auvform.plants.remus100 import level_trim
+from auvform.plants.remus100 import params as load_params
 from auvform.simulate import SimulationResult, SimulationSpec, simulate, with_meta
 
 __all__ = ["iss_bound", "render_rows", "run_guided"]
@@ -140,6 +142,22 @@ def run_guided(
         meta["bridge"] = iss_bound(np.asarray(M, dtype=float), g.alpha, g.beta, g.T, E, F, k0)
     else:
         meta["bridge"] = None
+    p = load_params(param_set)
+    speed = np.linalg.norm(r.leader_velocity[:, :3], axis=1)
+    warnings: list[str] = []
+    slow = float(np.median(speed))
+    if level_trim(p, slow) is None:
+        warnings.append(
+            f"the {p.name} vehicle cannot fly level at the leader's {slow:.2g} m/s: with W = "
+            f"{p.W:g} N and B = {p.B:g} N no stern-plane angle within ±"
+            f"{math.degrees(p.delta_max):.3g}° balances heave and pitch (docs/remus.md §1.2)"
+        )
+    if speed.max() > p.top_speed:
+        warnings.append(
+            f"the leader's speed reaches {speed.max():.2f} m/s, above the {p.name} vehicle's "
+            f"top speed of {p.top_speed:.3g} m/s"
+        )
+    meta["warnings"] = warnings
     fs = meta["final_straight"]
     tr = r.meta["tracking"]
     if "stopped" in r.meta:
@@ -148,6 +166,11 @@ def run_guided(
         meta["diagnosis"] = (
             f"the fleet forms with real actuators: largest error {fs['max_error']:.3g} m on the "
             f"final straight (double integrator {fs['double_integrator_max_error']:.3g} m)"
+        )
+    elif warnings and "level" in warnings[0]:
+        meta["diagnosis"] = (
+            f"the fleet does not hold the formation within 1 m on the final straight (largest "
+            f"error {fs['max_error']:.3g} m): {warnings[0]}"
         )
     else:
         meta["diagnosis"] = (

@@ -41,11 +41,12 @@ FLIP3 = np.array([1.0, 1.0, -1.0])  # paper channels (z up) <-> NED (z down)
 class Autopilot:
     """Gains of the three loops (docs/remus.md §2); natural frequencies in rad/s."""
 
-    w_heading: float = 0.8
-    z_heading: float = 0.9
+    k_heading: float = 0.5  # 1/s: yaw-rate reference per radian of heading error
+    r_max: float = math.radians(5.0)  # largest yaw-rate reference
+    k_rate: float = 2.0  # 1/s: yaw-rate loop
     w_pitch: float = 1.0
     z_pitch: float = 0.9
-    k_speed: float = 1.0  # propeller: rpm per (m/s of speed error) per (rpm/(m/s) at cruise)
+    k_speed: float = 1.0  # 1/s: surge loop (commanded acceleration per m/s of speed error)
     k_trim: float = 0.2  # rad of pitch trim per metre of vertical-rate error
     trim_max: float = math.radians(15.0)
     gamma_max: float = math.radians(20.0)  # steepest commanded flight path
@@ -60,7 +61,7 @@ def rpm_for_speed(p: RemusParams, model: Remus100, speed: np.ndarray) -> np.ndar
     s = np.asarray(speed, dtype=float)
     nu = np.zeros((s.size, 5))
     nu[:, 0] = s
-    drag = -model.hull_forces(np.zeros((s.size, 5)), nu)[:, 0]
+    drag = model.straight_drag(s)
     h = p.hull
     if isinstance(h, PresteroHull):
         return 1500.0 * np.sqrt(np.maximum(drag, 0.0) / 3.86)
@@ -68,6 +69,24 @@ def rpm_for_speed(p: RemusParams, model: Remus100, speed: np.ndarray) -> np.ndar
     b = (1 - h.prop_t) * p.rho * h.prop_D**4 * (h.KT_max - h.KT_0) / h.Ja_max * 0.944 * s / h.prop_D
     nr = (-b + np.sqrt(b * b + 4 * a * np.maximum(drag, 0.0))) / (2 * a)
     return 60.0 * nr
+
+
+def rpm_for_thrust(p: RemusParams, thrust: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """Shaft speed (rpm) giving ``thrust`` (N) at vehicle ``speed`` (the inverse of `thrust`)."""
+    T = np.asarray(thrust, dtype=float)
+    h = p.hull
+    if isinstance(h, PresteroHull):
+        return 1500.0 * np.sign(T) * np.sqrt(np.abs(T) / 3.86)
+    k = (1 - h.prop_t) * p.rho * h.prop_D**4
+    a = k * h.KT_0
+    b = k * (h.KT_max - h.KT_0) / h.Ja_max * 0.944 * np.asarray(speed) / h.prop_D
+    fwd = (-b + np.sqrt(b * b + 4 * a * np.maximum(T, 0.0))) / (2 * a)
+    rev = -np.sqrt(np.maximum(-T, 0.0) / a)
+    return 60.0 * np.where(T >= 0, fwd, rev)
+
+
+def _clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def _ssa(a: np.ndarray) -> np.ndarray:
@@ -89,13 +108,6 @@ class GuidedFleet:
         self.fin_lag = p.fin_lag if fin_lag is None else fin_lag
         self.prop_lag = p.prop_lag
         self.u_hi = 0.95 * p.top_speed
-        self._drpm = float(
-            (
-                rpm_for_speed(p, self.model, np.array([1.1]))[0]
-                - rpm_for_speed(p, self.model, np.array([0.9]))[0]
-            )
-            / 0.2
-        )
 
     def initial(self, x: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """At rest at positions x (paper channels, z up), pointing along ``heading``."""
@@ -110,7 +122,21 @@ class GuidedFleet:
         v = self.model.eta_dot(s[:, 0:5], s[:, 5:10])
         return s[:, 0:3] * FLIP3, v[:, 0:3] * FLIP3
 
-    def commands(self, s: np.ndarray, vref: np.ndarray) -> tuple[np.ndarray, ...]:
+    def reference_parts(self, vref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Commanded speed and course of a reference (held over the period: computed once)."""
+        ap = self.ap
+        return (
+            _clip(np.sqrt((vref * vref).sum(axis=1)), ap.speed_floor, self.u_hi),
+            np.arctan2(vref[:, 1], vref[:, 0]),
+        )
+
+    def commands(
+        self,
+        s: np.ndarray,
+        vref: np.ndarray,
+        hull: np.ndarray | None = None,
+        ref: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> tuple[np.ndarray, ...]:
         """(n_cmd, δs_cmd, δr_cmd, θ̇_trim, U_d, χ_d, ż_d) for the NED velocity reference."""
         p, ap, model = self.p, self.ap, self.model
         eta, nu = s[:, 0:5], s[:, 5:10]
@@ -118,30 +144,31 @@ class GuidedFleet:
         u, v, w, q, r = nu.T
         U = model.speed(nu)
         starting = U < ap.u_start
-        Ud = np.clip(np.sqrt((vref * vref).sum(axis=1)), ap.speed_floor, self.u_hi)
+        Ud, chi_d = self.reference_parts(vref) if ref is None else ref
         Ud = np.where(starting, np.maximum(Ud, 1.0), Ud)
-        n_cmd = rpm_for_speed(p, model, Ud) + ap.k_speed * self._drpm * (Ud - U)
-        n_cmd = np.clip(n_cmd, -p.n_max, p.n_max)
-        chi_d = np.arctan2(vref[:, 1], vref[:, 0])
+        # surge: computed thrust = drag at U + M₁₁ k_speed (U_d − U), then the shaft speed for it
+        drag = model.straight_drag(U)
+        n_cmd = rpm_for_thrust(p, drag + model.M[0, 0] * ap.k_speed * (Ud - U), U)
+        n_cmd = _clip(n_cmd, -p.n_max, p.n_max)
         beta = np.arctan2(v, np.maximum(u, 1e-3))
         e_psi = _ssa(psi - (chi_d - beta))
         zd = vref[:, 2]
-        sg = np.clip(
-            zd / np.maximum(U, ap.u_start), -math.sin(ap.gamma_max), math.sin(ap.gamma_max)
-        )
+        sg = _clip(zd / np.maximum(U, ap.u_start), -math.sin(ap.gamma_max), math.sin(ap.gamma_max))
         trim = s[:, 13]
         th_d = -np.arcsin(sg) + trim
         e_th = th - th_d
-        hull = model.hull_forces(eta, nu)
+        if hull is None:
+            hull = model.hull_forces(eta, nu)
         g = model.fin_gains(nu, floor=p.u_min)
         M = model.M
-        rdot = -(ap.w_heading**2) * e_psi - 2 * ap.z_heading * ap.w_heading * r
+        r_d = _clip(-ap.k_heading * e_psi, -ap.r_max, ap.r_max)
+        rdot = ap.k_rate * (r_d - r)
         qdot = -(ap.w_pitch**2) * e_th - 2 * ap.z_pitch * ap.w_pitch * q
         dr = (M[4, 4] * rdot - hull[:, 4]) / g[:, 3]
         ds = (M[3, 3] * qdot - hull[:, 3]) / g[:, 2]
         dm = p.delta_max
-        dr = np.clip(dr, -dm, dm)
-        ds = np.clip(ds, -dm, dm)
+        dr = _clip(dr, -dm, dm)
+        ds = _clip(ds, -dm, dm)
         zdot = -np.sin(th) * u + np.cos(th) * w
         trim_rate = np.where(starting, 0.0, ap.k_trim * (zdot - zd))
         trim_rate = np.where(
@@ -151,14 +178,17 @@ class GuidedFleet:
         )
         return n_cmd, ds, dr, trim_rate, Ud, chi_d, zd
 
-    def derivative(self, s: np.ndarray, vref: np.ndarray) -> np.ndarray:
+    def derivative(
+        self, s: np.ndarray, vref: np.ndarray, ref: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> np.ndarray:
         eta, nu = s[:, 0:5], s[:, 5:10]
-        n_cmd, ds_c, dr_c, trim_rate, *_ = self.commands(s, vref)
+        hull = self.model.hull_forces(eta, nu)
+        n_cmd, ds_c, dr_c, trim_rate, *_ = self.commands(s, vref, hull, ref)
         n, ds, dr = s[:, 10], s[:, 11], s[:, 12]
         out = np.empty_like(s)
         out[:, 0:5] = self.model.eta_dot(eta, nu)
         thrust = self.p.thrust(n, self.model.speed(nu))
-        out[:, 5:10] = self.model.nu_dot_actuated(eta, nu, thrust, ds, dr)
+        out[:, 5:10] = self.model.nu_dot_actuated(eta, nu, thrust, ds, dr, hull)
         out[:, 10] = (n_cmd - n) / self.prop_lag if self.prop_lag > 0 else 0.0
         if self.fin_lag > 0:
             out[:, 11] = (ds_c - ds) / self.fin_lag
@@ -177,10 +207,11 @@ class GuidedFleet:
         if self.prop_lag <= 0:
             s = s.copy()
             s[:, 10] = self.commands(s, vref)[0]
-        k1 = self.derivative(s, vref)
-        k2 = self.derivative(s + 0.5 * h * k1, vref)
-        k3 = self.derivative(s + 0.5 * h * k2, vref)
-        k4 = self.derivative(s + h * k3, vref)
+        ref = self.reference_parts(vref)
+        k1 = self.derivative(s, vref, ref)
+        k2 = self.derivative(s + 0.5 * h * k1, vref, ref)
+        k3 = self.derivative(s + 0.5 * h * k2, vref, ref)
+        k4 = self.derivative(s + h * k3, vref, ref)
         out = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if np.any(np.abs(np.cos(out[:, 3])) < _COS_LIMIT):
             raise PlantError("pitch reached ±90°: the Euler-angle kinematics J(η) are singular")

@@ -52,6 +52,7 @@ __all__ = [
     "Remus100",
     "RemusParams",
     "check_params",
+    "level_trim",
     "params",
 ]
 
@@ -282,7 +283,46 @@ def _fossen() -> RemusParams:
     )
 
 
-PARAMETER_SETS = {"prestero": _prestero, "fossen": _fossen}
+def _prestero_neutral() -> RemusParams:
+    p = _prestero()
+    return replace(
+        p,
+        name="prestero-neutral",
+        source=p.source + ", ballasted to neutral buoyancy (B = W = 299 N)",
+        B=p.W,
+    )
+
+
+PARAMETER_SETS = {"prestero": _prestero, "prestero-neutral": _prestero_neutral, "fossen": _fossen}
+
+
+def level_trim(p: RemusParams, speed: float) -> tuple[float, float] | None:
+    """(θ, δ_s) of steady level flight at ``speed`` (rad), or None if no fin angle within the
+    limits holds it: solves the heave and pitch balance with w = u tan θ, fins at zero rudder.
+
+    With Prestero's W = 299 N and B = 306 N the vehicle is 7 N buoyant; holding it level needs
+    δ_s = −17° at 1.0 m/s, beyond the ±13.6° limit (docs/remus.md §1.2).
+    """
+    from scipy.optimize import fsolve
+
+    m = Remus100(p)
+
+    def f(x: np.ndarray) -> np.ndarray:
+        th, ds = float(x[0]), float(x[1])
+        eta = np.zeros((1, 5))
+        eta[0, 3] = th
+        nu = np.zeros((1, 5))
+        nu[0, 0] = speed * math.cos(th)
+        nu[0, 2] = speed * math.sin(th)
+        tau = m.hull_forces(eta, nu)
+        g = m.fin_gains(nu)
+        return np.array([tau[0, 2] + g[0, 1] * ds, tau[0, 3] + g[0, 2] * ds])
+
+    sol, _info, ok, _ = fsolve(f, np.zeros(2), full_output=True)
+    if ok != 1 or np.abs(f(sol)).max() > 1e-6:
+        return None
+    th, ds = float(sol[0]), float(sol[1])
+    return (th, ds) if abs(ds) <= p.delta_max else None
 
 
 def check_params(p: RemusParams) -> None:
@@ -573,11 +613,30 @@ class Remus100:
     def speed(self, nu: np.ndarray) -> np.ndarray:
         return np.sqrt((nu[:, :3] ** 2).sum(axis=1))
 
+    def straight_drag(self, speed: np.ndarray) -> np.ndarray:
+        """Surge drag (N, positive) in straight, level running at ``speed`` (= −h_X there)."""
+        p = self.p
+        U = np.asarray(speed, dtype=float)
+        if isinstance(p.hull, PresteroHull):
+            return -p.hull.X_uu * U * np.abs(U)
+        return (
+            self._dlin[0] * np.exp(-3.0 * np.abs(U)) * U + 0.5 * p.rho * U * U * self._S * self._cd0
+        )
+
     def nu_dot_actuated(
-        self, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray, ds: np.ndarray, dr: np.ndarray
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        thrust: np.ndarray,
+        ds: np.ndarray,
+        dr: np.ndarray,
+        hull: np.ndarray | None = None,
     ) -> np.ndarray:
-        """ν̇ with the real actuators only: thrust (N), stern planes and rudder (rad)."""
-        tau = self.hull_forces(eta, nu)
+        """ν̇ with the real actuators only: thrust (N), stern planes and rudder (rad).
+
+        ``hull`` may pass h(η, ν) when the caller has it already.
+        """
+        tau = self.hull_forces(eta, nu) if hull is None else hull.copy()
         g = self.fin_gains(nu)
         tau[:, 0] += thrust + self.fin_drag(nu, ds, dr)
         tau[:, 1] += g[:, 0] * dr
