@@ -334,8 +334,12 @@ def simulate(
         Plant, typer.Option(help="double-integrator (the paper's model (7)) or remus100.")
     ] = Plant.double_integrator,
     params: Annotated[
-        str, typer.Option(help="REMUS parameter set: prestero, prestero-neutral or fossen.")
-    ] = "prestero",
+        str | None,
+        typer.Option(
+            help="REMUS parameter set: prestero, prestero-neutral or fossen (default "
+            "prestero-neutral with real actuators, prestero with --actuation full)."
+        ),
+    ] = None,
     saturation: Annotated[
         bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
     ] = True,
@@ -391,7 +395,9 @@ def simulate(
             from auvform.plants.bridge import run_guided
 
             with _progress(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
-                result = run_guided(fleet, spec, params, substeps=substeps, lag=lag)
+                result = run_guided(
+                    fleet, spec, params or "prestero-neutral", substeps=substeps, lag=lag
+                )
             for w in result.meta.get("warnings", []):
                 err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)
         elif plant is Plant.remus100:
@@ -404,7 +410,7 @@ def simulate(
                     fleet,
                     spec,
                     "remus100",
-                    params,
+                    params or "prestero",
                     saturation=saturation,
                     lag=lag or None,
                     substeps=substeps,

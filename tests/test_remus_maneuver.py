@@ -150,3 +150,45 @@ def test_paper_example_1_forms_with_real_actuators_fossen(tmp_path):
     assert doc["final_error"] < 1.0
     assert doc["bridge"]["inside"]
     assert (tmp_path / "guidance.png").exists() and (tmp_path / "remus-actuators.png").exists()
+
+
+def test_level_trim_explains_why_the_thesis_vehicle_cannot_hold_depth_at_1_m_s():
+    from auvform.plants.remus100 import level_trim
+
+    assert level_trim(params("prestero"), 1.0) is None  # needs δ_s ≈ −17°, limit ±13.6°
+    _th, ds = level_trim(params("prestero"), 1.5)
+    assert math.degrees(ds) == pytest.approx(-9.15, abs=0.05)
+    assert level_trim(params("prestero-neutral"), 1.0) == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_guided_start_up_uses_real_actuators_only():
+    from auvform.config import load
+    from auvform.plants.guidance import simulate_guided
+    from auvform.simulate import spec_from_fleet
+
+    fleet = load("configs/paper-example-1.yaml")
+    r = simulate_guided(fleet, spec_from_fleet(fleet, duration=8.0, runs=2), "prestero-neutral")
+    log = r.meta["_log0"]
+    assert np.all(log[0, :, 1] == 0.0)  # followers start at rest
+    assert np.all(log[-1, :, 1] > 0.5)  # and have gathered speed: start-up done
+    p = params("prestero-neutral")
+    assert np.abs(log[:, :, 7:9]).max() <= p.delta_max + 1e-12
+    assert np.abs(log[:, :, 6]).max() <= p.n_max + 1e-9
+    assert r.meta["virtual_inputs"] == [] and r.error.shape[0] == 2
+
+
+@pytest.mark.slow
+def test_paper_example_1_forms_by_default_and_the_thesis_vehicle_says_why_not():
+    runner = CliRunner()
+    res = runner.invoke(
+        app, ["simulate", "configs/paper-example-1.yaml", "--plant", "remus100", "-f", "json"]
+    )
+    doc = json.loads(res.stdout)
+    assert doc["params"] == "prestero-neutral" and doc["final_straight"]["max_error"] < 1.0
+    assert doc["bridge"]["inside"] and doc["bridge"]["epsilon"] > 0
+    res = runner.invoke(
+        app,
+        ["simulate", "configs/paper-example-1.yaml", "--plant", "remus100", "--params",
+         "prestero", "--duration", "30", "-f", "json"],
+    )  # fmt: skip
+    assert "cannot fly level" in res.stderr
