@@ -25,7 +25,7 @@ import math
 from typing import Any
 
 import numpy as np
-import scipy.linalg
+import scipy.linalg  # type: ignore[import-untyped]
 
 from auvform.config import FleetConfig
 from auvform.plants.guidance import simulate_guided

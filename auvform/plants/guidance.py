@@ -64,11 +64,11 @@ def rpm_for_speed(p: RemusParams, model: Remus100, speed: np.ndarray) -> np.ndar
     drag = model.straight_drag(s)
     h = p.hull
     if isinstance(h, PresteroHull):
-        return 1500.0 * np.sqrt(np.maximum(drag, 0.0) / 3.86)
+        return np.asarray(1500.0 * np.sqrt(np.maximum(drag, 0.0) / 3.86))
     a = (1 - h.prop_t) * p.rho * h.prop_D**4 * h.KT_0
     b = (1 - h.prop_t) * p.rho * h.prop_D**4 * (h.KT_max - h.KT_0) / h.Ja_max * 0.944 * s / h.prop_D
     nr = (-b + np.sqrt(b * b + 4 * a * np.maximum(drag, 0.0))) / (2 * a)
-    return 60.0 * nr
+    return np.asarray(60.0 * nr)
 
 
 def rpm_for_thrust(p: RemusParams, thrust: np.ndarray, speed: np.ndarray) -> np.ndarray:
@@ -76,17 +76,17 @@ def rpm_for_thrust(p: RemusParams, thrust: np.ndarray, speed: np.ndarray) -> np.
     T = np.asarray(thrust, dtype=float)
     h = p.hull
     if isinstance(h, PresteroHull):
-        return 1500.0 * np.sign(T) * np.sqrt(np.abs(T) / 3.86)
+        return np.asarray(1500.0 * np.sign(T) * np.sqrt(np.abs(T) / 3.86))
     k = (1 - h.prop_t) * p.rho * h.prop_D**4
     a = k * h.KT_0
     b = k * (h.KT_max - h.KT_0) / h.Ja_max * 0.944 * np.asarray(speed) / h.prop_D
     fwd = (-b + np.sqrt(b * b + 4 * a * np.maximum(T, 0.0))) / (2 * a)
     rev = -np.sqrt(np.maximum(-T, 0.0) / a)
-    return 60.0 * np.where(T >= 0, fwd, rev)
+    return np.asarray(60.0 * np.where(T >= 0, fwd, rev))
 
 
 def _clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    return np.minimum(np.maximum(x, lo), hi)
+    return np.asarray(np.minimum(np.maximum(x, lo), hi))
 
 
 def _ssa(a: np.ndarray) -> np.ndarray:
@@ -215,7 +215,7 @@ class GuidedFleet:
         out = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if np.any(np.abs(np.cos(out[:, 3])) < _COS_LIMIT):
             raise PlantError("pitch reached ±90°: the Euler-angle kinematics J(η) are singular")
-        return out
+        return np.asarray(out)
 
 
 def shape_reference(vraw: np.ndarray, v0: np.ndarray, ap: Autopilot, u_hi: float) -> np.ndarray:
@@ -269,7 +269,7 @@ def batched_consensus(
     u += alpha * (np.einsum("rij,rjc->ric", adj, xd) - deg * x)
     u += beta * (np.einsum("rij,rjc->ric", adj, vd) - deg * v)
     u += (alpha * T * d)[:, None, None] * (b + deg) * vd
-    return u
+    return np.asarray(u)
 
 
 def simulate_guided(
@@ -311,7 +311,7 @@ def simulate_guided(
 
     def error(k: int) -> np.ndarray:
         e = X[k] - offsets[k] - lx[k]
-        return np.sqrt((e * e).sum(axis=2)).max(axis=1)
+        return np.asarray(np.sqrt((e * e).sum(axis=2)).max(axis=1))
 
     err[:, 0] = error(0)
     h = T / substeps

@@ -303,7 +303,7 @@ def level_trim(p: RemusParams, speed: float) -> tuple[float, float] | None:
     With Prestero's W = 299 N and B = 306 N the vehicle is 7 N buoyant; holding it level needs
     δ_s = −17° at 1.0 m/s, beyond the ±13.6° limit (docs/remus.md §1.2).
     """
-    from scipy.optimize import fsolve
+    from scipy.optimize import fsolve  # type: ignore[import-untyped]
 
     m = Remus100(p)
 
@@ -608,18 +608,20 @@ class Remus100:
         if isinstance(p.hull, PresteroHull):
             return np.zeros(nu.shape[0])
         u, v, w = nu[:, 0], nu[:, 1], nu[:, 2]
-        return -self._qr * (u * u + v * v) * dr * dr - self._qs * (u * u + w * w) * ds * ds
+        return np.asarray(
+            -self._qr * (u * u + v * v) * dr * dr - self._qs * (u * u + w * w) * ds * ds
+        )
 
     def speed(self, nu: np.ndarray) -> np.ndarray:
-        return np.sqrt((nu[:, :3] ** 2).sum(axis=1))
+        return np.asarray(np.sqrt((nu[:, :3] ** 2).sum(axis=1)))
 
     def straight_drag(self, speed: np.ndarray) -> np.ndarray:
         """Surge drag (N, positive) in straight, level running at ``speed`` (= −h_X there)."""
         p = self.p
         U = np.asarray(speed, dtype=float)
         if isinstance(p.hull, PresteroHull):
-            return -p.hull.X_uu * U * np.abs(U)
-        return (
+            return np.asarray(-p.hull.X_uu * U * np.abs(U))
+        return np.asarray(
             self._dlin[0] * np.exp(-3.0 * np.abs(U)) * U + 0.5 * p.rho * U * U * self._S * self._cd0
         )
 
@@ -643,7 +645,7 @@ class Remus100:
         tau[:, 2] += g[:, 1] * ds
         tau[:, 3] += g[:, 2] * ds
         tau[:, 4] += g[:, 3] * dr
-        return tau @ self.Minv.T
+        return np.asarray(tau @ self.Minv.T)
 
     def forces(self, eta: np.ndarray, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
         """τ of the full-actuation inputs ũ = [T_u, T_v, T_w, δ_s, δ_r] (true fin effectiveness)."""
@@ -659,7 +661,7 @@ class Remus100:
 
     def nu_dot(self, eta: np.ndarray, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
         """ν̇ under the full-actuation inputs ũ (virtual T_v, T_w included)."""
-        return (self.hull_forces(eta, nu) + self.forces(eta, nu, ut)) @ self.Minv.T
+        return np.asarray((self.hull_forces(eta, nu) + self.forces(eta, nu, ut)) @ self.Minv.T)
 
     # ---------------------------------------------------------------- linearization (5)
 
@@ -722,7 +724,7 @@ class Remus100:
             gm[4, 4] = g[i, 3]
             out[i] = np.linalg.solve(gm, tau[i])
             out[i, 0] -= self.fin_drag(nu[i : i + 1], out[i : i + 1, 3], out[i : i + 1, 4])[0]
-        return out
+        return np.asarray(out)
 
     def saturate(self, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
         """Fins within ±δ_max, propeller within its thrust envelope; T_v, T_w are virtual (free)."""
