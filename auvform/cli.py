@@ -349,6 +349,13 @@ def simulate(
     substeps: Annotated[
         int, typer.Option(min=1, max=1000, help="RK4 substeps per sample period (remus100).")
     ] = 4,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Dask distributed scheduler address: run the remus100 runs there in chunks "
+            "(needs the 'cluster' extra)."
+        ),
+    ] = None,
     actuation: Annotated[
         str,
         typer.Option(
@@ -391,12 +398,21 @@ def simulate(
             raise typer.BadParameter(
                 f"expected real or full, got {actuation!r}", param_hint="--actuation"
             )
+        if scheduler is not None and not (plant is Plant.remus100 and actuation == "real"):
+            raise typer.BadParameter(
+                "only with --plant remus100 and real actuation", param_hint="--scheduler"
+            )
         if plant is Plant.remus100 and actuation == "real":
             from auvform.plants.bridge import run_guided
 
             with _progress(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
                 result = run_guided(
-                    fleet, spec, params or "prestero-neutral", substeps=substeps, lag=lag
+                    fleet,
+                    spec,
+                    params or "prestero-neutral",
+                    substeps=substeps,
+                    lag=lag,
+                    scheduler=scheduler,
                 )
             for w in result.meta.get("warnings", []):
                 err.print(f"auvform: warning: {w}", markup=False, soft_wrap=True)

@@ -105,6 +105,7 @@ def run_guided(
     param_set: str = "prestero",
     substeps: int = 4,
     lag: float | None = None,
+    scheduler: str | None = None,
 ) -> SimulationResult:
     """The fleet through the guidance layer, beside the double integrator (7) of the same spec.
 
@@ -112,7 +113,10 @@ def run_guided(
     (largest error from the leader's last turn on), ``bridge`` (the ISS bound, fixed topology
     without delay only) and ``diagnosis``.
     """
-    r = simulate_guided(fleet, spec, param_set, substeps=substeps, lag=lag)
+    chunk = None if scheduler is None else max(1, -(-spec.runs // 8))
+    r = simulate_guided(
+        fleet, spec, param_set, substeps=substeps, lag=lag, scheduler=scheduler, chunk=chunk
+    )
     di = simulate(fleet, spec)
     dsum = di.summary()
     k0 = _final_straight(r.leader_velocity)
@@ -131,7 +135,7 @@ def run_guided(
     }
     g = fleet.gains
     if fleet.delay is None and len(fleet.topologies) == 1 and "stopped" not in r.meta:
-        X, V = r.meta["_X"][:, 0], r.meta["_V"][:, 0]  # run 0
+        X, V = r.meta["_X0"], r.meta["_V0"]  # run 0
         offs = np.asarray(r.offsets)[None, :, :]
         E = X - offs - r.leader[:, None, :3]
         F = V - r.leader_velocity[:, None, :3]

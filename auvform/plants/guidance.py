@@ -272,27 +272,74 @@ def batched_consensus(
     return np.asarray(u)
 
 
-def simulate_guided(
+@dataclass(frozen=True)
+class Disturbances:
+    """Ocean current and acoustic packet loss (docs/remus.md §5).
+
+    ``current``: earth-fixed current (paper channels: x, y, z up) in m/s; ``current_walk``: the
+    standard deviation of its random-walk increment per √s (m/s/√s), drawn per run and sample
+    from the run's seed; ``packet_loss``: probability that a link (leader or neighbour to a
+    follower) drops a sample, the receiver then holding the last value it received.
+    """
+
+    current: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    current_walk: float = 0.0
+    packet_loss: float = 0.0
+
+    @property
+    def active(self) -> bool:
+        return any(self.current) or self.current_walk > 0 or self.packet_loss > 0
+
+
+def disturbances_from(sim: dict[str, Any] | None) -> Disturbances:
+    """The ``current``, ``current_walk`` and ``packet_loss`` keys of a ``simulation`` section,
+    read defensively: ValueError naming the key on a bad value."""
+    sim = sim or {}
+    cur = sim.get("current", (0.0, 0.0, 0.0))
+    if (
+        not isinstance(cur, (list, tuple))
+        or not 2 <= len(cur) <= 3
+        or not all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in cur)
+        or not all(math.isfinite(float(c)) and abs(float(c)) <= 5.0 for c in cur)
+    ):
+        raise ValueError(
+            f"simulation.current: expected [vx, vy] or [vx, vy, vz] in m/s, got {cur!r}"
+        )
+    c3 = tuple(float(c) for c in cur) + (0.0,) * (3 - len(cur))
+    walk = sim.get("current_walk", 0.0)
+    if isinstance(walk, bool) or not isinstance(walk, (int, float)) or not 0 <= walk <= 1.0:
+        raise ValueError(f"simulation.current_walk: expected a number in [0, 1], got {walk!r}")
+    loss = sim.get("packet_loss", 0.0)
+    if isinstance(loss, bool) or not isinstance(loss, (int, float)) or not 0 <= loss < 1:
+        raise ValueError(f"simulation.packet_loss: expected a probability in [0, 1), got {loss!r}")
+    return Disturbances((c3[0], c3[1], c3[2]), float(walk), float(loss))
+
+
+def guided_chunk(
     fleet: FleetConfig,
     spec: SimulationSpec,
-    param_set: str = "prestero",
-    substeps: int = 4,
-    lag: float | None = None,
-    autopilot: Autopilot | None = None,
-    threshold: float = DIVERGED,
-) -> SimulationResult:
-    """Every run of ``spec`` through the guidance layer and autopilots (one batch).
+    param_set: str,
+    substeps: int,
+    lag: float | None,
+    autopilot: Autopilot | None,
+    threshold: float,
+    lo: int,
+    hi: int,
+    dist: Disturbances | None = None,
+) -> dict[str, Any]:
+    """Runs lo..hi−1 of ``spec`` as one batch; raw arrays for `simulate_guided` to assemble.
 
-    ``meta`` holds the actuator use (peak, limit, saturated fraction; all real, none virtual),
-    the inner-loop tracking error ε (peak and RMS of vehicle − step of (7)) and, for plots,
-    run 0's references and responses (keys starting with ``_``).
+    A run's inputs (initial state, delays, topology, current walk, packet drops) depend only on
+    its seed (spec.seed, run index), so a chunk computes exactly what the whole batch does for
+    those runs, up to the rounding of batched sums.
     """
     p = load_params(param_set)
     ap = autopilot or Autopilot()
+    dist = dist or Disturbances()
     fl = GuidedFleet(p, ap, fin_lag=lag)
     s = prepare(fleet, spec)
     g = fleet.gains
-    n, K, T, R = fleet.followers, s.K, g.T, spec.runs
+    n, K, T, R = fleet.followers, s.K, g.T, hi - lo
     alpha, beta = g.alpha, g.beta
     assert alpha is not None and beta is not None and T is not None
     offsets = s.offsets_at()[:, :, :3]  # (K+1, n, 3)
@@ -300,7 +347,8 @@ def simulate_guided(
     links_all = np.array([tp.leader_links for tp in fleet.topologies], dtype=float)
     adj_all = np.array([tp.adjacency for tp in fleet.topologies], dtype=float)
     heading0 = float(s.leader_x[0, 4])
-    state = fl.initial(s.x0[:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
+    x0 = s.x0[lo:hi]
+    state = fl.initial(x0[:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
     X = np.empty((K + 1, R, n, 3))
     V = np.empty((K + 1, R, n, 3))
     x, v = fl.measure(state)
@@ -316,12 +364,19 @@ def simulate_guided(
     err[:, 0] = error(0)
     h = T / substeps
     ar = np.arange(R)
-    delays = s.delays if s.delays is not None else np.zeros((R, K), dtype=np.int64)
-    topo = s.topology
-    eps_x = np.zeros((K, R, n))
-    eps_v = np.zeros((K, R, n))
-    uc = np.zeros((K, R, n, 3))
-    log0 = np.full((K, n, 9), np.nan)  # U_d, U, χ_d, χ, ż_d, ż, n, δ_s, δ_r (run 0)
+    delays = s.delays[lo:hi] if s.delays is not None else np.zeros((R, K), dtype=np.int64)
+    topo = s.topology[lo:hi]
+    # disturbances, drawn from each run's own seed (independent of the chunking)
+    drng = [np.random.default_rng([spec.seed, lo + r, 17]) for r in range(R)]
+    current = np.tile(np.array(dist.current) * FLIP3, (R, 1))  # NED, per run
+    lossy = dist.packet_loss > 0
+    if lossy:  # held copies per receiver of what each source sent: leader, then followers
+        held_x = np.zeros((R, n, n + 1, 3))
+        held_v = np.zeros((R, n, n + 1, 3))
+    ex_max = ev_max = 0.0
+    ex_ss = ev_ss = 0.0
+    n_eps = 0
+    log0 = np.full((K, n, 9), np.nan)  # U_d, U, χ_d, χ, ż_d, ż, n, δ_s, δ_r (first run)
     n_peak = np.zeros(3)
     sat_count = np.zeros(3)
     samples = 0
@@ -332,31 +387,41 @@ def simulate_guided(
             d = delays[:, k]
             kd = np.maximum(k - d, 0)
             tix = topo[:, k]
-            u = batched_consensus(
-                links_all[tix],
-                adj_all[tix],
-                alpha,
-                beta,
-                T,
-                X[k] - offsets[k],
-                V[k],
-                X[kd, ar] - offsets[kd],
-                V[kd, ar],
-                lx[kd],
-                lv[kd],
-                d,
-            )
-            uc[k] = u
+            xd = X[kd, ar] - offsets[kd]
+            vd = V[kd, ar]
+            x0d, v0d = lx[kd], lv[kd]
+            if lossy:
+                src_x = np.concatenate([x0d[:, None, :], xd], axis=1)  # (R, n+1, 3)
+                src_v = np.concatenate([v0d[:, None, :], vd], axis=1)
+                if k == 0:
+                    held_x[:] = src_x[:, None]
+                    held_v[:] = src_v[:, None]
+                else:
+                    keep = np.stack([r.uniform(size=(n, n + 1)) for r in drng]) < dist.packet_loss
+                    upd = ~keep[..., None]
+                    held_x = np.where(upd, src_x[:, None], held_x)
+                    held_v = np.where(upd, src_v[:, None], held_v)
+                u = batched_consensus_held(
+                    links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
+                    held_x, held_v, vd, d,
+                )  # fmt: skip
+            else:
+                u = batched_consensus(
+                    links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
+                    xd, vd, x0d, v0d, d,
+                )  # fmt: skip
             vraw = V[k] + max(T, ap.horizon) * u
-            vref = (shape_reference(vraw, lv[kd], ap, fl.u_hi) * FLIP3).reshape(R * n, 3)
+            vref_ned = shape_reference(vraw, lv[kd], ap, fl.u_hi) * FLIP3  # (R, n, 3)
+            # the autopilots steer through the water: the reference relative to the current
+            vref = (vref_ned - current[:, None, :]).reshape(R * n, 3)
+            cur_rows = np.repeat(current, n, axis=0)
             cmd = fl.commands(state, vref)
             lim = np.array([p.n_max, p.delta_max, p.delta_max])
             applied = np.stack([state[:, 10], state[:, 11], state[:, 12]], axis=1)
             n_peak = np.maximum(n_peak, np.abs(applied).max(axis=0))
             sat_count += (np.abs(np.stack(cmd[:3], axis=1)) >= lim * (1 - 1e-9)).sum(axis=0)
             samples += R * n
-            eta0 = state[:n, 0:5]
-            ed0 = fl.model.eta_dot(eta0, state[:n, 5:10])
+            ed0 = fl.model.eta_dot(state[:n, 0:5], state[:n, 5:10])
             log0[k] = np.column_stack(
                 [
                     cmd[4][:n],
@@ -373,15 +438,30 @@ def simulate_guided(
             try:
                 for _ in range(substeps):
                     state = fl.step(state, vref, h)
+                    if dist.active:
+                        state[:, 0:3] += h * cur_rows  # drift with the water
             except PlantError as exc:
                 reason, last = str(exc), k
                 break
+            if dist.current_walk > 0:
+                current += (
+                    np.stack([r.normal(size=3) for r in drng])
+                    * FLIP3
+                    * dist.current_walk
+                    * math.sqrt(T)
+                )
             x, v = fl.measure(state)
+            v = v + cur_rows * FLIP3
             X[k + 1], V[k + 1] = x.reshape(R, n, 3), v.reshape(R, n, 3)
             ex = X[k + 1] - (X[k] + T * V[k])
             ev = V[k + 1] - (V[k] + T * u)
-            eps_x[k] = np.sqrt((ex * ex).sum(axis=2))
-            eps_v[k] = np.sqrt((ev * ev).sum(axis=2))
+            exn = np.sqrt((ex * ex).sum(axis=2))
+            evn = np.sqrt((ev * ev).sum(axis=2))
+            ex_max = max(ex_max, float(exn.max()))
+            ev_max = max(ev_max, float(evn.max()))
+            ex_ss += float((exn * exn).sum())
+            ev_ss += float((evn * evn).sum())
+            n_eps += exn.size
             e = error(k + 1)
             bad = alive & ~(e < threshold)
             if bad.any():
@@ -396,11 +476,106 @@ def simulate_guided(
         V[last + 1 :] = np.nan
         if reason and "pitch" in reason:
             diverged_at[alive] = (last + 1) * T
+    return {
+        "lo": lo,
+        "err": err,
+        "diverged_at": diverged_at,
+        "X0": X[:, 0].copy(),
+        "V0": V[:, 0].copy(),
+        "log0": log0,
+        "eps": (ex_max, ex_ss, ev_max, ev_ss, n_eps),
+        "n_peak": n_peak,
+        "sat_count": sat_count,
+        "samples": samples,
+        "reason": reason,
+    }
+
+
+def batched_consensus_held(
+    links: np.ndarray,
+    adj: np.ndarray,
+    alpha: float,
+    beta: float,
+    T: float,
+    x: np.ndarray,
+    v: np.ndarray,
+    held_x: np.ndarray,
+    held_v: np.ndarray,
+    own_vd: np.ndarray,
+    d: np.ndarray,
+) -> np.ndarray:
+    """Controller (17) when each receiver i holds its own copy of what source j sent.
+
+    ``held_x``/``held_v`` (R, n, n+1, c): receiver i's last received state of the leader
+    (index 0) and of follower j (index j+1). Without drops every copy is the sent value and this
+    equals `batched_consensus` (tested). The compensation term uses ``own_vd`` (R, n, c), the
+    follower's own delayed velocity, which it does not receive over a link.
+    """
+    b = links[:, :, None]
+    deg = adj.sum(axis=2)[:, :, None]
+    x0h, v0h = held_x[:, :, 0, :], held_v[:, :, 0, :]
+    xh, vh = held_x[:, :, 1:, :], held_v[:, :, 1:, :]
+    u = alpha * b * (x0h - x) + beta * b * (v0h - v)
+    u += alpha * (np.einsum("rij,rijc->ric", adj, xh) - deg * x)
+    u += beta * (np.einsum("rij,rijc->ric", adj, vh) - deg * v)
+    u += (alpha * T * d)[:, None, None] * (b + deg) * own_vd
+    return np.asarray(u)
+
+
+def simulate_guided(
+    fleet: FleetConfig,
+    spec: SimulationSpec,
+    param_set: str = "prestero",
+    substeps: int = 4,
+    lag: float | None = None,
+    autopilot: Autopilot | None = None,
+    threshold: float = DIVERGED,
+    disturbances: Disturbances | None = None,
+    scheduler: str | None = None,
+    chunk: int | None = None,
+) -> SimulationResult:
+    """Every run of ``spec`` through the guidance layer and autopilots.
+
+    Locally the runs are one batch (or chunks of ``chunk`` runs); with ``scheduler`` (a Dask
+    distributed address) the chunks run on that cluster (`auvform.cluster`). ``disturbances``
+    defaults to the file's ``simulation`` section (`disturbances_from`). ``meta`` holds the
+    actuator use (peak, limit, saturated fraction; all real, none virtual), the inner-loop
+    shortfall ε (peak and RMS of vehicle − step of (7)) and, for plots and the bridge, run 0's
+    references, responses and states (keys starting with ``_``).
+    """
+    p = load_params(param_set)
+    dist = (
+        disturbances
+        if disturbances is not None
+        else disturbances_from(dict(fleet.simulation or {}))
+    )
+    R = spec.runs
+    size = R if chunk is None else max(1, chunk)
+    bounds = [(a, min(R, a + size)) for a in range(0, R, size)]
+    args = (fleet, spec, param_set, substeps, lag, autopilot, threshold)
+    if scheduler is not None:
+        from auvform.cluster import map_chunks
+
+        parts = map_chunks(scheduler, guided_chunk, args, bounds, dist)
+    else:
+        parts = [guided_chunk(*args, lo, hi, dist) for lo, hi in bounds]
+    parts.sort(key=lambda q: int(q["lo"]))
+    first = parts[0]
+    err = np.concatenate([q["err"] for q in parts])
+    diverged_at = np.concatenate([q["diverged_at"] for q in parts])
+    s = prepare(fleet, spec)
+    n, K = fleet.followers, s.K
     ang = np.zeros((K + 1, n, 2))
-    traj_x = np.concatenate([X[:, 0], ang], axis=2)
-    traj_v = np.concatenate([V[:, 0], ang], axis=2)
-    kk = max(last, 1)
-    ex_all, ev_all = eps_x[:kk], eps_v[:kk]
+    traj_x = np.concatenate([first["X0"], ang], axis=2)
+    traj_v = np.concatenate([first["V0"], ang], axis=2)
+    ex_max = max(q["eps"][0] for q in parts)
+    ev_max = max(q["eps"][2] for q in parts)
+    cnt = max(1, sum(q["eps"][4] for q in parts))
+    ex_rms = math.sqrt(sum(q["eps"][1] for q in parts) / cnt)
+    ev_rms = math.sqrt(sum(q["eps"][3] for q in parts) / cnt)
+    n_peak = np.max([q["n_peak"] for q in parts], axis=0)
+    sat_count = np.sum([q["sat_count"] for q in parts], axis=0)
+    samples = sum(int(q["samples"]) for q in parts)
     names = ("n", "delta_s", "delta_r")
     units = ("rpm", "deg", "deg")
     scale = (1.0, 180 / math.pi, 180 / math.pi)
@@ -422,17 +597,25 @@ def simulate_guided(
         "actuators": actuators,
         "virtual_inputs": [],
         "tracking": {
-            "position_peak": float(ex_all.max()),
-            "position_rms": float(np.sqrt(np.mean(ex_all**2))),
-            "velocity_peak": float(ev_all.max()),
-            "velocity_rms": float(np.sqrt(np.mean(ev_all**2))),
+            "position_peak": ex_max,
+            "position_rms": ex_rms,
+            "velocity_peak": ev_max,
+            "velocity_rms": ev_rms,
             "unit": "m and m/s per sample period, vehicle − step of (7) from its sampled state",
         },
-        "_log0": log0,
-        "_consensus": uc,
-        "_X": X,
-        "_V": V,
+        "disturbances": {
+            "current": list(dist.current),
+            "current_walk": dist.current_walk,
+            "packet_loss": dist.packet_loss,
+        },
+        "chunks": len(bounds),
+        "_log0": first["log0"],
+        "_X0": first["X0"],
+        "_V0": first["V0"],
     }
-    if reason:
-        meta["stopped"] = reason
+    if scheduler is not None:
+        meta["scheduler"] = scheduler
+    reasons = [q["reason"] for q in parts if q["reason"]]
+    if reasons:
+        meta["stopped"] = reasons[0]
     return build_result(s, traj_x, traj_v, err, diverged_at, meta)

@@ -1,0 +1,97 @@
+"""Chunks on a Dask cluster equal local chunks; disturbances (current, packet loss)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from auvform.config import load
+from auvform.plants.guidance import (
+    Disturbances,
+    batched_consensus,
+    batched_consensus_held,
+    disturbances_from,
+    simulate_guided,
+)
+from auvform.simulate import spec_from_fleet
+
+EX1 = "configs/paper-example-1.yaml"
+
+
+def test_dask_chunks_equal_local_chunks_and_the_whole_batch():
+    distributed = pytest.importorskip("distributed")
+    fleet = load(EX1)
+    spec = spec_from_fleet(fleet, runs=4, duration=6.0)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        remote = simulate_guided(
+            fleet, spec, "fossen", scheduler=cluster.scheduler_address, chunk=2
+        )
+    local = simulate_guided(fleet, spec, "fossen", chunk=2)
+    whole = simulate_guided(fleet, spec, "fossen")
+    np.testing.assert_array_equal(remote.error, local.error)
+    np.testing.assert_array_equal(remote.followers, local.followers)
+    np.testing.assert_allclose(local.error, whole.error, atol=1e-9)
+    assert remote.meta["chunks"] == 2 and remote.meta["tracking"] == local.meta["tracking"]
+
+
+@pytest.mark.slow
+def test_unreachable_scheduler_is_one_line():
+    pytest.importorskip("distributed")
+    fleet = load(EX1)
+    with pytest.raises(ValueError, match="cannot connect"):
+        simulate_guided(
+            fleet, spec_from_fleet(fleet, duration=1.0), scheduler="tcp://127.0.0.1:9", chunk=1
+        )
+
+
+@given(st.integers(0, 2**31))
+@settings(max_examples=25, deadline=None)
+def test_held_copies_without_drops_equal_the_plain_controller(seed):
+    rng = np.random.default_rng(seed)
+    R, n, c = 2, 4, 3
+    links = (rng.uniform(size=(R, n)) < 0.6).astype(float)
+    adj = (rng.uniform(size=(R, n, n)) < 0.5).astype(float)
+    adj[:, range(n), range(n)] = 0.0
+    x, v, xd, vd = (rng.normal(size=(R, n, c)) for _ in range(4))
+    x0d, v0d = rng.normal(size=(R, c)), rng.normal(size=(R, c))
+    d = rng.integers(0, 4, size=R)
+    hx = np.broadcast_to(np.concatenate([x0d[:, None], xd], axis=1)[:, None], (R, n, n + 1, c))
+    hv = np.broadcast_to(np.concatenate([v0d[:, None], vd], axis=1)[:, None], (R, n, n + 1, c))
+    got = batched_consensus_held(links, adj, 0.3, 0.9, 0.2, x, v, hx, hv, vd, d)
+    want = batched_consensus(links, adj, 0.3, 0.9, 0.2, x, v, xd, vd, x0d, v0d, d)
+    np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_disturbance_keys_read_defensively():
+    assert disturbances_from({}) == Disturbances()
+    d = disturbances_from({"current": [0.1, -0.2], "packet_loss": 0.3, "current_walk": 0.01})
+    assert d.current == (0.1, -0.2, 0.0) and d.packet_loss == 0.3 and d.active
+    for bad, key in (
+        ({"current": "east"}, "simulation.current"),
+        ({"current": [1, True]}, "simulation.current"),
+        ({"packet_loss": 1.0}, "simulation.packet_loss"),
+        ({"current_walk": -1}, "simulation.current_walk"),
+    ):
+        with pytest.raises(ValueError, match=key):
+            disturbances_from(bad)
+
+
+def test_current_drifts_the_vehicles_and_packet_loss_changes_the_run():
+    fleet = load(EX1)
+    spec = spec_from_fleet(fleet, duration=4.0)
+    calm = simulate_guided(fleet, spec, "fossen")
+    drift = simulate_guided(
+        fleet, spec, "fossen", disturbances=Disturbances(current=(0.0, 0.3, 0.0))
+    )
+    # in the first second the followers barely move through the water: the current carries them
+    dy = drift.followers[5, :, 1] - calm.followers[5, :, 1]
+    np.testing.assert_allclose(dy, 0.3 * 1.0, rtol=0.1)
+    lossy = simulate_guided(fleet, spec, "fossen", disturbances=Disturbances(packet_loss=0.5))
+    assert not np.allclose(lossy.followers, calm.followers)
+    again = simulate_guided(fleet, spec, "fossen", disturbances=Disturbances(packet_loss=0.5))
+    np.testing.assert_array_equal(lossy.followers, again.followers)  # seeded
