@@ -42,11 +42,11 @@ def map_chunks(
             "--scheduler needs the 'distributed' package: pip install 'auvform[cluster]'"
         ) from None
     try:
-        client = Client(scheduler, timeout=10, set_as_default=False)
+        client = Client(scheduler, timeout=10, set_as_default=False)  # type: ignore[no-untyped-call]
     except (OSError, TimeoutError) as exc:
         raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     try:
         futures = client.map(partial(_one, fn, args, extra), list(bounds), pure=False)
-        return list(client.gather(futures))
+        return list(client.gather(futures))  # type: ignore[no-untyped-call]
     finally:
-        client.close()
+        client.close()  # type: ignore[no-untyped-call]
