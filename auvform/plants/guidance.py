@@ -351,7 +351,11 @@ def guided_chunk(
     state = fl.initial(x0[:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
     X = np.empty((K + 1, R, n, 3))
     V = np.empty((K + 1, R, n, 3))
+    # disturbances, drawn from each run's own seed (independent of the chunking)
+    drng = [np.random.default_rng([spec.seed, lo + r, 17]) for r in range(R)]
+    current = np.tile(np.array(dist.current) * FLIP3, (R, 1))  # NED, per run
     x, v = fl.measure(state)
+    v = v + np.repeat(current, n, axis=0) * FLIP3  # at rest in the water: moving with it
     X[0], V[0] = x.reshape(R, n, 3), v.reshape(R, n, 3)
     err = np.full((R, K + 1), threshold)
     alive = np.ones(R, dtype=bool)
@@ -366,9 +370,6 @@ def guided_chunk(
     ar = np.arange(R)
     delays = s.delays[lo:hi] if s.delays is not None else np.zeros((R, K), dtype=np.int64)
     topo = s.topology[lo:hi]
-    # disturbances, drawn from each run's own seed (independent of the chunking)
-    drng = [np.random.default_rng([spec.seed, lo + r, 17]) for r in range(R)]
-    current = np.tile(np.array(dist.current) * FLIP3, (R, 1))  # NED, per run
     lossy = dist.packet_loss > 0
     if lossy:  # held copies per receiver of what each source sent: leader, then followers
         held_x = np.zeros((R, n, n + 1, 3))
@@ -451,7 +452,7 @@ def guided_chunk(
                     * math.sqrt(T)
                 )
             x, v = fl.measure(state)
-            v = v + cur_rows * FLIP3
+            v = v + np.repeat(current, n, axis=0) * FLIP3  # ground velocity
             X[k + 1], V[k + 1] = x.reshape(R, n, 3), v.reshape(R, n, 3)
             ex = X[k + 1] - (X[k] + T * V[k])
             ev = V[k + 1] - (V[k] + T * u)
