@@ -43,7 +43,7 @@ class Autopilot:
 
     k_heading: float = 0.5  # 1/s: yaw-rate reference per radian of heading error
     r_max: float = math.radians(5.0)  # largest yaw-rate reference
-    k_rate: float = 2.0  # 1/s: yaw-rate loop
+    k_rate: float = 6.0  # 1/s: yaw-rate loop
     w_pitch: float = 1.0
     z_pitch: float = 0.9
     k_speed: float = 1.0  # 1/s: surge loop (commanded acceleration per m/s of speed error)
