@@ -126,6 +126,7 @@ def test_low_speed_and_vertical_pitch_handled():
         m.linearize(eta, nu, np.ones((2, 5)))
 
 
+@pytest.mark.slow
 def test_remus_closed_loop_converges_to_double_integrator_with_the_substep():
     fleet = load(EX1_FILE)
     spec = spec_from_fleet(fleet, duration=130.0, path="paper-2d", initial=NEAR_SLOTS)
@@ -202,6 +203,7 @@ def test_paper_example_1_on_the_vehicle_reports_why_not():
     assert r.meta["double_integrator"]["final_error"] < r.final_error[0]
 
 
+@pytest.mark.slow
 def test_cli_remus(tmp_path):
     runner = CliRunner()
     res = runner.invoke(

@@ -20,6 +20,7 @@ from auvform.simulate import spec_from_fleet
 EX1 = "configs/paper-example-1.yaml"
 
 
+@pytest.mark.slow
 def test_dask_chunks_equal_local_chunks_and_the_whole_batch():
     distributed = pytest.importorskip("distributed")
     fleet = load(EX1)

@@ -128,8 +128,15 @@ def test_iss_bound_holds_and_is_not_vacuous():
         assert res["inside"] and res["rho_Q"] < 1 and res["rho_Q"] >= res["spectral_radius"] - 1e-12
         assert abs(res["spectral_radius"] - 0.941995) < 1e-5  # design notes §2
         assert abs(res["epsilon"] - eps) < 1e-9
-        # a bound computed with a wrong (too small) κ would be violated at the start
         assert res["bound_at_end"] >= res["error_at_end"]
+    # κ and ρ_Q against an independent Lyapunov solve: vec(Q) from (I − Pᵀ⊗Pᵀ) vec(Q) = vec(I)
+    m = P.shape[0]
+    Q = np.linalg.solve(np.eye(m * m) - np.kron(P.T, P.T), np.eye(m).ravel()).reshape(m, m)
+    ev = np.linalg.eigvalsh(0.5 * (Q + Q.T))
+    assert res["kappa"] == pytest.approx(math.sqrt(ev[-1] / ev[0]), rel=1e-8)
+    assert res["rho_Q"] == pytest.approx(
+        math.sqrt(1 - 1 / ev[-1]), rel=1e-8
+    )  # ‖P‖_Q² = 1 − 1/λ_max
 
 
 @pytest.mark.slow
