@@ -395,13 +395,9 @@ def simulate(
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
         if actuation not in ("real", "full"):
-            raise typer.BadParameter(
-                f"expected real or full, got {actuation!r}", param_hint="--actuation"
-            )
+            raise ValueError(f"--actuation: expected real or full, got {actuation!r}")
         if scheduler is not None and not (plant is Plant.remus100 and actuation == "real"):
-            raise typer.BadParameter(
-                "only with --plant remus100 and real actuation", param_hint="--scheduler"
-            )
+            raise ValueError("--scheduler: only with --plant remus100 and real actuation")
         if plant is Plant.remus100 and actuation == "real":
             from auvform.plants.bridge import run_guided
 

@@ -199,3 +199,14 @@ def test_paper_example_1_forms_by_default_and_the_thesis_vehicle_says_why_not():
          "prestero", "--duration", "30", "-f", "json"],
     )  # fmt: skip
     assert "cannot fly level" in res.stderr
+
+
+def test_cli_bad_remus_flags_are_one_line():
+    runner = CliRunner()
+    for extra, word in (
+        (["--plant", "remus100", "--actuation", "half"], "--actuation"),
+        (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler"),
+    ):
+        res = runner.invoke(app, ["simulate", "configs/paper-example-1.yaml", *extra])
+        assert res.exit_code == 2 and word in res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1
