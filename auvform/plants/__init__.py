@@ -2,9 +2,15 @@
 
 * `double_integrator`: the feedback-linearized model (6) (and, in `auvform.simulate`, its Euler
   discretization (7), the paper's model).
-* `remus100`: a 5-DOF torpedo AUV with feedback linearization (5), actuator limits and lag.
+* `remus100`: a 5-DOF torpedo AUV (hull lift, damping, cross-flow drag, restoring, fins,
+  propeller; parameter sets `prestero`, `prestero-neutral`, `fossen`) and the paper's
+  full-actuation feedback linearization (5) with virtual sway and heave thrusters.
+* `guidance`: the consensus controller's output as velocity references, tracked by speed,
+  heading and depth autopilots with the real actuators only; every run in one batch.
+* `bridge`: the ISS bound from the certificate's P (10) to the vehicle run; `maneuver`: step
+  tests; `remus_plot`: figures of references against vehicles (docs/remus.md).
 * `closed_loop`: the consensus controller at period T (zero-order hold) around a continuous
-  plant integrated with RK4 substeps.
+  plant integrated with RK4 substeps (the full-actuation path, ``--actuation full``).
 """
 
 from auvform.plants.closed_loop import PLANTS, RemusPlant, make_plant, simulate_plant
