@@ -106,7 +106,9 @@ def test_shaped_reference_is_forward_with_bounded_crab(seed):
     c = v0[:, None, :2] / np.linalg.norm(v0[:, None, :2], axis=2, keepdims=True)
     along = (out[..., :2] * c).sum(axis=2)
     cross = out[..., 0] * c[..., 1] - out[..., 1] * c[..., 0]
-    assert np.all(along >= ap.speed_floor - 1e-12) and np.all(along <= 2.0 + 1e-12)
+    lead = np.linalg.norm(v0[:, :2], axis=1)[:, None]
+    floor = np.maximum(np.minimum(ap.speed_floor, ap.floor_fraction * lead), ap.speed_min)
+    assert np.all(along >= floor - 1e-12) and np.all(along <= 2.0 + 1e-12)
     assert np.all(np.abs(cross) <= math.tan(ap.crab_max) * along + 1e-9)
     np.testing.assert_array_equal(out[..., 2], vraw[..., 2])
 

@@ -52,6 +52,8 @@ class Autopilot:
     gamma_max: float = math.radians(20.0)  # steepest commanded flight path
     u_start: float = 0.5  # m/s: below it the vehicle is starting up (see `GuidedFleet`)
     speed_floor: float = 0.8  # m/s: the slowest speed commanded after start-up
+    floor_fraction: float = 0.8  # … or this fraction of the leader's speed, if less
+    speed_min: float = 0.3  # m/s: never slower than this after start-up (fins need flow)
     horizon: float = 0.5  # s: v_ref = v + max(T, horizon)·u, the lead over the inner loops' lag
     crab_max: float = 0.7  # largest commanded course off the leader's course
 
@@ -126,7 +128,7 @@ class GuidedFleet:
         """Commanded speed and course of a reference (held over the period: computed once)."""
         ap = self.ap
         return (
-            _clip(np.sqrt((vref * vref).sum(axis=1)), ap.speed_floor, self.u_hi),
+            _clip(np.sqrt((vref * vref).sum(axis=1)), ap.speed_min, self.u_hi),
             np.arctan2(vref[:, 1], vref[:, 0]),
         )
 
@@ -223,9 +225,9 @@ def shape_reference(vraw: np.ndarray, v0: np.ndarray, ap: Autopilot, u_hi: float
 
     ``vraw`` (R, n, 3) is v + T_h u in paper channels, ``v0`` (R, 3) the leader's (delayed)
     velocity. With ĉ the leader's horizontal course and ĉ⊥ its normal, the along-course part is
-    clipped to [speed_floor, u_hi] and the cross part to ±tan(crab_max) times it: a follower
-    ahead of its slot slows down instead of turning round, and one beside it closes at most at
-    crab_max (docs/remus.md §2). The vertical part is kept.
+    clipped to [max(min(speed_floor, floor_fraction·|v₀|), speed_min), u_hi] and the cross part
+    to ±tan(crab_max) times it: a follower ahead of its slot slows down instead of turning round,
+    and one beside it closes at most at crab_max (docs/remus.md §2). The vertical part is kept.
     """
     c = v0[:, None, :2]
     norm = np.sqrt((c * c).sum(axis=2, keepdims=True))
@@ -233,7 +235,9 @@ def shape_reference(vraw: np.ndarray, v0: np.ndarray, ap: Autopilot, u_hi: float
     cp = np.concatenate([-c[..., 1:2], c[..., 0:1]], axis=2)
     along = (vraw[..., :2] * c).sum(axis=2)
     cross = (vraw[..., :2] * cp).sum(axis=2)
-    along = np.clip(along, ap.speed_floor, u_hi)
+    lead = norm[..., 0]  # the leader's horizontal speed, (R, 1)
+    floor = np.maximum(np.minimum(ap.speed_floor, ap.floor_fraction * lead), ap.speed_min)
+    along = np.clip(along, floor, u_hi)
     lim = math.tan(ap.crab_max) * along
     cross = np.clip(cross, -lim, lim)
     out = np.empty_like(vraw)
