@@ -615,8 +615,13 @@ def simulate(
         ),
     ] = "double-integrator",
     params: Annotated[
-        str, typer.Option(metavar="prestero|fossen", help="REMUS parameter set.")
-    ] = "prestero",
+        str | None,
+        typer.Option(
+            metavar="prestero|prestero-neutral|fossen",
+            help="REMUS parameter set (default prestero-neutral with real actuators, prestero "
+            "with --actuation full).",
+        ),
+    ] = None,
     saturation: Annotated[
         bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
     ] = True,
@@ -627,12 +632,30 @@ def simulate(
     substeps: Annotated[
         str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
     ] = "4",
+    actuation: Annotated[
+        str,
+        typer.Option(
+            metavar="real|full",
+            help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
+            "or full (the paper's linearization with virtual sway and heave thrusters).",
+        ),
+    ] = "real",
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            metavar="ADDRESS",
+            help="Dask distributed scheduler: run the remus100 runs there in chunks "
+            "(needs the 'cluster' extra).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
     Settling is the last entry into the tolerance band; a run whose error grows is DIVERGING,
-    one past 10⁸ m DIVERGED. With --plant remus100 the fleet is a nonlinear 5-DOF torpedo AUV
-    under feedback linearization (run 0 only); T_v and T_w are virtual thrusters.
+    one past 10⁸ m DIVERGED. With --plant remus100 the fleet is a nonlinear 5-DOF torpedo AUV:
+    by default flown with its real actuators (the consensus law makes each vehicle's reference,
+    autopilots track it; docs/remus.md); with --actuation full under the paper's feedback
+    linearization (run 0 only), where T_v and T_w are virtual thrusters.
 
     Exit codes: 0 every run converged (stays in the tolerance band to the end, error not
     growing); 1 some run did not; 2 invalid file or option, or an output that cannot be written.
@@ -658,7 +681,14 @@ def simulate(
             "tolerance": parse_number(tolerance, "--tolerance", hi=1e9),
         }
         plant_v = parse_choice(plant, "--plant", ("double-integrator", "remus100"))
-        params_v = parse_choice(params, "--params", ("prestero", "fossen"))
+        actuation_v = parse_choice(actuation, "--actuation", ("real", "full"))
+        params_v = parse_choice(
+            params or ("prestero-neutral" if actuation_v == "real" else "prestero"),
+            "--params",
+            ("prestero", "prestero-neutral", "fossen"),
+        )
+        if scheduler is not None and not (plant_v == "remus100" and actuation_v == "real"):
+            raise OptionError("--scheduler", "only with --plant remus100 (real actuation)")
         lag_v = parse_number(lag, "--lag", hi=1e3, lo_inclusive=True)
         substeps_v = parse_integer(substeps, "--substeps", lo=1, hi=1000)
         if path is not None:
@@ -702,7 +732,23 @@ def simulate(
         if "witness" in (delay_schedule or "", topology_schedule or ""):
             overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **overrides)
-        if plant_v == "remus100":
+        if plant_v == "remus100" and actuation_v == "real":
+            from auvform.plants.bridge import run_guided
+
+            with _Progress(False, None).phase(
+                f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"
+            ):
+                result = run_guided(
+                    fleet,
+                    spec,
+                    params_v,
+                    substeps=substeps_v,
+                    lag=lag_v or None,
+                    scheduler=scheduler,
+                )
+            for w in result.meta.get("warnings", []):
+                _say(f"auvform: warning: {w}")
+        elif plant_v == "remus100":
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
@@ -753,6 +799,10 @@ def simulate(
             written = plot_simulation(result, plot, rate=rate, title=fleet.name)
             if "_inputs" in result.meta:
                 written += plot_actuators(result, plot, title=fleet.name)
+            if "_log0" in result.meta:
+                from auvform.plants.remus_plot import plot_guidance
+
+                written += plot_guidance(result, plot, title=fleet.name)
         except OSError as exc:
             from auvform.report.outputs import describe_os_error
 
@@ -776,6 +826,78 @@ def simulate(
 
             render_simulation(summary, _out())
     raise typer.Exit(0 if summary["converged"] else 1)
+
+
+@app.command()
+def maneuver(
+    vehicle: Annotated[str, typer.Argument(metavar="VEHICLE", help="The vehicle: remus100.")],
+    params: Annotated[
+        str,
+        typer.Option(metavar="prestero|prestero-neutral|fossen", help="Parameter set."),
+    ] = "prestero",
+    rpm: Annotated[str, typer.Option(metavar="N", help="Propeller shaft speed (rpm).")] = "1500",
+    rudder: Annotated[
+        str | None, typer.Option(metavar="DEG", help="Rudder step (degrees).")
+    ] = None,
+    stern_plane: Annotated[
+        str | None, typer.Option(metavar="DEG", help="Stern-plane step (degrees).")
+    ] = None,
+    duration: Annotated[str, typer.Option(metavar="S", help="Seconds after the step.")] = "60",
+    format: TextJsonFormat = "text",
+) -> None:
+    """A rudder or stern-plane step from steady running: speed, yaw rate, turning radius, pitch.
+
+    Exit codes: 0 the manoeuvre ran; 2 invalid option.
+
+    Example: auvform maneuver remus100 --params fossen --rpm 1525 --rudder 10
+    """
+    import json
+
+    from auvform.options import OptionError, parse_choice, parse_number
+
+    fmt = _format(format, FORMATS_TEXT_JSON)
+    try:
+        parse_choice(vehicle, "VEHICLE", ("remus100",))
+        params_v = parse_choice(params, "--params", ("prestero", "prestero-neutral", "fossen"))
+        rpm_v = parse_number(rpm, "--rpm", hi=5000.0)
+        dur_v = parse_number(duration, "--duration", lo=1.0, lo_inclusive=True, hi=3600.0)
+        rud = None if rudder is None else parse_number(rudder, "--rudder", lo=-90.0, hi=90.0)
+        sp = (
+            None
+            if stern_plane is None
+            else parse_number(stern_plane, "--stern-plane", lo=-90.0, hi=90.0)
+        )
+        if (rud is None) == (sp is None):
+            raise OptionError("--rudder/--stern-plane", "give exactly one of them")
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
+    from auvform.plants.maneuver import maneuver as run_maneuver
+
+    assert params_v is not None and rpm_v is not None and dur_v is not None
+    try:
+        res = run_maneuver(params_v, rpm_v, rud or 0.0, sp or 0.0, duration=dur_v)
+    except ValueError as exc:
+        _fail(f"maneuver: {exc}", fmt)
+    if fmt == "json":
+        with _stdout_guard():
+            _write_stdout(json.dumps(res.as_dict(), indent=2))
+        raise typer.Exit(0)
+    step = f"rudder {res.rudder:g}°" if rud is not None else f"stern plane {res.stern_plane:g}°"
+    rad = "straight" if res.turning_radius is None else f"{res.turning_radius:.3g} m"
+    lines = [f"remus100 ({res.params}), {res.rpm:g} rpm, {step}, {res.duration:g} s"]
+    for k, val in (
+        ("speed", f"{res.speed:.4g} m/s"),
+        ("yaw rate", f"{res.yaw_rate:.4g} °/s"),
+        ("turning radius", rad),
+        ("pitch", f"{res.pitch:.4g}° (largest {res.max_abs_pitch:.3g}°)"),
+        ("depth rate", f"{res.depth_rate:.3g} m/s (positive diving)"),
+    ):
+        lines.append(f"  {k:<15} {val}")
+    if res.stopped:
+        lines.append(f"  stopped: {res.stopped}")
+    with _stdout_guard():
+        _write_stdout("\n".join(lines))
+    raise typer.Exit(0)
 
 
 def _witness_for(fleet: FleetConfig) -> list[Any]:
