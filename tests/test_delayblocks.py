@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from auvform.delayblocks import (
@@ -22,6 +22,25 @@ gain = st.tuples(st.floats(0.02, 1.5), st.floats(0.02, 2.5), st.floats(0.05, 0.8
 
 def moduli(z: np.ndarray) -> np.ndarray:
     return np.sort(np.abs(z))[::-1]
+
+
+def assert_spectrum_matches(ref: np.ndarray, full: np.ndarray, norm: float) -> None:
+    """The moduli of ``full`` above 0.1 are those of ``ref`` (accurate), to rounding.
+
+    An eigenvalue of multiplicity m of the full matrix may sit in a Jordan block (identical
+    components in a cascade, repeated eigenvalues of A): rounding ε‖Φ‖ then moves it by up to
+    (ε‖Φ‖)^(1/m) (Lidskii), so the allowed error grows the same way. The full matrix's zero
+    eigenvalues (nilpotent blocks) come out as a cloud of size ε^(1/k) below 0.05.
+    """
+    ref = ref[np.argsort(-np.abs(ref))]
+    big = np.abs(ref)
+    assume(not np.any((big > 0.05) & (big < 0.2)))
+    keep = big >= 0.1
+    got = moduli(full)
+    assert np.count_nonzero(got >= 0.1) == np.count_nonzero(keep)
+    mult = np.array([np.count_nonzero(np.abs(ref - z) <= 1e-5 * max(1.0, abs(z))) for z in ref])
+    tol = 10.0 * (1e-15 * (1.0 + norm)) ** (1.0 / mult) + 1e-9
+    assert np.all(np.abs(got[: keep.sum()] - big[keep]) <= tol[keep])
 
 
 def test_paper_topology_components():
@@ -66,16 +85,27 @@ def test_pieces_give_the_full_lifted_spectrum(top, g, d):
         ev += list(e) * c.multiplicity
     ev = np.array(ev)
     assert ev.size == top.n * (d + 2)
-    # the non-zero spectrum of Φ_d is the union of the components' spectra (Φ_d also has
-    # 2n(d+1) − n(d+2) zero eigenvalues, in nilpotent blocks: computed as tiny, not as 0)
-    np.testing.assert_allclose(moduli(full)[: ev.size], moduli(ev), atol=1e-4, rtol=1e-6)
-    assert moduli(full)[ev.size :].max(initial=0.0) < 1e-2
+    # the non-zero spectrum of Φ_d is the union of the components' spectra. Φ_d also has
+    # 2n(d+1) − n(d+2) zero eigenvalues in nilpotent Jordan blocks, which floating point returns
+    # as a cloud of size ε^(1/k) (up to ~0.03 here): compare the moduli above 0.1, away from it
+    Phi = lifted_delay_matrix(top, a, b, T, d, d)
+    norm = float(np.abs(Phi).sum(axis=1).max())
+    assert_spectrum_matches(ev, full, norm)
     # ρ from the pieces the sweep uses (families where K_c = κI) is ρ(Φ_d)
-    rho = max(
-        float(np.abs(np.linalg.eigvals(R0 + a * Ra + b * Rb)).max())
-        for R0, Ra, Rb in delay_pieces(top, d, T)
+    piece_ev = np.concatenate(
+        [np.linalg.eigvals(R0 + a * Ra + b * Rb) for R0, Ra, Rb in delay_pieces(top, d, T)]
     )
-    assert abs(rho - float(np.abs(full).max())) <= 1e-6 * max(1.0, rho)
+
+    # every piece eigenvalue is one of the components' (so ρ is the same), with the same
+    # multiplicities up to folding (identical components and eigenvalue families count once)
+    def tol(z: complex) -> float:  # multiplicity-aware, as in assert_spectrum_matches
+        m = np.count_nonzero(np.abs(ev - z) <= 1e-5 * max(1.0, abs(z)))
+        return 10.0 * (1e-15 * (1.0 + norm)) ** (1.0 / max(m, 1)) + 1e-9
+
+    for z in piece_ev:
+        assert np.min(np.abs(ev - z)) <= tol(z)
+    top_ev = ev[np.argmax(np.abs(ev))]
+    assert abs(np.abs(piece_ev).max() - abs(top_ev)) <= tol(top_ev)
 
 
 @settings(max_examples=80, deadline=None)
@@ -94,4 +124,5 @@ def test_families_split_scalar_K(n, extra, g, d, data):
         [np.roots(family_polynomial(kappa, mu, a, b, T, d)) for mu in np.linalg.eigvals(A)]
     )
     assert roots.size == n * (d + 2)
-    np.testing.assert_allclose(moduli(full)[: roots.size], moduli(roots), atol=2e-4, rtol=1e-5)
+    Phi = lifted_delay_matrix(top, a, b, T, d, d)
+    assert_spectrum_matches(roots, full, float(np.abs(Phi).sum(axis=1).max()))
