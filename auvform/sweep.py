@@ -384,7 +384,7 @@ def sweep(
         if delay.varying:
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
-                "certified for time-varying delay by `certify` (a switched-system certificate)"
+                "certified for time-varying delay by verified switched-system certificates"
             )
     seconds = time.perf_counter() - t0
     cands = tuple(Candidate(-nr, a, b, t) for nr, a, b, t in sorted(heap, key=lambda x: -x[0]))
