@@ -7,7 +7,7 @@ naive baseline and auvform *in the same run* and the table prints their ratio. M
 ``docs/benchmarks.md`` and to stdout.
 
     python bench/run.py            # the full benchmarks (a few minutes)
-    python bench/run.py --quick    # smaller samples, under a minute: for CI
+    python bench/run.py --quick    # smaller samples, under a minute, no file: for CI
     python bench/run.py --only sweep,simulate
 """
 
@@ -70,7 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller samples (CI, < 60 s)")
     ap.add_argument("--only", default="", help="comma-separated module names")
-    ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"))
+    ap.add_argument(
+        "--out",
+        default=None,
+        help="markdown file to write (default: docs/benchmarks.md for full runs; "
+        "--quick writes none unless asked, so CI never overwrites the README's numbers)",
+    )
     args = ap.parse_args(argv)
     only = {x for x in args.only.split(",") if x}
     t0 = time.perf_counter()
@@ -95,8 +100,14 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
     text = table(rows, args.quick, time.perf_counter() - t0)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(text, encoding="utf-8")
+    out = (
+        args.out
+        if args.out is not None
+        else (None if args.quick else str(ROOT / "docs" / "benchmarks.md"))
+    )
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(text, encoding="utf-8")
     print(text)
     if failed:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
