@@ -36,7 +36,7 @@ from auvform.switching import (
     verify_quadratic_certificate,
 )
 
-__all__ = ["quadratic_certificate", "smat", "svec", "svec_map"]
+__all__ = ["SdpWork", "quadratic_certificate", "smat", "svec", "svec_map"]
 
 
 def _svec_index(N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -82,6 +82,13 @@ def svec_map(A: np.ndarray) -> np.ndarray:
     return np.asarray((K @ D)[r + N * c] * s[:, None], dtype=float)
 
 
+class SdpWork:
+    """Counts the SDP solves a caller has spent (work units, not seconds)."""
+
+    def __init__(self) -> None:
+        self.solves = 0
+
+
 def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
     """Clarabel on the preconditioned SDP for one target γ; P̃ or None."""
     import clarabel
@@ -123,13 +130,17 @@ def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
 
 
 def quadratic_certificate(
-    matrices: Sequence[np.ndarray], targets: Sequence[float]
+    matrices: Sequence[np.ndarray],
+    targets: Sequence[float],
+    work: SdpWork | None = None,
+    max_solves: int | None = None,
 ) -> QuadraticCertificate | None:
     """The best verified common quadratic Lyapunov function found for the targets γ, in order.
 
-    One Clarabel solve per target (the caller counts them as work units); stops at the first
-    target whose candidate verifies below 1. Returns None when nothing verifies (positive
-    definite P); the caller compares ``gamma`` with its own tolerance.
+    One Clarabel solve per target, counted in ``work``; no solve is started once
+    ``work.solves`` reaches ``max_solves``. Stops at the first target whose candidate verifies
+    below 1. Returns None when nothing verifies (positive definite P); the caller compares
+    ``gamma`` with its own tolerance.
     """
     mats = [np.asarray(A, dtype=float) for A in matrices]
     P0 = _precondition(mats)
@@ -139,6 +150,10 @@ def quadratic_certificate(
     tm = [_transform(L0, A) for A in mats]
     best: QuadraticCertificate | None = None
     for g in targets:
+        if work is not None and max_solves is not None and work.solves >= max_solves:
+            break
+        if work is not None:
+            work.solves += 1
         Pt = _solve(tm, g)
         if Pt is None:
             continue

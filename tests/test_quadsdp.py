@@ -36,3 +36,17 @@ def test_certificate_verifies_for_a_stable_pair_and_not_for_an_unstable_one():
     assert np.abs(np.linalg.eigvals(B1 @ B2)).max() > 1
     bad = quadratic_certificate([B1, B2], [0.999])
     assert bad is None or bad.gamma >= 1
+
+
+def test_work_counter_counts_and_caps_solves():
+    from auvform.quadsdp import SdpWork
+
+    A1 = np.array([[0.6, 0.5], [0.0, 0.6]])
+    work = SdpWork()
+    # an unreachable first target (below ρ), then a feasible one: two solves
+    cert = quadratic_certificate([A1, A1.T], [0.5, 0.99], work=work)
+    assert work.solves == 2 and cert is not None and cert.gamma < 1
+    capped = SdpWork()
+    first_only = quadratic_certificate([A1, A1.T], [0.5, 0.99], work=capped, max_solves=1)
+    assert first_only is None or first_only.gamma >= 1  # γ < ρ(A1) = 0.6 cannot verify
+    assert capped.solves == 1
