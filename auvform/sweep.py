@@ -725,11 +725,11 @@ def certify_best(
     if not ranked:
         return ranked, None, ["no grid point is exactly feasible"]
     deadline = None if budget.time_limit is None else clock() + budget.time_limit
+    if not _is_switched(fleet):
+        return _certify_best_direct(fleet, ranked, top, budget, clock, deadline)
     from auvform._threads import single_blas
 
-    with single_blas():
-        if not _is_switched(fleet):
-            return _certify_best_direct(fleet, ranked, top, budget, clock, deadline)
+    with single_blas():  # thousands of 6 × 6 … 24 × 24 matrix operations
         return _certify_best_switched(fleet, ranked, top, budget, clock, deadline)
 
 
