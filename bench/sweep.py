@@ -162,8 +162,8 @@ def run(quick: bool = False) -> list:
         )
     )
     # certifying the best point for time-varying delay
-    if quick:  # a small grid inside the certifiable region: the old walk stays short
-        cgrid = Grid(np.linspace(0.14, 0.17, 4), np.linspace(1.6, 1.8, 4), np.array([0.3]))
+    if quick:  # one point the old walk certifies too (its rank 44 on the default grid)
+        cgrid = Grid(np.array([0.1482051282051282]), np.array([1.65]), np.array([0.3]))
         cres = sweep(dfleet, cgrid, top=200)
     else:
         cgrid, cres = dgrid, dres
