@@ -40,8 +40,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from auvform.topology import Topology
 
@@ -96,6 +94,9 @@ def components(top: Topology, fold: bool = True) -> tuple[Component, ...]:
     With ``fold`` identical blocks (same K_c, A_c up to a swap for pairs) are merged and counted
     in ``multiplicity``; their spectra and joint spectral radii are equal.
     """
+    from scipy.sparse import csr_matrix  # here: scipy.sparse costs ~30 ms to import
+    from scipy.sparse.csgraph import connected_components
+
     n = top.n
     A = top.adjacency
     ncomp, label = connected_components(csr_matrix(A != 0), directed=True, connection="strong")

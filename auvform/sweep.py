@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvform.config import Delay, FleetConfig
-from auvform.delayblocks import delay_pieces
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
@@ -332,6 +331,8 @@ def sweep(
                 elif item[0] > heap[0][0]:
                     heapq.heapreplace(heap, item)
     else:
+        from auvform.delayblocks import delay_pieces
+
         ds = delay.values
         # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
         # releases the GIL inside the batched eigenvalue calls
