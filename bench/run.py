@@ -2,9 +2,10 @@
 
 Every ``bench/*.py`` module with a ``run(quick: bool) -> list[Row]`` function (``Row`` from
 ``bench/_common.py``, or any object with the same attributes) is a benchmark; each row times a
-naive baseline and auvform *in the same run* and the table prints their ratio. Modules without
-``run`` (e.g. ``fuzz.py``) are not benchmarks and are skipped. The table goes to
-``docs/benchmarks.md`` and to stdout.
+naive baseline and auvform *in the same run* and the table prints their ratio. A benchmark
+script without ``run`` (e.g. ``startup.py``) is run as ``python bench/NAME.py`` in full runs and
+its own output is appended verbatim; ``fuzz.py`` is a fuzzer, not a benchmark, and is skipped.
+The table goes to ``docs/benchmarks.md`` and to stdout.
 
     python bench/run.py            # the full benchmarks (a few minutes)
     python bench/run.py --quick    # smaller samples, under a minute, no file: for CI
@@ -17,6 +18,7 @@ import argparse
 import importlib.util
 import os
 import platform
+import subprocess
 import sys
 import time
 import traceback
@@ -24,6 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
+NOT_BENCHMARKS = {"fuzz"}  # a fuzzer: long by design, no timing
 sys.path.insert(0, str(ROOT))
 
 
@@ -80,12 +83,28 @@ def main(argv: list[str] | None = None) -> int:
     only = {x for x in args.only.split(",") if x}
     t0 = time.perf_counter()
     rows, failed = [], []
+    raw: list[tuple[str, str]] = []
     for path in sorted((ROOT / "bench").glob("*.py")):
         if path.stem.startswith("_") or path.stem == "run" or (only and path.stem not in only):
+            continue
+        if path.stem in NOT_BENCHMARKS:
             continue
         mod = _load(path)
         run = getattr(mod, "run", None)
         if run is None:
+            if args.quick:
+                print(f"bench/{path.name}: no run(quick); full runs only", file=sys.stderr)
+                continue
+            t1 = time.perf_counter()
+            r = subprocess.run(
+                [sys.executable, str(path)], capture_output=True, text=True, cwd=ROOT, timeout=1800
+            )
+            if r.returncode != 0:
+                failed.append(path.stem)
+                print(r.stdout + r.stderr, file=sys.stderr)
+                continue
+            raw.append((path.name, r.stdout.rstrip()))
+            print(f"bench/{path.name}: script in {time.perf_counter() - t1:.1f} s", file=sys.stderr)
             continue
         t1 = time.perf_counter()
         try:
@@ -100,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
     text = table(rows, args.quick, time.perf_counter() - t0)
+    for name, output in raw:
+        text += f"\n## bench/{name} (its own output)\n\n```\n{output}\n```\n"
     out = (
         args.out
         if args.out is not None
