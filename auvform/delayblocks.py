@@ -70,11 +70,12 @@ class Component:
 
 
 def virtual_topology(top: Topology, members: tuple[int, ...]) -> Topology:
-    """The topology whose B + D and A are K and A of ``top`` restricted to ``members``."""
-    idx = np.array(members)
-    K = (top.leader_links + top.adjacency.sum(axis=1))[idx]
-    A = top.adjacency[np.ix_(idx, idx)]
-    return Topology(f"{top.name}[{','.join(str(i + 1) for i in members)}]", K - A.sum(axis=1), A)
+    """The topology whose B + D and A are K and A of ``top`` restricted to ``members`` (0-based):
+    `auvform.structure.component_topology`."""
+    from auvform.structure import Component as _SCC
+    from auvform.structure import component_topology
+
+    return component_topology(top, _SCC(tuple(i + 1 for i in members)))
 
 
 def _key(t: Topology) -> tuple[bytes, bytes]:
@@ -94,32 +95,26 @@ def components(top: Topology, fold: bool = True) -> tuple[Component, ...]:
     With ``fold`` identical blocks (same K_c, A_c up to a swap for pairs) are merged and counted
     in ``multiplicity``; their spectra and joint spectral radii are equal.
     """
-    from scipy.sparse import csr_matrix  # here: scipy.sparse costs ~30 ms to import
-    from scipy.sparse.csgraph import connected_components
+    from auvform.structure import components as sccs  # the SCCs, upstream first
 
     n = top.n
     A = top.adjacency
-    ncomp, label = connected_components(csr_matrix(A != 0), directed=True, connection="strong")
-    # condensation: component a receives from b when some i in a has a_ij ≠ 0, j in b, a ≠ b
-    receives: list[set[int]] = [set() for _ in range(ncomp)]
-    for i, j in zip(*np.nonzero(A)):
-        if label[i] != label[j]:
-            receives[label[i]].add(int(label[j]))
-    level = [-1] * ncomp
-
-    def lv(c: int) -> int:
-        if level[c] < 0:
-            level[c] = 0  # a DAG: no cycle can revisit c
-            level[c] = 1 + max((lv(b) for b in receives[c]), default=-1)
-        return level[c]
-
-    for c in range(ncomp):
-        lv(c)
-    order = sorted(range(ncomp), key=lambda c: (level[c], min(np.nonzero(label == c)[0])))
+    comps = sccs(top)
+    label = np.empty(n, dtype=np.int64)
+    for c, comp in enumerate(comps):
+        label[np.array(comp.followers) - 1] = c
+    # level: the longest chain of components a component receives from (0: from none); the
+    # order of `structure.components` is topological, so one pass in that order suffices
+    level = [0] * len(comps)
+    for c in range(len(comps)):
+        rows = np.array(comps[c].followers) - 1
+        src = {int(label[j]) for j in np.nonzero(A[rows].sum(axis=0))[0]} - {c}
+        level[c] = 1 + max((level[b] for b in src), default=-1)
+    order = sorted(range(len(comps)), key=lambda c: (level[c], min(comps[c].followers)))
     out: list[Component] = []
     seen: dict[tuple[bytes, bytes], int] = {}
     for c in order:
-        members = tuple(int(i) for i in np.nonzero(label == c)[0])
+        members = tuple(i - 1 for i in comps[c].followers)
         vt = virtual_topology(top, members)
         k = _key(vt)
         if fold and k in seen:
