@@ -137,9 +137,10 @@ def quadratic_certificate(
 ) -> QuadraticCertificate | None:
     """The best verified common quadratic Lyapunov function found for the targets γ, in order.
 
-    Stops at the first target whose candidate verifies below 1. Each target is one Clarabel
-    solve, counted in ``work``; no solve is started once ``work.solves`` reaches ``max_solves``.
-    Returns None when nothing verifies (positive definite P); the caller compares ``gamma``.
+    One Clarabel solve per target, counted in ``work``; no solve is started once
+    ``work.solves`` reaches ``max_solves``. Stops at the first target whose candidate verifies
+    below 1. Returns None when nothing verifies (positive definite P); the caller compares
+    ``gamma`` with its own tolerance.
     """
     mats = [np.asarray(A, dtype=float) for A in matrices]
     P0 = _precondition(mats)

@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvform.config import Delay, FleetConfig
-from auvform.delayblocks import delay_pieces
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
@@ -332,6 +331,8 @@ def sweep(
                 elif item[0] > heap[0][0]:
                     heapq.heapreplace(heap, item)
     else:
+        from auvform.delayblocks import delay_pieces
+
         ds = delay.values
         # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
         # releases the GIL inside the batched eigenvalue calls
@@ -384,7 +385,7 @@ def sweep(
         if delay.varying:
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
-                "certified for time-varying delay by `certify` (a switched-system certificate)"
+                "certified for time-varying delay by verified switched-system certificates"
             )
     seconds = time.perf_counter() - t0
     cands = tuple(Candidate(-nr, a, b, t) for nr, a, b, t in sorted(heap, key=lambda x: -x[0]))
@@ -725,11 +726,11 @@ def certify_best(
     if not ranked:
         return ranked, None, ["no grid point is exactly feasible"]
     deadline = None if budget.time_limit is None else clock() + budget.time_limit
+    if not _is_switched(fleet):
+        return _certify_best_direct(fleet, ranked, top, budget, clock, deadline)
     from auvform._threads import single_blas
 
-    with single_blas():
-        if not _is_switched(fleet):
-            return _certify_best_direct(fleet, ranked, top, budget, clock, deadline)
+    with single_blas():  # thousands of 6 × 6 … 24 × 24 matrix operations
         return _certify_best_switched(fleet, ranked, top, budget, clock, deadline)
 
 

@@ -66,7 +66,12 @@ def render_simulation(s: Mapping[str, Any], console: Console) -> None:
         "  diverged (past 10⁸ m)",
         "no" if s["diverged_at"] is None else f"at {s['diverged_at']:.1f} s",
     )
-    if s.get("plant") == "remus100":
+    if s.get("actuation") == "real":
+        from auvform.plants.bridge import render_rows
+
+        for k, val in render_rows(s):
+            t.add_row(k, val)
+    elif s.get("plant") == "remus100":
         t.add_row(
             "  plant", f"remus100 ({s['params']}), saturation {'on' if s['saturation'] else 'off'}"
         )
