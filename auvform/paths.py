@@ -13,7 +13,7 @@ Example
 >>> p = leader_path("paper-2d")
 >>> pos, vel = p.sample([0.0, 100.0])
 >>> pos[1].round(6).tolist(), round(p.duration, 2)
-    ([110.0, 10.0, 0.0], 359.08)
+([110.0, 10.0, 0.0], 359.08)
 """
 
 from __future__ import annotations
