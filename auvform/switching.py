@@ -892,6 +892,61 @@ def _witness(
     )
 
 
+def _quadratic_upper(
+    mats: Sequence[np.ndarray], rhos: Sequence[float], lower: float, quick: bool
+) -> tuple[QuadraticCertificate | None, int]:
+    """A verified common quadratic Lyapunov function: the Lyapunov equation for one mode, SDPs
+    for several (targets between the product lower bound and 1; one permissive one if quick)."""
+    if len(mats) == 1:
+        single = lyapunov_certificate(mats[0], rhos[0])
+        if single is not None:
+            return single, 0
+    gap = max(1.0 - lower, 1e-6)
+    if lower >= 1:
+        targets = [1.0]
+    elif quick:
+        targets = [lower + 0.98 * gap]
+    else:
+        targets = [lower + 0.5 * gap, lower + 0.9 * gap, 1 - 1e-7]
+    return sdp_certificate(mats, targets)
+
+
+def _deep_bounds(
+    mats: Sequence[np.ndarray],
+    cert: QuadraticCertificate | None,
+    lower: float,
+    upper: float,
+    upper_method: str,
+    max_depth: int,
+    max_work: float,
+    tol: float,
+) -> tuple[ProductSearch, float, float, str]:
+    """Branch and bound to full depth, in the certificate's P-norm when there is one: a higher
+    lower bound, and an upper bound only from a complete search (rounding margin added)."""
+    norm_mats = None
+    if cert is not None:
+        L = _pnorm_factor(cert.P)
+        if L is not None:
+            norm_mats = [_transform(L, A) for A in mats]
+    deep = search_products(
+        mats,
+        max_depth=max_depth,
+        max_work=max_work,
+        norm_matrices=norm_mats,
+        theta=1 - 10 * tol if norm_mats is not None else None,
+    )
+    lower = max(lower, deep.lower)
+    if deep.complete and deep.upper < upper:
+        margin = 0.0 if cert is None else cert.margin * deep.depth
+        upper = deep.upper + margin
+        upper_method = (
+            f"products of length ≤ {deep.depth} in the "
+            + ("Lyapunov P-norm" if norm_mats is not None else "spectral norm")
+            + " (Gripenberg branch and bound)"
+        )
+    return deep, lower, upper, upper_method
+
+
 def analyze_switching(
     matrices: Sequence[np.ndarray],
     labels: Sequence[Hashable],
@@ -932,52 +987,22 @@ def analyze_switching(
             f"{MAX_SDP_DIMENSION}); only product bounds were used"
         )
     if lower <= 1 + tol and use_sdp:
-        gap = max(1.0 - lower, 1e-6)
-        single = [lyapunov_certificate(A, r) for A, r in zip(mats, rhos)] if len(mats) == 1 else []
-        if single and single[0] is not None:
-            cert = single[0]
-        else:
-            if lower >= 1:
-                targets = [1.0]
-            elif quick:
-                targets = [lower + 0.98 * gap]
-            else:
-                targets = [lower + 0.5 * gap, lower + 0.9 * gap, 1 - 1e-7]
-            cert, solves = sdp_certificate(mats, targets)
+        cert, solves = _quadratic_upper(mats, rhos, lower, quick)
         if cert is not None and cert.gamma < upper:
             upper, upper_method = cert.gamma, "common quadratic Lyapunov function"
     # 3. stronger bound / deeper witness search, in the certificate's norm if there is one
     if not upper < 1 - tol and not lower > 1 + tol:
-        norm_mats = None
-        if cert is not None:
-            L = _pnorm_factor(cert.P)
-            if L is not None:
-                norm_mats = [_transform(L, A) for A in mats]
-        deep = search_products(
-            mats,
-            max_depth=max_depth,
-            max_work=max_work,
-            norm_matrices=norm_mats,
-            theta=1 - 10 * tol if norm_mats is not None else None,
+        deep, lower, upper, upper_method = _deep_bounds(
+            mats, cert, lower, upper, upper_method, max_depth, max_work, tol
         )
-        if deep.lower > lower:
-            lower = deep.lower
-            search = deep
-        if deep.complete and deep.upper < upper:
-            margin = 0.0 if cert is None else cert.margin * deep.depth
-            upper = deep.upper + margin
-            upper_method = (
-                f"products of length ≤ {deep.depth} in the "
-                + ("Lyapunov P-norm" if norm_mats is not None else "spectral norm")
-                + " (Gripenberg branch and bound)"
-            )
+        if deep.lower >= lower:
+            search = deep if deep.depth >= search.depth or deep.lower > search.lower else search
         if deep.stopped_by in ("work", "width"):
             notes.append(
                 f"the product search stopped at depth {deep.depth} because of its "
                 + ("work budget" if deep.stopped_by == "work" else "width limit")
                 + ", not because the mathematics settled it"
             )
-        search = deep if deep.depth >= search.depth else search
     witness = None
     if lower > 1 + tol:
         witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)
