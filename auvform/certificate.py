@@ -776,7 +776,7 @@ def dwell_record(fleet: FleetConfig, tau: int) -> CertificateRecord | None:
     a few r is returned if its rate is below 1. `auvform.verify` then proves it.
     """
     import numpy as np
-    import scipy.linalg as sla  # type: ignore[import-untyped]
+    import scipy.linalg as sla
 
     from auvform.spectra import closed_loop_matrix
 

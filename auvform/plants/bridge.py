@@ -22,10 +22,11 @@ final straight of the path (leader acceleration zero) w is the inner-loop shortf
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import scipy.linalg  # type: ignore[import-untyped]
+import scipy.linalg
 
 from auvform.config import FleetConfig
 from auvform.plants.guidance import simulate_guided
@@ -185,7 +186,7 @@ def run_guided(
     return with_meta(r, **meta)
 
 
-def render_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+def render_rows(s: Mapping[str, Any]) -> list[tuple[str, str]]:
     """Rows of the text report for a guided REMUS run (the CLI renders them)."""
 
     def m(x: float | None) -> str:

@@ -21,7 +21,7 @@ Example
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -31,12 +31,34 @@ from auvform.plants.double_integrator import DoubleIntegrator
 from auvform.plants.remus100 import PlantError, Remus100, params
 from auvform.simulate import DIVERGED, SimulationResult, SimulationSpec, build_result, prepare
 
-__all__ = ["INPUTS", "PLANTS", "RemusPlant", "make_plant", "simulate_plant"]
+__all__ = ["INPUTS", "PLANTS", "Plant", "RemusPlant", "make_plant", "simulate_plant"]
 
 PLANTS = ("double-integrator", "remus100")
 INPUTS = ("T_u", "T_v", "T_w", "delta_s", "delta_r")
 VIRTUAL = ("T_v", "T_w")
 FLIP = np.array([1.0, 1.0, -1.0, 1.0, 1.0])  # paper channels (z up) <-> NED (z down)
+
+
+class Plant(Protocol):
+    """What `simulate_plant` drives: a continuous plant measured in the paper's channels.
+
+    ``derivative`` fills ``log`` (when given) with ``demand``, ``limit`` and ``low_speed`` if
+    the plant has actuators to report on (only `RemusPlant` does).
+    """
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def inputs(self) -> tuple[str, ...]: ...
+
+    def initial(self, x: np.ndarray, v: np.ndarray) -> np.ndarray: ...
+
+    def measure(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def derivative(
+        self, state: np.ndarray, u: np.ndarray, log: dict[str, Any] | None = None
+    ) -> np.ndarray: ...
 
 
 class RemusPlant:
@@ -69,7 +91,9 @@ class RemusPlant:
         eta, nu = state[:, :5], state[:, 5:10]
         return eta * FLIP, self.model.eta_dot(eta, nu) * FLIP
 
-    def derivative(self, state: np.ndarray, u: np.ndarray, log: dict | None = None) -> np.ndarray:
+    def derivative(
+        self, state: np.ndarray, u: np.ndarray, log: dict[str, Any] | None = None
+    ) -> np.ndarray:
         eta, nu = state[:, :5], state[:, 5:10]
         demand, low = self.model.linearize(eta, nu, u * FLIP)
         applied = self.model.saturate(nu, demand) if self.saturation else demand
@@ -88,7 +112,7 @@ class RemusPlant:
 
 def make_plant(
     name: str, param_set: str = "prestero", saturation: bool = True, lag: float | None = None
-):
+) -> DoubleIntegrator | RemusPlant:
     """A plant by name: ``double-integrator`` (continuous (6)) or ``remus100``."""
     if name == "double-integrator":
         return DoubleIntegrator()
@@ -97,24 +121,28 @@ def make_plant(
     raise ValueError(f"unknown plant {name!r} (known: {', '.join(PLANTS)})")
 
 
-def _rk4(plant, state: np.ndarray, u: np.ndarray, h: float, log: dict | None) -> np.ndarray:
+def _rk4(
+    plant: Plant, state: np.ndarray, u: np.ndarray, h: float, log: dict[str, Any] | None
+) -> np.ndarray:
     k1 = plant.derivative(state, u, log)
     k2 = plant.derivative(state + 0.5 * h * k1, u)
     k3 = plant.derivative(state + 0.5 * h * k2, u)
     k4 = plant.derivative(state + h * k3, u)
-    return state + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    out: np.ndarray = state + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return out
 
 
 def simulate_plant(
     fleet: FleetConfig,
     spec: SimulationSpec,
-    plant,
+    plant: Plant,
     substeps: int = 10,
     threshold: float = DIVERGED,
 ) -> SimulationResult:
     """Run 0 of ``spec`` through ``plant``; metrics as `auvform.simulate`, actuators in ``meta``."""
     s = prepare(fleet, spec)
     g = fleet.gains
+    assert g.alpha is not None and g.beta is not None and g.T is not None, "prepare checks gains"
     n, K, T = fleet.followers, s.K, g.T
     offsets = s.offsets_at()
     # initial velocity: the leader's, so that a torpedo starts with flow over its fins
@@ -194,12 +222,15 @@ def simulate_plant(
     if reason:
         meta["stopped"] = reason
     if demands:
+        assert isinstance(plant, RemusPlant), "only RemusPlant logs actuator demands"
         meta.update(_actuator_report(plant, np.array(demands), np.array(limits), low, samples))
         meta["_inputs"] = per_sample  # arrays are for plots and files, not the JSON summary
     return build_result(s, hist_x, hist_v, err[None, :], np.array([diverged_at]), meta)
 
 
-def _actuator_report(plant, demand: np.ndarray, limit: np.ndarray, low: int, samples: int) -> dict:
+def _actuator_report(
+    plant: RemusPlant, demand: np.ndarray, limit: np.ndarray, low: int, samples: int
+) -> dict[str, Any]:
     """Peak, rms, limit and saturated fraction of what the linearization demanded, per input."""
     out: dict[str, Any] = {}
     for j, name in enumerate(plant.inputs):
@@ -207,7 +238,7 @@ def _actuator_report(plant, demand: np.ndarray, limit: np.ndarray, low: int, sam
         lj = limit[:, :, j]
         fin = name.startswith("delta")
         scale = 180 / math.pi if fin else 1.0
-        entry = {
+        entry: dict[str, Any] = {
             "unit": "deg" if fin else "N",
             "peak": float(np.abs(dj).max() * scale),
             "rms": float(np.sqrt(np.mean(dj * dj)) * scale),
@@ -278,7 +309,7 @@ def run_plant(
         else None,
     }
     warnings: list[str] = []
-    if plant == "remus100":
+    if isinstance(model, RemusPlant):  # plant == "remus100"
         p = model.params
         speed = np.linalg.norm(s.leader_v[:, :3], axis=1)
         if speed.max() > p.top_speed:
@@ -292,14 +323,14 @@ def run_plant(
                 "the fins lose authority and the linearization is not exact"
             )
     meta["warnings"] = warnings
-    if plant == "remus100":
+    if isinstance(model, RemusPlant):
         meta["diagnosis"] = _diagnosis(r, model)
     from auvform.simulate import with_meta
 
     return with_meta(r, **meta)
 
 
-def _diagnosis(r: SimulationResult, model) -> str:
+def _diagnosis(r: SimulationResult, model: RemusPlant) -> str:
     """One plain sentence: does the formation hold on the vehicle, and if not, why."""
     m = r.meta
     if "stopped" in m:

@@ -8,6 +8,8 @@ its integration step shrinks, because feedback linearization makes that plant ex
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 __all__ = ["DoubleIntegrator"]
@@ -25,5 +27,7 @@ class DoubleIntegrator:
     def measure(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return state[:, :5], state[:, 5:]
 
-    def derivative(self, state: np.ndarray, u: np.ndarray, log: dict | None = None) -> np.ndarray:
+    def derivative(
+        self, state: np.ndarray, u: np.ndarray, log: dict[str, Any] | None = None
+    ) -> np.ndarray:
         return np.hstack([state[:, 5:], u])

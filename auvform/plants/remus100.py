@@ -303,7 +303,7 @@ def level_trim(p: RemusParams, speed: float) -> tuple[float, float] | None:
     With Prestero's W = 299 N and B = 306 N the vehicle is 7 N buoyant; holding it level needs
     δ_s = −17° at 1.0 m/s, beyond the ±13.6° limit (docs/remus.md §1.2).
     """
-    from scipy.optimize import fsolve  # type: ignore[import-untyped]
+    from scipy.optimize import fsolve
 
     m = Remus100(p)
 
@@ -729,7 +729,7 @@ class Remus100:
     def saturate(self, nu: np.ndarray, ut: np.ndarray) -> np.ndarray:
         """Fins within ±δ_max, propeller within its thrust envelope; T_v, T_w are virtual (free)."""
         p = self.p
-        out = ut.copy()
+        out: np.ndarray = ut.copy()
         lo, hi = p.thrust_limits(self.speed(nu))
         out[:, 0] = np.clip(out[:, 0], lo, hi)
         out[:, 3:] = np.clip(out[:, 3:], -p.delta_max, p.delta_max)
