@@ -755,6 +755,8 @@ def simulate(
             raise OptionError("--scheduler", "only with --plant remus100 (real actuation)")
         lag_v = parse_number(lag, "--lag", hi=1e3, lo_inclusive=True)
         substeps_v = parse_integer(substeps, "--substeps", lo=1, hi=1000)
+        # both parsed from non-None text (params has a default above, substeps one in the flag)
+        assert params_v is not None and substeps_v is not None
         if path is not None:
             from auvform.paths import PATHS
 
