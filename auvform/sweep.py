@@ -41,6 +41,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -48,6 +49,10 @@ from auvform.config import Delay, FleetConfig
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
+
+if TYPE_CHECKING:
+    from auvform.certification.evidence import CertifyResult
+    from auvform.switching import QuadraticCertificate
 
 __all__ = [
     "CertifyBudget",
@@ -60,6 +65,13 @@ __all__ = [
 ]
 
 BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
+
+_HeapItem = tuple[float, float, float, float]
+"""(−ρ, α, β, T): an entry of the bounded max-heap of the best points."""
+
+RankedPoint = dict[str, Any]
+"""A ranked candidate: ``rank``, ``alpha``, ``beta``, ``T``, ``rho``, then what `certify_best`
+finds (``verdict``, ``rate``, ``settling_time``, ``witness``, ``certificate``)."""
 
 
 def parse_range(text: str, name: str) -> np.ndarray:
@@ -100,8 +112,8 @@ class Grid:
     def points(self) -> int:
         return self.alpha.size * self.beta.size * self.T.size
 
-    def describe(self) -> dict:
-        def d(x: np.ndarray) -> list:
+    def describe(self) -> dict[str, list[float]]:
+        def d(x: np.ndarray) -> list[float]:
             return [float(x[0]), float(x[-1]), int(x.size)]
 
         return {"alpha": d(self.alpha), "beta": d(self.beta), "T": d(self.T)}
@@ -161,10 +173,21 @@ def _rho2_real(lam: float, a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.nd
     disc = (p * p) - 4.0 * q
     half = 0.5 * (np.abs(p - 2.0) + np.sqrt(np.abs(disc)))
     half *= half
-    return np.where(disc >= 0, half, q + (1.0 - p))
+    out: np.ndarray = np.where(disc >= 0, half, q + (1.0 - p))
+    return out
 
 
-def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
+def _rho2_real_into(
+    lam: float,
+    a: np.ndarray,
+    b: np.ndarray,
+    t: np.ndarray,
+    acc: np.ndarray,
+    disc: np.ndarray,
+    half: np.ndarray,
+    comp: np.ndarray,
+    mask: np.ndarray,
+) -> None:
     """acc = max(acc, ρ²) for one real λ, in place (the arithmetic of `_rho2_real`)."""
     p = b * (t * lam)
     q = a * (t * t * lam)
@@ -180,7 +203,15 @@ def _rho2_real_into(lam, a, b, t, acc, disc, half, comp, mask) -> None:
     np.maximum(acc, comp, out=acc)
 
 
-def _rho2_real_both(lams, a, b, t, out, s1, s2) -> None:
+def _rho2_real_both(
+    lams: Sequence[float],
+    a: np.ndarray,
+    b: np.ndarray,
+    t: np.ndarray,
+    out: np.ndarray,
+    s1: np.ndarray,
+    s2: np.ndarray,
+) -> None:
     """out = max over λ in ``lams`` of ρ² of Q_λ, for real λ > 0, in few array passes.
 
     With p = βTλ, q = αT²λ: Q_λ(s) = s² + (p − 2)s + a0, a0 = 1 − p + q, disc = p² − 4q, and
@@ -237,7 +268,7 @@ def sweep(
     thm_all = np.empty((Nt, Na, Nb), dtype=bool) if keep else None
     spectra, reduced = _spectra(fleet.topologies)
     feasible = theorem_feasible = disagreements = accepts_unstable = rejects_stable = 0
-    heap: list[tuple[float, float, float, float]] = []  # max-heap of the best (−ρ, …)
+    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
     limit = 1.0 - margin
     notes: list[str] = []
     t0 = time.perf_counter()
@@ -254,9 +285,9 @@ def sweep(
             for j0 in range(0, Nb, kb)
         ]
 
-        def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list]:
+        def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list[_HeapItem]]:
             counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
-            local: list = []
+            local: list[_HeapItem] = []
             full = (kt, ka, kb)
             # scratch arrays reused by every block: no allocation (and no page faults) per block
             f = [np.empty(full) for _ in range(4)]
@@ -307,6 +338,7 @@ def sweep(
                 counts[1] += int(np.count_nonzero(thm))
                 _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
                 if keep:
+                    assert rho_all is not None and thm_all is not None  # allocated when keep
                     rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
                     thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
                 if progress:
@@ -337,7 +369,7 @@ def sweep(
         # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
         # releases the GIL inside the batched eigenvalue calls
         kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
-        parts = [
+        pieces = [
             {
                 (ti, d): delay_pieces(tp, d, float(T))
                 for ti, tp in enumerate(fleet.topologies)
@@ -356,7 +388,7 @@ def sweep(
             thm = np.ones(a_flat.size, dtype=bool)
             for ti, lam in enumerate(spectra):
                 for d in ds:
-                    for R0, Ra, Rb in parts[k][ti, d]:
+                    for R0, Ra, Rb in pieces[k][ti, d]:
                         mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
                         r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
                         np.maximum(worst, r, out=worst)
@@ -378,6 +410,7 @@ def sweep(
                 w3 = worst.reshape(Na, nb, 1)
                 _push(heap, w3, limit, top, grid, 0, j0, k)
                 if keep:
+                    assert rho_all is not None and thm_all is not None  # allocated when keep
                     rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
                     thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
                 if progress:
@@ -408,7 +441,7 @@ def sweep(
 
 
 def _push(
-    heap,
+    heap: list[_HeapItem],
     worst: np.ndarray,
     limit: float,
     top: int,
@@ -447,7 +480,7 @@ def _push(
             heapq.heapreplace(heap, item)
 
 
-def ranked_candidates(result: SweepResult) -> list[dict]:
+def ranked_candidates(result: SweepResult) -> list[RankedPoint]:
     """The feasible candidates as dicts, smallest worst-case ρ first, with their rank."""
     return [
         {"rank": i + 1, "alpha": c.alpha, "beta": c.beta, "T": c.T, "rho": c.rho}
@@ -555,7 +588,8 @@ def _product_witness(
     A lower bound on the joint spectral radius; the sequence is in time order.
     """
     m = len(mats)
-    best, seq = -1.0, (0,)
+    best = -1.0
+    seq: tuple[int, ...] = (0,)
     level: list[tuple[tuple[int, ...], np.ndarray]] = [((i,), A) for i, A in enumerate(mats)]
     total = 0
     k = 1
@@ -572,11 +606,11 @@ def _product_witness(
 
 def _certify_blocks(
     pt: _Point,
-    cache: list[list],
+    cache: list[list[np.ndarray]],
     work: list[int],
     max_solves: int,
     decide: bool = True,
-) -> tuple[list | None, bool]:
+) -> tuple[list[QuadraticCertificate] | None, bool]:
     """Verified certificates for every block of ``pt`` (or None), and whether a solve ran out.
 
     Cheapest sufficient certificate first: each block tries the certificates already found for
@@ -588,7 +622,7 @@ def _certify_blocks(
     from auvform.quadsdp import quadratic_certificate
     from auvform.switching import verify_quadratic_certificate
 
-    certs: list = [None] * len(pt.blocks)
+    certs: list[QuadraticCertificate | None] = [None] * len(pt.blocks)
     order = sorted(range(len(pt.blocks)), key=lambda c: -pt.rho[c])
     for c in order:
         if pt.same_as[c] != c:
@@ -619,13 +653,23 @@ def _certify_blocks(
                 return None, False
             cache[c].append(found.P)
         certs[c] = found
+    done: list[QuadraticCertificate] = []
     for c in range(len(pt.blocks)):
         if certs[c] is None:
             certs[c] = certs[pt.same_as[c]]
-    return certs, False
+        cert = certs[c]
+        assert cert is not None  # solved above, or the twin (same_as) of a solved block
+        done.append(cert)
+    return done, False
 
 
-def _tighten(pt: _Point, certs: list, work: list[int], max_solves: int, steps: int = 4) -> list:
+def _tighten(
+    pt: _Point,
+    certs: list[QuadraticCertificate],
+    work: list[int],
+    max_solves: int,
+    steps: int = 4,
+) -> list[QuadraticCertificate]:
     """Bisect the γ of the block(s) that set the rate, between ρ and the verified bound.
 
     Only for the reported best point: a tighter proven rate gives an honest settling time. A
@@ -660,7 +704,7 @@ def _tighten(pt: _Point, certs: list, work: list[int], max_solves: int, steps: i
     return out
 
 
-def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str):
+def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str) -> CertifyResult:
     """`auvform.certification.confirm` (worst cases, every constant delay, random delays)
     applied to a verdict reached here; returns the confirmed `CertifyResult`."""
     from auvform.certification.confirm import confirm
@@ -696,7 +740,7 @@ def certify_best(
     top: int = 5,
     budget: CertifyBudget | int | None = None,
     clock: Callable[[], float] = time.monotonic,
-) -> tuple[list[dict], dict | None, list[str]]:
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
     """Find the best-ranked certified point, spending work units, never seconds.
 
     ``budget`` is a `CertifyBudget` or a number of SDP solves. Ranking is by worst-case ρ
@@ -739,7 +783,14 @@ def _stride_order(n: int, top: int) -> list[int]:
     return list(range(min(top, n))) + list(range(top, n, stride))
 
 
-def _certify_best_direct(fleet, ranked, top, budget, clock, deadline):
+def _certify_best_direct(
+    fleet: FleetConfig,
+    ranked: list[RankedPoint],
+    top: int,
+    budget: CertifyBudget,
+    clock: Callable[[], float],
+    deadline: float | None,
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
     from auvform.certification import CertifyOptions, certify
 
     notes: list[str] = []
@@ -774,15 +825,22 @@ def _certify_best_direct(fleet, ranked, top, budget, clock, deadline):
     return ranked, None, notes
 
 
-def _certify_best_switched(fleet, ranked, top, budget, clock, deadline):
+def _certify_best_switched(
+    fleet: FleetConfig,
+    ranked: list[RankedPoint],
+    top: int,
+    budget: CertifyBudget,
+    clock: Callable[[], float],
+    deadline: float | None,
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
     from auvform.switching import replay_growth
 
     n = min(len(ranked), budget.candidates)
     notes: list[str] = []
     work = [0]  # SDP solves
     points: dict[int, _Point] = {}
-    certs: dict[int, list] = {}
-    cache: list[list] | None = None
+    certs: dict[int, list[QuadraticCertificate]] = {}
+    cache: list[list[np.ndarray]] | None = None
     best: int | None = None
     examined = 0
     stopped = ""
