@@ -5,11 +5,18 @@ Imported only by the commands that draw, so the rest of auvform never pays for m
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from auvform.simulate import CHANNELS, SimulationResult
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from auvform.sweep import SweepResult
 
 __all__ = ["error_axis_limits", "plot_actuators", "plot_simulation", "plot_sweep"]
 
@@ -33,16 +40,14 @@ def error_axis_limits(errors: np.ndarray, tolerance: float) -> tuple[float, floa
     return min(bottom, tolerance / 2.0), top
 
 
-def _pyplot():
+def _use_agg() -> None:
+    """Select the non-interactive backend before `matplotlib.pyplot` is first imported."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
-def _save(fig, outdir: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
+def _save(fig: Figure, outdir: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
     paths = []
     for ext in formats:
         p = outdir / f"{stem}.{ext}"
@@ -59,7 +64,9 @@ def plot_simulation(
     formats: tuple[str, ...] = ("png", "svg"),
 ) -> list[Path]:
     """Trajectories, position and velocity states, error norms (with ρ^k) and the schedules."""
-    plt = _pyplot()
+    _use_agg()
+    import matplotlib.pyplot as plt
+
     out = Path(outdir)
     out.mkdir(exist_ok=True)  # the folder named, never its parents
     written: list[Path] = []
@@ -199,7 +206,13 @@ def plot_simulation(
     return written
 
 
-def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
+def plot_sweep(
+    result: SweepResult,
+    path: str | Path,
+    best: Mapping[str, Any] | None = None,
+    paper: Mapping[str, Any] | None = None,
+    title: str = "",
+) -> Path:
     """The feasible region in the (α, β) plane for up to four T slices, coloured by worst-case ρ,
     with the boundary of the paper's region, the best point and the file's gains.
 
@@ -207,13 +220,16 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
     nearest slice, and the panel says so); one legend below the panels, so it hides no point;
     markers on the grid's edge are not clipped.
     """
-    plt = _pyplot()
-    if result.rho is None:
+    _use_agg()
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    if result.rho is None or result.theorem is None:  # kept together (`sweep`'s keep_arrays)
         raise ValueError("the grid was too large to keep for plotting")
     g = result.grid
     Ts = g.T
 
-    def slice_of(x):
+    def slice_of(x: Mapping[str, Any]) -> int:
         return int(np.argmin(np.abs(Ts - x["T"])))
 
     must = sorted({slice_of(x) for x in (best, paper) if x})
@@ -243,13 +259,13 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
                 colors="red",
                 linewidths=1.2,
             )
-            handles["paper"] = plt.Line2D([], [], color="red", lw=1.2, label="paper's region")
+            handles["paper"] = Line2D([], [], color="red", lw=1.2, label="paper's region")
         note = ""
         if best and slice_of(best) == k:
             verdict = best.get("verdict")
             label = "best point" + (f" ({verdict})" if verdict else " (not certified)")
             ax.plot(best["alpha"], best["beta"], "w*", ms=15, mec="k", clip_on=False, zorder=5)
-            handles["best"] = plt.Line2D(
+            handles["best"] = Line2D(
                 [], [], marker="*", color="w", mec="k", ms=12, ls="", label=label
             )
         if paper and slice_of(paper) == k:
@@ -257,7 +273,7 @@ def plot_sweep(result, path, best=None, paper=None, title: str = "") -> Path:
                 paper["alpha"], paper["beta"], "o", color="red", ms=7, mec="k", clip_on=False,
                 zorder=5,
             )  # fmt: skip
-            handles["file"] = plt.Line2D(
+            handles["file"] = Line2D(
                 [], [], marker="o", color="red", mec="k", ls="", label="file's gains"
             )
             if abs(Ts[k] - paper["T"]) > 1e-9 * max(1.0, abs(paper["T"])):
@@ -290,7 +306,9 @@ def plot_actuators(
     formats: tuple[str, ...] = ("png", "svg"),
 ) -> list[Path]:
     """Forces and fin angles the feedback linearization demands, with the limits (REMUS runs)."""
-    plt = _pyplot()
+    _use_agg()
+    import matplotlib.pyplot as plt
+
     out = Path(outdir)
     out.mkdir(exist_ok=True)  # the folder named, never its parents
     demand = r.meta["_inputs"]  # (K, n, 5)
