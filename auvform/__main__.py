@@ -1,3 +1,5 @@
+"""`python -m auvform`: the command line."""
+
 from auvform.cli import main
 
 main()
