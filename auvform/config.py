@@ -1,4 +1,4 @@
-"""Fleet files: YAML → validated, frozen dataclasses with line numbers.
+"""Fleet files: YAML → validated, frozen dataclasses with line and column numbers.
 
 The loader composes YAML nodes itself instead of calling ``yaml.safe_load``, because
 PyYAML's YAML 1.1 defaults are traps for a configuration format (design notes §8):
@@ -8,7 +8,16 @@ PyYAML's YAML 1.1 defaults are traps for a configuration format (design notes §
 * duplicate keys silently overwrite; here they are an error.
 * aliases can expand a tiny file into a huge tree; here the walk over the node graph is
   bounded, so an alias bomb is an error, not a hang.
-* every node keeps its mark, so each error names ``file:line: key: message``.
+* explicit tags (``!!python/object/apply``, ``!!set``, ``!!binary``, ``!!str``, ``!foo``, …)
+  are an error: a fleet file holds plain scalars, sequences and mappings only, so what this
+  loader reads is what any YAML reader reads.
+* every node keeps its mark, so each error names ``file:line:column: key: message``.
+
+The whole file is checked here, the ``simulation`` section and the resource limits included
+(`simulation_spec`, `simulation_bytes`, the ``MAX_*`` constants; README "Input limits"), so
+every command accepts or refuses a file for the same reason. Values that do not come from the
+file (command-line options, `FleetConfig.with_gains`, `FleetConfig.with_delay`) go through the
+same rules; their errors are `OptionError`, which names the option instead of a line.
 
 Example
 -------
@@ -23,13 +32,19 @@ Example
 ... ''', "inline.yaml")
 >>> fleet.gains.alpha, fleet.topologies[0].name
 (0.25, 'topology-1')
+>>> loads("version: 1\\nfolowers: 2\\n", "f.yaml")
+Traceback (most recent call last):
+...
+auvform.config.ConfigError: f.yaml:2:1: folowers: unknown key; did you mean 'followers'?
 """
 
 from __future__ import annotations
 
+import difflib
 import math
+import numbers
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -37,19 +52,42 @@ from typing import Any
 import numpy as np
 import yaml
 
+from auvform.paths import PATHS, leader_path
 from auvform.topology import Topology
 
 __all__ = [
+    "MAX_COORDINATE",
     "MAX_DELAY",
     "MAX_FILE_BYTES",
     "MAX_FOLLOWERS",
+    "MAX_GAIN",
+    "MAX_LIFTED",
+    "MAX_NAME",
+    "MAX_NODES",
+    "MAX_PERIOD",
+    "MAX_RUNS",
+    "MAX_SCHEDULE",
+    "MAX_SEED",
+    "MAX_SIM_BYTES",
+    "MAX_SIM_WORK",
+    "MAX_SPEED",
+    "MAX_STEPS",
+    "MAX_TOPOLOGIES",
     "ConfigError",
     "Delay",
     "FleetConfig",
     "Gains",
+    "OptionError",
+    "SimulationSpec",
     "Switching",
     "load",
     "loads",
+    "simulation_bytes",
+    "simulation_spec",
+    "simulation_work",
+    "validate_delay_option",
+    "validate_gain_option",
+    "validate_simulation_option",
 ]
 
 MAX_FILE_BYTES = 1 << 20
@@ -63,27 +101,83 @@ MAX_PERIOD = 1e4
 MAX_FOLLOWERS = 128
 """Largest fleet (the lifted delay systems grow as 2 n (d_max + 1))."""
 MAX_DELAY = 50
-"""Largest delay bound in samples."""
+"""Largest delay in samples: the delay bound, and every delay of a simulation schedule."""
 MAX_TOPOLOGIES = 16
 """Largest number of topologies in one alterable-topology file."""
 MAX_LIFTED = 1200
 """Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
+MAX_NAME = 200
+"""Longest fleet or topology name, in characters."""
+MAX_STEPS = 1_000_000
+"""Most samples in one simulation (duration / T): bounds the time of the per-step loop."""
+MAX_RUNS = 10_000
+"""Most Monte-Carlo runs of one simulation."""
+MAX_SCHEDULE = 1_000_000
+"""Most samples in one repeating schedule (the sum of a topology schedule's samples)."""
+MAX_SIM_BYTES = 2_000_000_000
+"""Largest estimated resident memory of one simulation (`simulation_bytes`), ~2 GB."""
+MAX_SIM_WORK = 200_000_000
+"""Largest estimated work of one simulation (`simulation_work`, about 0.2–0.6 µs per unit)."""
+MAX_COORDINATE = 1e6
+"""Largest absolute coordinate of an offset, initial position or waypoint, in metres."""
+MAX_SPEED = 1e3
+"""Largest leader speed in m/s."""
+MAX_SEED = 2**63 - 1
+"""Largest simulation seed."""
+
+
+def _escape(text: str) -> str:
+    # imported here: auvform.report's package imports the certifier, which imports this module
+    from auvform.report.escape import escape
+
+    return escape(text)
 
 
 class ConfigError(ValueError):
-    """Invalid fleet file: carries the file, line (1-based, or None) and key path."""
+    """Invalid fleet file: carries the file, line and column (1-based, or None) and key path.
 
-    def __init__(self, file: str, line: int | None, key: str, message: str) -> None:
+    ``str(error)`` is ``file:line:column: key: message`` with every part escaped
+    (`auvform.report.escape.escape`), so it is always one printable line.
+    """
+
+    def __init__(
+        self, file: str, line: int | None, key: str, message: str, column: int | None = None
+    ) -> None:
         self.file = file
         self.line = line
+        self.column = column if line is not None else None
         self.key = key
         self.message = message
         super().__init__(str(self))
 
+    @property
+    def source(self) -> str:
+        """Where the bad value came from: the file name, or an option such as ``--duration``."""
+        return self.file
+
     def __str__(self) -> str:
-        where = f"{self.file}:{self.line}" if self.line is not None else self.file
-        key = f" {self.key}:" if self.key else ""
-        return f"{where}:{key} {self.message}"
+        where = _escape(self.file)
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.column is not None:
+                where += f":{self.column}"
+        key = f" {_escape(self.key)}:" if self.key else ""
+        return f"{where}:{key} {_escape(self.message)}"
+
+
+class OptionError(ConfigError):
+    """Invalid value given outside the file: a command-line option or an API argument.
+
+    ``source`` (and ``file``, for code that reads ConfigError fields) is the option's name,
+    e.g. ``--duration``; ``str(error)`` is ``--duration: message``.
+    """
+
+    def __init__(self, option: str, message: str) -> None:
+        self.option = option
+        super().__init__(option, None, "", message)
+
+    def __str__(self) -> str:
+        return f"{_escape(self.option)}: {_escape(self.message)}"
 
 
 @dataclass(frozen=True)
@@ -118,12 +212,37 @@ class Switching:
     dwell: int | None = None
 
 
+@dataclass(frozen=True)
+class SimulationSpec:
+    """What to simulate (the file's ``simulation`` section plus CLI overrides), validated.
+
+    Build it with `simulation_spec` (or `auvform.simulate.spec_from_fleet`), which checks every
+    value and the resource limits; constructing it directly checks nothing.
+    """
+
+    path: str = "paper-2d"
+    offsets: tuple[tuple[float, ...], ...] | None = None
+    rotate_offsets: bool = False
+    seed: int = 0
+    duration: float | None = None
+    delay_schedule: str | tuple[int, ...] = "random"
+    topology_schedule: str | tuple[tuple[str, int], ...] = "random"
+    initial: tuple[tuple[float, ...], ...] | None = None
+    runs: int = 1
+    speed: float = 1.0
+    waypoints: tuple[tuple[float, ...], ...] | None = None
+    tolerance: float | None = None  # metres; default 2 % of the run's initial error
+    witness: tuple[Any, ...] | None = None  # sequence for the "witness" schedules
+
+
 @dataclass(frozen=True, eq=False)
 class FleetConfig:
     """A validated fleet file.
 
     ``lines`` maps key paths (``"gains"``, ``"topologies[1]"``, ``"delay"``) to the line they
-    start on, so reports can point at the key concerned.
+    start on and ``columns`` to their column, so reports can point at the key concerned.
+    ``sources`` maps the key paths whose value was replaced after loading (`with_gains`,
+    `with_delay`) to the option that gave it, so errors about them name the option.
     """
 
     path: str
@@ -135,26 +254,624 @@ class FleetConfig:
     switching: Switching | None = None
     simulation: Mapping[str, Any] | None = None
     lines: Mapping[str, int] = field(default_factory=dict)
+    columns: Mapping[str, int] = field(default_factory=dict)
+    sources: Mapping[str, str] = field(default_factory=dict)
 
     def line_of(self, key: str) -> int | None:
         return self.lines.get(key)
 
+    def position_of(self, key: str) -> tuple[int | None, int | None]:
+        """(line, column) of ``key``, or of its nearest enclosing key that has one."""
+        while key:
+            if key in self.lines:
+                return self.lines[key], self.columns.get(key)
+            key = _parent(key)
+        return None, None
+
+    def error(self, key: str, message: str) -> ConfigError:
+        """An error about ``key``: at its position in the file, or naming the option that set it."""
+        k = key
+        while k:
+            if k in self.sources:
+                return OptionError(self.sources[k], message)
+            k = _parent(k)
+        line, column = self.position_of(key)
+        return ConfigError(self.path, line, key, message, column)
+
     def with_gains(
-        self, alpha: float | None = None, beta: float | None = None, T: float | None = None
+        self,
+        alpha: float | None = None,
+        beta: float | None = None,
+        T: float | None = None,
+        *,
+        sources: Mapping[str, str] | None = None,
     ) -> FleetConfig:
-        """Return a copy with CLI overrides applied (None keeps the file's value)."""
+        """Return a copy with overrides applied (None keeps the file's value).
+
+        The values go through the file's rules (`validate_gain_option`) and the copy through the
+        loader's whole-fleet checks (the simulation section is re-checked with the new T).
+        Errors are `OptionError` naming ``sources[name]`` (default ``--alpha``, ``--beta``,
+        ``--T``).
+        """
+        given = {"alpha": alpha, "beta": beta, "T": T}
+        flags = {"alpha": "--alpha", "beta": "--beta", "T": "--T", **(sources or {})}
+        checked = {
+            k: validate_gain_option(flags[k], v) if v is not None else None
+            for k, v in given.items()
+        }
         g = self.gains
-        return replace(
+        new = replace(
             self,
             gains=Gains(
-                alpha if alpha is not None else g.alpha,
-                beta if beta is not None else g.beta,
-                T if T is not None else g.T,
+                checked["alpha"] if checked["alpha"] is not None else g.alpha,
+                checked["beta"] if checked["beta"] is not None else g.beta,
+                checked["T"] if checked["T"] is not None else g.T,
             ),
+            sources={
+                **self.sources,
+                **{f"gains.{k}": flags[k] for k, v in checked.items() if v is not None},
+            },
         )
+        _check_fleet(new)
+        return new
 
-    def with_delay(self, delay: Delay | None) -> FleetConfig:
-        return replace(self, delay=delay)
+    def with_delay(self, delay: Delay | None, *, source: str = "--delay") -> FleetConfig:
+        """Return a copy with another delay bound (None: no delay), checked as the loader does.
+
+        Errors (bad bound, lifted dimension over `MAX_LIFTED`) are `OptionError` naming ``source``.
+        """
+        if delay is not None:
+            if not isinstance(delay, Delay):
+                raise OptionError(source, f"expected a Delay, got {type(delay).__name__}")
+            lo = _rule_integer(delay.min, 0, MAX_DELAY)
+            hi = _rule_integer(delay.max, 0, MAX_DELAY)
+            problem = lo[1] or hi[1]
+            if problem:
+                raise OptionError(source, problem)
+            if not isinstance(delay.varying, bool):
+                raise OptionError(source, "varying must be true or false")
+            if delay.min > delay.max:
+                raise OptionError(source, f"min ({delay.min}) is greater than max ({delay.max})")
+        new = replace(self, delay=delay, sources={**self.sources, "delay": source})
+        _check_fleet(new)
+        return new
+
+
+def _parent(key: str) -> str:
+    return re.sub(r"(\.[^.\[]*|\[\d+\])$", "", key) if ("." in key or "[" in key) else ""
+
+
+# --------------------------------------------------------------------------- rules
+#
+# Each rule returns (value, None) or (None, message); the file's validator and the option
+# checks wrap the message in a ConfigError at a line or an OptionError naming the option, so a
+# value is judged by the same code wherever it comes from.
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, (int, float)):
+        return f"a number ({value:g})" if abs(value) < 1e30 else "a number"
+    if isinstance(value, str):
+        return f"a string ({value[:30]!r})"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return type(value).__name__
+
+
+def _rule_integer(
+    value: Any, lo: int | None = None, hi: int | None = None
+) -> tuple[Any, str | None]:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        return None, f"expected an integer, got {_kind(value)}"
+    if not isinstance(value, numbers.Integral):
+        try:
+            whole = math.isfinite(value) and value == int(value)
+        except (OverflowError, ValueError):
+            whole = False
+        if not whole:
+            return None, f"expected an integer, got {value!r}"
+    value = int(value)
+    if lo is not None and value < lo:
+        return None, f"must be at least {lo}, got {value}"
+    if hi is not None and value > hi:
+        return None, f"must be at most {hi}, got {value}"
+    return value, None
+
+
+def _rule_number(
+    value: Any, positive: bool = False, hi: float = math.inf, lo: float = -math.inf
+) -> tuple[Any, str | None]:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        return None, f"expected a number, got {_kind(value)}"
+    try:
+        x = float(value)
+    except OverflowError:
+        return None, "number too large"
+    if not math.isfinite(x):
+        return None, f"must be finite, got {x}"
+    if positive and x <= 0:
+        return None, f"must be positive, got {x:g}"
+    if x > hi:
+        return None, f"must be at most {hi:g}, got {x:g}"
+    if x < lo:
+        return None, f"must be at least {lo:g}, got {x:g}"
+    return x, None
+
+
+def _rule_name(value: Any) -> tuple[Any, str | None]:
+    from auvform.report.escape import is_clean
+
+    if not isinstance(value, str) or not value:
+        return None, f"expected a non-empty string, got {_kind(value)}"
+    if len(value) > MAX_NAME:
+        return None, f"names are at most {MAX_NAME} characters, got {len(value)}"
+    if not is_clean(value) or value != value.strip():
+        return None, (
+            f"names must be printable text without control characters or surrounding "
+            f"spaces, got {value!r}"
+        )
+    return value, None
+
+
+_GAIN_CAPS = {"alpha": MAX_GAIN, "beta": MAX_GAIN, "T": MAX_PERIOD}
+
+
+def validate_gain_option(option: str, value: Any) -> float:
+    """Check a gain or period given as ``option`` (``--alpha``, ``--beta``, ``--T``).
+
+    The same rule as ``gains.alpha``/``gains.beta``/``gains.T`` in a file: a finite number
+    in (0, MAX_GAIN] (α, β) or (0, MAX_PERIOD] (T). Returns it as a float.
+
+    Raises
+    ------
+    OptionError
+        Naming ``option``.
+    """
+    name = option.lstrip("-")
+    x, problem = _rule_number(value, positive=True, hi=_GAIN_CAPS.get(name, MAX_GAIN))
+    if problem:
+        raise OptionError(option, problem)
+    return float(x)
+
+
+def validate_delay_option(option: str, text: str, varying: bool | None = None) -> Delay | None:
+    """Parse a delay bound given as ``MIN:MAX`` (or ``D``, or ``none``) by ``option``.
+
+    The same rule as the file's ``delay`` section (0 ≤ MIN ≤ MAX ≤ MAX_DELAY). Whether it fits
+    a fleet (the lifted dimension, `MAX_LIFTED`) is checked by `FleetConfig.with_delay`.
+    """
+    if text.strip().lower() == "none":
+        return None
+    m = re.fullmatch(r"\s*(\d{1,6})\s*(?::\s*(\d{1,6})\s*)?", text)
+    if not m:
+        raise OptionError(option, f"expected MIN:MAX samples or none, got {text!r}")
+    lo, hi = int(m.group(1)), int(m.group(2) if m.group(2) is not None else m.group(1))
+    if not 0 <= lo <= hi <= MAX_DELAY:
+        raise OptionError(option, f"need 0 <= MIN <= MAX <= {MAX_DELAY}, got {text!r}")
+    return Delay(lo, hi, True if varying is None else bool(varying))
+
+
+# the simulation keys and the options that override them
+_SIMULATION_KEYS = (
+    "path",
+    "offsets",
+    "seed",
+    "duration",
+    "delay_schedule",
+    "topology_schedule",
+    "speed",
+    "waypoints",
+    "initial",
+    "rotate_offsets",
+    "runs",
+    "tolerance",
+    "witness",
+)
+_OPTION_OF = {
+    "path": "--path",
+    "duration": "--duration",
+    "seed": "--seed",
+    "runs": "--runs",
+    "tolerance": "--tolerance",
+    "delay_schedule": "--delay-schedule",
+    "topology_schedule": "--topology-schedule",
+    "speed": "--speed",
+    "rotate_offsets": "--rotate-offsets",
+    "offsets": "--offsets",
+    "initial": "--initial",
+    "waypoints": "--waypoints",
+    "witness": "the witness",
+}
+_KEY_OF = {v: k for k, v in _OPTION_OF.items()}
+_CONSTANT = re.compile(r"constant:(-?\d{1,12})")
+_DELAY_NAMES = ("random", "constant", "max", "witness")
+
+
+class _SimError(Exception):
+    """A simulation value is wrong: the message and the sub-key (``offsets[2]``) concerned."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+        self.message = message
+
+
+def _sim_number(key: str, v: Any, positive: bool = True, cap: float = math.inf) -> float:
+    x, problem = _rule_number(v, positive=positive, hi=cap, lo=-cap if not positive else -math.inf)
+    if problem:
+        raise _SimError(key, problem)
+    return float(x)
+
+
+def _sim_int(key: str, v: Any, lo: int, hi: int) -> int:
+    if isinstance(v, float) and v.is_integer() and math.isfinite(v):
+        v = int(v)
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise _SimError(key, f"expected an integer, got {_kind(v)}")
+    if not lo <= v <= hi:
+        raise _SimError(key, f"must be in {lo}..{hi}, got {v}")
+    return v
+
+
+def _sim_points(
+    key: str, v: Any, count: int | None, least: int = 0
+) -> tuple[tuple[float, ...], ...]:
+    if not isinstance(v, (list, tuple)):
+        raise _SimError(key, f"expected a list of points, got {_kind(v)}")
+    if count is not None and len(v) != count:
+        raise _SimError(key, f"expected {count} points (one per follower), got {len(v)}")
+    if len(v) < least:
+        raise _SimError(key, f"expected at least {least} points, got {len(v)}")
+    out = []
+    for i, p in enumerate(v):
+        if not isinstance(p, (list, tuple)) or not 2 <= len(p) <= 3:
+            raise _SimError(f"{key}[{i}]", "expected [x, y] or [x, y, z]")
+        out.append(
+            tuple(
+                _sim_number(f"{key}[{i}][{j}]", x, positive=False, cap=MAX_COORDINATE)
+                for j, x in enumerate(p)
+            )
+        )
+    return tuple(out)
+
+
+def _sim_delay_schedule(key: str, ds: Any) -> str | tuple[int, ...]:
+    if isinstance(ds, str):
+        if ds in _DELAY_NAMES:
+            return ds
+        m = _CONSTANT.fullmatch(ds)
+        if m:
+            _sim_int(key, int(m.group(1)), 0, MAX_DELAY)
+            return f"constant:{int(m.group(1))}"
+        raise _SimError(
+            key,
+            f"unknown schedule {ds!r} (random, constant, constant:D with D in 0..{MAX_DELAY}, "
+            "max, witness, or a list of delays)",
+        )
+    if isinstance(ds, (list, tuple)) and ds:
+        if len(ds) > MAX_SCHEDULE:
+            raise _SimError(key, f"at most {MAX_SCHEDULE} delays, got {len(ds)}")
+        return tuple(_sim_int(f"{key}[{i}]", d, 0, MAX_DELAY) for i, d in enumerate(ds))
+    raise _SimError(key, f"expected a schedule name or a non-empty list of delays, got {_kind(ds)}")
+
+
+def _sim_topology_schedule(
+    key: str, ts: Any, names: Sequence[str] | None
+) -> str | tuple[tuple[str, int], ...]:
+    if isinstance(ts, str):
+        if ts in ("random", "witness"):
+            return ts
+        raise _SimError(key, f"expected random, witness or a list of [name, samples], got {ts!r}")
+    if not (isinstance(ts, (list, tuple)) and ts):
+        raise _SimError(key, f"expected a schedule name or a non-empty list, got {_kind(ts)}")
+    items = []
+    total = 0
+    for i, it in enumerate(ts):
+        k = f"{key}[{i}]"
+        if not (isinstance(it, (list, tuple)) and len(it) == 2):
+            raise _SimError(k, "expected [topology name, samples]")
+        name, samples = it
+        if not isinstance(name, str) or (names is not None and name not in names):
+            known = f" (known: {', '.join(names)})" if names is not None else ""
+            raise _SimError(k, f"unknown topology {name!r}{known}")
+        s = _sim_int(k, samples, 1, MAX_SCHEDULE)
+        total += s
+        if total > MAX_SCHEDULE:
+            raise _SimError(key, f"the schedule is longer than {MAX_SCHEDULE} samples")
+        items.append((name, s))
+    return tuple(items)
+
+
+def _sim_witness(key: str, w: Any, names: Sequence[str] | None) -> tuple[Any, ...]:
+    if not (isinstance(w, (list, tuple)) and w):
+        raise _SimError(
+            key,
+            f"expected a non-empty list (delays, topology names or "
+            f"{{delay, topology}} mappings), got {_kind(w)}",
+        )
+    if len(w) > MAX_SCHEDULE:
+        raise _SimError(key, f"at most {MAX_SCHEDULE} entries, got {len(w)}")
+    out: list[Any] = []
+    for i, e in enumerate(w):
+        k = f"{key}[{i}]"
+        if isinstance(e, str):
+            if names is not None and e not in names:
+                raise _SimError(k, f"unknown topology {e!r} (known: {', '.join(names)})")
+            out.append(e)
+        elif isinstance(e, dict):
+            extra = set(e) - {"delay", "topology"}
+            if extra or not e:
+                raise _SimError(
+                    k, "a witness entry is a delay, a topology name or {delay: D, topology: NAME}"
+                )
+            entry: dict[str, Any] = {}
+            if "delay" in e:
+                entry["delay"] = _sim_int(f"{k}.delay", e["delay"], 0, MAX_DELAY)
+            if "topology" in e:
+                t = e["topology"]
+                if not isinstance(t, str) or (names is not None and t not in names):
+                    raise _SimError(f"{k}.topology", f"unknown topology {t!r}")
+                entry["topology"] = t
+            out.append(entry)
+        else:
+            out.append(_sim_int(k, e, 0, MAX_DELAY))
+    return tuple(out)
+
+
+def validate_simulation_option(option: str, value: Any) -> Any:
+    """Check one simulation option the way the file's ``simulation`` section is checked.
+
+    ``option`` is the flag (``--runs``, ``--duration``, ``--seed``, ``--tolerance``, ``--path``,
+    ``--speed``, ``--delay-schedule``, ``--topology-schedule``) or the section's key name.
+    Returns the value as the simulation uses it (``--delay-schedule 3,4`` → ``(3, 4)``,
+    ``--topology-schedule a:5,b:5`` → ``(("a", 5), ("b", 5))``). Checks that need the fleet
+    (topology names, the number of steps, memory) are made by `simulation_spec`.
+
+    Raises
+    ------
+    OptionError
+        Naming ``option``.
+    """
+    key = _KEY_OF.get(option, option.lstrip("-").replace("-", "_"))
+    if key not in _SIMULATION_KEYS:
+        raise OptionError(option, f"not a simulation option (known: {', '.join(_OPTION_OF)})")
+    if isinstance(value, str) and key == "delay_schedule":
+        text = value.strip()
+        if re.fullmatch(r"[-+\d\s,]+", text) and any(ch.isdigit() for ch in text):
+            try:
+                value = [int(x) for x in text.split(",") if x.strip()]
+            except ValueError:
+                raise OptionError(option, f"not a list of delays: {value!r}") from None
+    if isinstance(value, str) and key == "topology_schedule" and ":" in value:
+        items: list[Any] = []
+        for part in value.split(","):
+            name, _, samples = part.partition(":")
+            if not re.fullmatch(r"\s*\d{1,12}\s*", samples):
+                raise OptionError(option, f"expected name:samples, got {part!r}")
+            items.append([name.strip(), int(samples)])
+        value = items
+    try:
+        return _simulation_value(key, key, value, None, None)
+    except _SimError as e:
+        raise OptionError(option, e.message) from None
+
+
+def _simulation_value(
+    key: str, label: str, v: Any, n: int | None, names: Sequence[str] | None
+) -> Any:
+    """The rule of one simulation key; ``label`` is the key path used in messages."""
+    if key == "path":
+        if v not in PATHS:
+            raise _SimError(label, f"unknown path {v!r} (known: {', '.join(PATHS)})")
+        return v
+    if key in ("offsets", "initial"):
+        return _sim_points(label, v, n)
+    if key == "waypoints":
+        return _sim_points(label, v, None, least=2)
+    if key == "duration":
+        return _sim_number(label, v)
+    if key == "speed":
+        return _sim_number(label, v, cap=MAX_SPEED)
+    if key == "tolerance":
+        return _sim_number(label, v)
+    if key == "seed":
+        return _sim_int(label, v, 0, MAX_SEED)
+    if key == "runs":
+        return _sim_int(label, v, 1, MAX_RUNS)
+    if key == "rotate_offsets":
+        if not isinstance(v, bool):
+            raise _SimError(label, f"expected true or false, got {_kind(v)}")
+        return v
+    if key == "delay_schedule":
+        return _sim_delay_schedule(label, v)
+    if key == "topology_schedule":
+        return _sim_topology_schedule(label, v, names)
+    if key == "witness":
+        return _sim_witness(label, v, names)
+    raise _SimError(label, "unknown key")  # pragma: no cover
+
+
+# --------------------------------------------------------------------------- resource model
+
+
+def simulation_bytes(
+    followers: int, steps: int, runs: int, *, delay_max: int = 0, rotate_offsets: bool = False
+) -> int:
+    """Upper estimate of the resident memory of `auvform.simulate.simulate`, in bytes.
+
+    Counted from the arrays the simulation keeps (float64 / int64, 8 bytes per entry), with
+    K = steps, R = runs, n = followers, L = delay_max + 1:
+
+    * per (step, run): the error norms (kept, transposed and joined: 3 copies), the delay and
+      topology schedules (2, plus a transient copy of the random delay draws): 6 × 8 × K R;
+    * per (step, follower), run 0 only: positions and velocities in five channels, errors and
+      offsets over time: 40 × 8 × K n;
+    * rotating offsets: their increments for every run, 3 × 8 × K n R;
+    * the delay ring buffers and the 65-step history: 8 × 3 n R (2 L + 65);
+    * the leader path and fixed overhead: 25 × 8 × K + 64 MiB.
+
+    ``bench/`` is not needed to trust it: tests/test_hostile_limits.py runs small simulations
+    and checks the measured peak stays below the estimate.
+    """
+    K, R, n, L = int(steps) + 1, int(runs), int(followers), int(delay_max) + 1
+    per_step = 6 * R + 40 * n + 25 + (3 * n * R if rotate_offsets else 0)
+    return 8 * (K * per_step + 3 * n * R * (2 * L + 65)) + (64 << 20)
+
+
+def simulation_work(followers: int, steps: int, runs: int, topologies: int = 1) -> int:
+    """Work units of one simulation: K (R n (1 + m n / 16) + 64) for m switching topologies.
+
+    One unit is one follower-channel update (about 0.2–0.6 µs on a laptop core); the m n / 16
+    term is the m neighbour products of (17) per step, the 64 the fixed cost of a step.
+    """
+    m = topologies if topologies > 1 else 1
+    return int(steps) * (int(runs) * int(followers) * (16 + m * int(followers)) // 16 + 64)
+
+
+def _default_path(fleet: FleetConfig) -> str:
+    return "paper-2d" if fleet.delay is None else "paper-3d"
+
+
+def simulation_spec(
+    fleet: FleetConfig, overrides: Mapping[str, Any] | None = None
+) -> SimulationSpec:
+    """Validate ``fleet``'s simulation section with ``overrides`` applied, and its size.
+
+    ``overrides`` maps section keys (``runs``, ``duration``, ``delay_schedule``, …) to values
+    (None keeps the file's); errors about an overridden key are `OptionError` naming its flag
+    (``--runs``), errors about the file's values are `ConfigError` at their line and column.
+    With the sampling period known, the number of steps (`MAX_STEPS`), the estimated memory
+    (`simulation_bytes`, `MAX_SIM_BYTES`) and work (`simulation_work`, `MAX_SIM_WORK`) are
+    checked, naming the knob to turn.
+    """
+    sim = dict(fleet.simulation or {})
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    sim.update(given)
+
+    def fail(key: str, message: str) -> ConfigError:
+        top = re.split(r"[.\[]", key, maxsplit=1)[0]
+        if top in given:
+            return OptionError(_OPTION_OF.get(top, top), message)
+        return fleet.error(f"simulation.{key}", message)
+
+    n = fleet.followers
+    names = [t.name for t in fleet.topologies]
+    kw: dict[str, Any] = {}
+    try:
+        for key in _SIMULATION_KEYS:
+            if key in sim:
+                kw[key] = _simulation_value(key, key, sim[key], n, names)
+    except _SimError as e:
+        raise fail(e.key, e.message) from None
+    for key in sim:
+        if key not in _SIMULATION_KEYS:
+            raise fail(key, f"unknown key (allowed: {', '.join(_SIMULATION_KEYS)})")
+    kw.setdefault("path", _default_path(fleet))
+    if kw["path"] == "waypoints" and "waypoints" not in kw:
+        raise fail("path", "path 'waypoints' needs simulation.waypoints (two points or more)")
+    witness = kw.get("witness")
+    if kw.get("delay_schedule") == "witness" and fleet.delay is not None:
+        if not witness:
+            raise fail("delay_schedule", "'witness' needs simulation.witness (a list of delays)")
+        for i, w in enumerate(witness):
+            if isinstance(w, str) or (isinstance(w, dict) and "delay" not in w):
+                raise fail(f"witness[{i}]", "delay_schedule 'witness' needs a delay in every entry")
+    if kw.get("topology_schedule") == "witness" and len(names) > 1:
+        if not witness:
+            raise fail("topology_schedule", "'witness' needs simulation.witness (topology names)")
+        for i, w in enumerate(witness):
+            if not (isinstance(w, str) or (isinstance(w, dict) and "topology" in w)):
+                raise fail(
+                    f"witness[{i}]", "topology_schedule 'witness' needs a topology in every entry"
+                )
+    spec = SimulationSpec(**kw)
+    _check_size(fleet, spec, fail, given)
+    return spec
+
+
+def _schedule_delay_max(fleet: FleetConfig, spec: SimulationSpec) -> int:
+    if fleet.delay is None:
+        return 0
+    ds = spec.delay_schedule
+    d = fleet.delay.max
+    if isinstance(ds, tuple):
+        d = max(ds)
+    elif ds.startswith("constant:"):
+        d = int(ds.split(":", 1)[1])
+    elif ds == "witness" and spec.witness:
+        d = max(w["delay"] if isinstance(w, dict) else int(w) for w in spec.witness)
+    return max(d, fleet.delay.max)
+
+
+def _check_size(
+    fleet: FleetConfig,
+    spec: SimulationSpec,
+    fail: Callable[[str, str], ConfigError],
+    given: Mapping[str, Any],
+) -> None:
+    T = fleet.gains.T
+    if T is None:
+        return  # checked again once T is known (with_gains, or the simulate command)
+    lp = leader_path(spec.path, speed=spec.speed, waypoints=spec.waypoints, duration=spec.duration)
+    duration = lp.duration
+    steps_f = duration / T if math.isfinite(duration) else math.inf
+
+    def blame_time(message: str) -> ConfigError:
+        if "duration" in (fleet.simulation or {}) or "duration" in given:
+            return fail("duration", message + ": lower the duration or raise T")
+        if "gains.T" in fleet.sources:
+            return fleet.error("gains.T", message + ": raise T or set simulation.duration")
+        if spec.path == "waypoints" and "waypoints" not in given:
+            return fail("waypoints", message + ": shorten the waypoints, raise the speed or T")
+        return fleet.error("gains.T", message + ": raise T or set simulation.duration")
+
+    if not steps_f <= MAX_STEPS:
+        raise blame_time(
+            f"{duration:g} s at T = {T:g} s is {steps_f:.3g} steps (at most {MAX_STEPS})"
+        )
+    K = max(1, round(steps_f))
+    n, R = fleet.followers, spec.runs
+    d = _schedule_delay_max(fleet, spec)
+    m = len(fleet.topologies)
+    size = simulation_bytes(n, K, R, delay_max=d, rotate_offsets=spec.rotate_offsets)
+    work = simulation_work(n, K, R, m)
+    for what, value, cap, unit in (
+        ("memory", size, MAX_SIM_BYTES, "bytes"),
+        ("work", work, MAX_SIM_WORK, "units"),
+    ):
+        if value <= cap:
+            continue
+        message = (
+            f"the simulation ({K} steps × {R} runs × {n} followers) needs an estimated "
+            f"{value:.3g} {unit} of {what} (at most {cap:.3g})"
+        )
+        one = (
+            simulation_bytes(n, K, 1, delay_max=d, rotate_offsets=spec.rotate_offsets)
+            if what == "memory"
+            else simulation_work(n, K, 1, m)
+        )
+        if R > 1 and one <= cap:
+            raise fail("runs", message + ": lower the number of runs")
+        raise blame_time(message)
+
+
+def _check_fleet(fleet: FleetConfig) -> None:
+    """The checks that span sections, run on every fleet the loader or a with_* method builds."""
+    n = fleet.followers
+    if fleet.delay is not None and 2 * n * (fleet.delay.max + 1) > MAX_LIFTED:
+        raise fleet.error(
+            "delay.max",
+            f"with {n} followers the lifted delay loop would have dimension "
+            f"{2 * n * (fleet.delay.max + 1)} (at most {MAX_LIFTED}): lower delay.max",
+        )
+    if fleet.simulation is not None:
+        simulation_spec(fleet)
 
 
 # --------------------------------------------------------------------------- YAML layer
@@ -166,46 +883,74 @@ _NAN = re.compile(r"^\.(?:nan|NaN|NAN)$")
 _BOOL = {"true": True, "false": False, "yes": True, "no": False, "on": True, "off": False}
 _NULL = {"", "~", "null", "Null", "NULL"}
 _STD = "tag:yaml.org,2002:"
+# markers the resolver gives to untagged nodes; any other tag on a node was written in the file
 _PLAIN = "tag:auvform,2024:plain"
+_QUOTED = "tag:auvform,2024:quoted"
+_SEQ = "tag:auvform,2024:seq"
+_MAP = "tag:auvform,2024:map"
+_EXPLICIT = "!"
 
 
 _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when available: 15× faster
 
 
 class _Loader(_Base):  # type: ignore[valid-type, misc]
-    """Safe loader that leaves untagged plain scalars for auvform to resolve.
+    """Safe loader whose resolver marks untagged nodes, so explicit tags can be refused.
 
-    libyaml also caps nesting at 1,000 levels, so deep nesting is a parse error, not a crash.
+    PyYAML calls ``resolve`` only for nodes without a tag (or with the non-specific ``!``,
+    which libyaml reports as not implicit). libyaml also caps nesting at 1,000 levels, so deep
+    nesting is a parse error, not a crash.
     """
 
     def resolve(self, kind: Any, value: Any, implicit: Any) -> str:
-        if kind is yaml.ScalarNode and implicit[0]:
-            return _PLAIN
-        return super().resolve(kind, value, implicit)
+        if kind is yaml.ScalarNode:
+            if implicit[0]:
+                return _PLAIN
+            return _QUOTED if implicit[1] else _EXPLICIT
+        if not implicit:
+            return _EXPLICIT
+        return _SEQ if kind is yaml.SequenceNode else _MAP
+
+
+def _tag_text(tag: str) -> str:
+    return "!!" + tag[len(_STD) :] if tag.startswith(_STD) else tag
 
 
 class _Doc:
-    """Walks a composed node graph into plain Python values, recording line numbers."""
+    """Walks a composed node graph into plain Python values, recording positions."""
 
     def __init__(self, file: str) -> None:
         self.file = file
         self.lines: dict[str, int] = {}
+        self.columns: dict[str, int] = {}
         self.visited = 0
 
-    def error(self, line: int | None, key: str, message: str) -> ConfigError:
-        return ConfigError(self.file, line, key, message)
+    def error(self, node: yaml.Node, key: str, message: str) -> ConfigError:
+        m = node.start_mark
+        return ConfigError(self.file, m.line + 1, key, message, m.column + 1)
+
+    def mark(self, key: str, node: yaml.Node) -> None:
+        if key not in self.lines:
+            self.lines[key] = node.start_mark.line + 1
+            self.columns[key] = node.start_mark.column + 1
 
     def value(self, node: yaml.Node, key: str) -> Any:
         self.visited += 1
         if self.visited > MAX_NODES:
             raise self.error(
-                node.start_mark.line + 1,
+                node,
                 key,
                 f"document too large or alias expansion too deep (more than {MAX_NODES} nodes)",
             )
-        line = node.start_mark.line + 1
-        if key not in self.lines:
-            self.lines[key] = line
+        self.mark(key, node)
+        tag = node.tag or ""
+        if tag not in (_PLAIN, _QUOTED, _SEQ, _MAP):
+            raise self.error(
+                node,
+                key,
+                f"explicit YAML tags are not allowed (got {_tag_text(tag)!r}): a fleet file "
+                "holds plain values, lists and mappings only",
+            )
         if isinstance(node, yaml.ScalarNode):
             return self.scalar(node, key)
         if isinstance(node, yaml.SequenceNode):
@@ -214,33 +959,33 @@ class _Doc:
             out: dict[str, Any] = {}
             for knode, vnode in node.value:
                 if not isinstance(knode, yaml.ScalarNode):
-                    raise self.error(knode.start_mark.line + 1, key, "keys must be plain names")
+                    raise self.error(knode, key, "keys must be plain names, not lists or mappings")
+                if knode.tag not in (_PLAIN, _QUOTED):
+                    raise self.error(
+                        knode,
+                        key,
+                        f"explicit YAML tags are not allowed (got {_tag_text(knode.tag)!r})",
+                    )
                 name = str(knode.value)
                 child = f"{key}.{name}" if key else name
+                if not name:
+                    raise self.error(knode, child, "empty key")
                 if name in out:
                     raise self.error(
-                        knode.start_mark.line + 1,
+                        knode,
                         child,
                         f"duplicate key (first given on line {self.lines.get(child, '?')})",
                     )
                 self.lines[child] = knode.start_mark.line + 1
+                self.columns[child] = knode.start_mark.column + 1
                 out[name] = self.value(vnode, child)
             return out
-        raise self.error(line, key, "unsupported YAML node")  # pragma: no cover
+        raise self.error(node, key, "unsupported YAML node")  # pragma: no cover
 
     def scalar(self, node: yaml.ScalarNode, key: str) -> Any:
         text = node.value
-        tag = node.tag or ""
-        line = node.start_mark.line + 1
-        if node.style in ("'", '"', "|", ">") or tag == _STD + "str":
-            return str(text)  # quoted or explicitly tagged: a string, never a number
-        if tag != _PLAIN and tag not in (
-            _STD + "int",
-            _STD + "float",
-            _STD + "bool",
-            _STD + "null",
-        ):
-            raise self.error(line, key, f"unsupported YAML tag {tag!r}")
+        if node.tag == _QUOTED:
+            return str(text)  # quoted or block: a string, never a number
         if text in _NULL:
             return None
         low = text.lower()
@@ -248,11 +993,11 @@ class _Doc:
             return _BOOL[low]
         if _INT.match(text):
             if len(text) > 30:
-                raise self.error(line, key, "number too large")
+                raise self.error(node, key, "number too large")
             return int(text)
         if _FLOAT.match(text) or _INF.match(text) or _NAN.match(text):
             if len(text) > 60:
-                raise self.error(line, key, "number too long")
+                raise self.error(node, key, "number too long")
             if _NAN.match(text):
                 return math.nan
             if _INF.match(text):
@@ -261,18 +1006,85 @@ class _Doc:
         return str(text)
 
 
+def _position(text: str, index: int) -> tuple[int, int]:
+    """1-based line and column of a character offset."""
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _yaml_problem(text: str, exc: yaml.MarkedYAMLError) -> tuple[int | None, int | None, str]:
+    """Translate a PyYAML/libyaml error into (line, column, message) a person can act on."""
+    mark = exc.problem_mark or exc.context_mark
+    problem = " ".join(str(exc.problem or exc.context or "invalid YAML").split())
+    if mark is None:
+        return None, None, f"invalid YAML: {problem}"
+    line, col = mark.line + 1, mark.column + 1
+    lines = text.splitlines()
+    src = lines[mark.line] if 0 <= mark.line < len(lines) else ""
+    ctx = exc.context_mark
+    at = f"line {ctx.line + 1}, column {ctx.column + 1}" if ctx is not None else "above"
+    # a tab in the indentation (or anywhere YAML cannot take it)
+    if "tab" in problem or (0 <= mark.column < len(src) and src[mark.column] == "\t"):
+        lead = len(src) - len(src.lstrip(" \t"))
+        tab = src.find("\t", 0, lead) if "\t" in src[:lead] else mark.column
+        return line, tab + 1, "tabs are not allowed for indentation; use spaces"
+    if "\t" in src[: len(src) - len(src.lstrip(" \t"))]:
+        return line, src.index("\t") + 1, "tabs are not allowed for indentation; use spaces"
+    if problem.startswith("mapping values are not allowed"):
+        return (
+            line,
+            col,
+            (
+                "invalid YAML: unexpected ':' (check this line's indentation against the line "
+                "above, or quote a value that contains ': ')"
+            ),
+        )
+    if problem.startswith("did not find expected key") or problem.startswith(
+        "did not find expected '-' indicator"
+    ):
+        return (
+            line,
+            col,
+            (
+                "invalid YAML: bad indentation (this line is not aligned with the keys or "
+                f"list items of the block that starts at {at})"
+            ),
+        )
+    if problem.startswith("could not find expected ':'") and ctx is not None:
+        return (
+            ctx.line + 1,
+            ctx.column + 1,
+            ("invalid YAML: a key without ':' (or a line indented as if it continued a value)"),
+        )
+    if problem.startswith("did not find expected ',' or"):
+        closer = "]" if "]" in problem else "}"
+        return (
+            line,
+            col,
+            f"invalid YAML: missing ',' or unclosed '{'[' if closer == ']' else '{'}' opened at {at}",
+        )
+    if "found unexpected end of stream" in problem and exc.context and "quoted" in exc.context:
+        return line, col, f"invalid YAML: unclosed quote opened at {at}"
+    if "cannot start any token" in problem and 0 <= mark.column < len(src):
+        ch = src[mark.column]
+        if ch in "@`":
+            return line, col, f"invalid YAML: {ch!r} is reserved and cannot start a value; quote it"
+        return line, col, f"invalid YAML: character {ch!r} cannot start a value; quote it"
+    if problem.startswith("found undefined alias"):
+        return line, col, "invalid YAML: alias (*name) used before any anchor (&name) defines it"
+    return line, col, f"invalid YAML: {problem}"
+
+
 def _compose(text: str, file: str) -> yaml.Node | None:
     # a cheap bound on the number of nodes before parsing anything: every scalar but the first
     # of a line is preceded by a separator
     if text.count(",") + text.count("\n") > 2 * MAX_NODES:
         raise ConfigError(file, None, "", f"too many values for a fleet file (over {MAX_NODES})")
     try:
-        return yaml.compose(text, Loader=_Loader)
+        return yaml.compose(text, Loader=_Loader)  # type: ignore[no-any-return]
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        problem = " ".join(str(exc.problem or exc.context or "invalid YAML").split())
-        raise ConfigError(file, line, "", f"invalid YAML: {problem}") from None
+        line, col, message = _yaml_problem(text, exc)
+        raise ConfigError(file, line, "", message, col) from None
     except yaml.YAMLError as exc:
         problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
         raise ConfigError(file, None, "", f"invalid YAML: {problem}") from None
@@ -283,59 +1095,58 @@ def _compose(text: str, file: str) -> yaml.Node | None:
 # --------------------------------------------------------------------------- validation
 
 
+_TOP_KEYS = (
+    "version",
+    "name",
+    "followers",
+    "topologies",
+    "gains",
+    "delay",
+    "switching",
+    "simulation",
+)
+
+
 class _Validator:
     def __init__(self, doc: _Doc) -> None:
         self.doc = doc
 
-    def line(self, key: str) -> int | None:
-        # the line of the key itself, or of its nearest parent that has one
+    def position(self, key: str) -> tuple[int | None, int | None]:
+        # the position of the key itself, or of its nearest parent that has one
         while key:
             if key in self.doc.lines:
-                return self.doc.lines[key]
-            key = re.sub(r"(\.[^.\[]+|\[\d+\])$", "", key)
-        return None
+                return self.doc.lines[key], self.doc.columns.get(key)
+            key = _parent(key)
+        return None, None
 
     def fail(self, key: str, message: str) -> ConfigError:
-        return ConfigError(self.doc.file, self.line(key), key, message)
+        line, col = self.position(key)
+        return ConfigError(self.doc.file, line, key, message, col)
+
+    def check(self, result: tuple[Any, str | None], key: str) -> Any:
+        value, problem = result
+        if problem:
+            raise self.fail(key, problem)
+        return value
 
     def mapping(self, value: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
         if not isinstance(value, dict):
             raise self.fail(key, f"expected a mapping, got {_kind(value)}")
         for k in value:
             if k not in allowed:
-                raise self.fail(
-                    f"{key}.{k}" if key else k,
-                    f"unknown key (allowed: {', '.join(allowed)})",
-                )
+                close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
+                hint = f"did you mean '{close[0]}'?" if close else f"allowed: {', '.join(allowed)}"
+                raise self.fail(f"{key}.{k}" if key else k, f"unknown key; {hint}")
         return value
 
     def integer(self, value: Any, key: str, lo: int | None = None, hi: int | None = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"expected an integer, got {_kind(value)}")
-        if isinstance(value, float):
-            if not math.isfinite(value) or value != int(value):
-                raise self.fail(key, f"expected an integer, got {value!r}")
-            value = int(value)
-        if lo is not None and value < lo:
-            raise self.fail(key, f"must be at least {lo}, got {value}")
-        if hi is not None and value > hi:
-            raise self.fail(key, f"must be at most {hi}, got {value}")
-        return value
+        return int(self.check(_rule_integer(value, lo, hi), key))
 
     def positive(self, value: Any, key: str, hi: float = math.inf) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"expected a number, got {_kind(value)}")
-        try:
-            value = float(value)
-        except OverflowError:
-            raise self.fail(key, "number too large") from None
-        if not math.isfinite(value):
-            raise self.fail(key, f"must be finite, got {value}")
-        if value <= 0:
-            raise self.fail(key, f"must be positive, got {value:g}")
-        if value > hi:
-            raise self.fail(key, f"must be at most {hi:g}, got {value:g}")
-        return value
+        return float(self.check(_rule_number(value, positive=True, hi=hi), key))
+
+    def number(self, value: Any, key: str) -> float:
+        return float(self.check(_rule_number(value), key))
 
     def boolean(self, value: Any, key: str) -> bool:
         if not isinstance(value, bool):
@@ -368,43 +1179,17 @@ class _Validator:
                 out[i, j] = x
         return out
 
-    def number(self, value: Any, key: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"expected a number, got {_kind(value)}")
-        try:
-            x = float(value)
-        except OverflowError:
-            raise self.fail(key, "number too large") from None
-        if not math.isfinite(x):
-            raise self.fail(key, f"must be finite, got {x}")
-        return x
-
     # ---------------------------------------------------------------- sections
 
     def fleet(self, data: Any, path: str) -> FleetConfig:
-        top = self.mapping(
-            data,
-            "",
-            (
-                "version",
-                "name",
-                "followers",
-                "topologies",
-                "gains",
-                "delay",
-                "switching",
-                "simulation",
-            ),
-        )
+        top = self.mapping(data, "", _TOP_KEYS)
         for req in ("version", "followers", "topologies"):
             if req not in top:
-                raise ConfigError(self.doc.file, 1, req, "required key missing")
+                raise ConfigError(self.doc.file, 1, req, "required key missing", 1)
         version = self.integer(top["version"], "version")
         if version != 1:
             raise self.fail("version", f"unsupported version {version} (this auvform reads 1)")
-        name = top.get("name", Path(path).stem)
-        if not isinstance(name, str) or not name:
-            raise self.fail("name", f"expected a non-empty string, got {_kind(name)}")
+        name = self.check(_rule_name(top.get("name", Path(path).stem or "fleet")), "name")
         n = self.integer(top["followers"], "followers", 1, MAX_FOLLOWERS)
         tops = self.sequence(top["topologies"], "topologies")
         if not tops:
@@ -422,17 +1207,11 @@ class _Validator:
             seen[t.name] = i
         gains = self.gains(top["gains"]) if "gains" in top else Gains()
         delay = self.delay(top["delay"]) if top.get("delay") is not None else None
-        if delay is not None and 2 * n * (delay.max + 1) > MAX_LIFTED:
-            raise self.fail(
-                "delay.max",
-                f"with {n} followers the lifted delay loop would have dimension "
-                f"{2 * n * (delay.max + 1)} (at most {MAX_LIFTED}): lower delay.max",
-            )
         switching = self.switching(top["switching"]) if top.get("switching") is not None else None
         simulation = top.get("simulation")
         if simulation is not None:
             simulation = self.mapping(simulation, "simulation", _SIMULATION_KEYS)
-        return FleetConfig(
+        fleet = FleetConfig(
             path=path,
             name=name,
             followers=n,
@@ -442,15 +1221,16 @@ class _Validator:
             switching=switching,
             simulation=simulation,
             lines=dict(self.doc.lines),
+            columns=dict(self.doc.columns),
         )
+        _check_fleet(fleet)
+        return fleet
 
     def topology(self, value: Any, key: str, n: int, index: int) -> Topology:
         t = self.mapping(
             value, key, ("name", "leader", "leader_links", "edges", "adjacency", "laplacian")
         )
-        name = t.get("name", f"topology-{index + 1}")
-        if not isinstance(name, str) or not name:
-            raise self.fail(f"{key}.name", f"expected a non-empty string, got {_kind(name)}")
+        name = self.check(_rule_name(t.get("name", f"topology-{index + 1}")), f"{key}.name")
         given = [k for k in ("leader", "leader_links") if k in t]
         if len(given) != 1:
             raise self.fail(
@@ -525,10 +1305,9 @@ class _Validator:
 
     def gains(self, value: Any) -> Gains:
         g = self.mapping(value, "gains", ("alpha", "beta", "T"))
-        caps = {"alpha": MAX_GAIN, "beta": MAX_GAIN, "T": MAX_PERIOD}
         return Gains(
             **{
-                k: self.positive(g[k], f"gains.{k}", caps[k]) if k in g else None
+                k: self.positive(g[k], f"gains.{k}", _GAIN_CAPS[k]) if k in g else None
                 for k in ("alpha", "beta", "T")
             }
         )
@@ -553,54 +1332,36 @@ class _Validator:
         return Switching(dwell)
 
 
-_SIMULATION_KEYS = (
-    "path",
-    "offsets",
-    "seed",
-    "duration",
-    "delay_schedule",
-    "topology_schedule",
-    "speed",
-    "waypoints",
-    "initial",
-    "rotate_offsets",
-    "runs",
-    "tolerance",
-    "witness",
-)
-
-
-def _kind(value: Any) -> str:
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return f"a boolean ({str(value).lower()})"
-    if isinstance(value, (int, float)):
-        return f"a number ({value:g})"
-    if isinstance(value, str):
-        return f"a string ({value[:30]!r})"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "a mapping"
-    return type(value).__name__  # pragma: no cover
-
-
 # --------------------------------------------------------------------------- entry points
 
 
-def loads(text: str, file: str = "<string>") -> FleetConfig:
-    """Parse and validate a fleet document given as text.
+def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
+    """Parse and validate a fleet document given as text (or UTF-8 bytes).
 
     Raises
     ------
     ConfigError
-        With the file, line and key of the first problem found.
+        With the file, line, column and key of the first problem found.
     """
+    if isinstance(text, (bytes, bytearray, memoryview)):
+        raw = bytes(text)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ConfigError(file, None, "", f"file larger than {MAX_FILE_BYTES} bytes")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw[: exc.start].count(b"\n") + 1
+            col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+            raise ConfigError(file, line, "", "not valid UTF-8 text", col) from None
+    if not isinstance(text, str):
+        raise TypeError(f"loads() takes str or bytes, not {type(text).__name__}")
     if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
         raise ConfigError(file, None, "", f"file larger than {MAX_FILE_BYTES} bytes")
+    if text.startswith("\ufeff"):
+        text = text[1:]  # a UTF-8 byte-order mark
     if "\x00" in text:
-        raise ConfigError(file, None, "", "binary data (NUL byte), not a YAML file")
+        line, col = _position(text, text.index("\x00"))
+        raise ConfigError(file, line, "", "binary data (NUL byte), not a YAML file", col)
     node = _compose(text, file)
     if node is None:
         raise ConfigError(file, 1, "", "empty file (expected a fleet mapping with 'version: 1')")
@@ -611,13 +1372,7 @@ def loads(text: str, file: str = "<string>") -> FleetConfig:
         raise ConfigError(file, None, "", "nesting too deep") from None
     if not isinstance(data, dict):
         raise ConfigError(file, 1, "", f"expected a mapping at the top level, got {_kind(data)}")
-    fleet = _Validator(doc).fleet(data, file)
-    if fleet.simulation:
-        # the simulation section's values are checked where they are interpreted
-        from auvform.simulate import spec_from_fleet
-
-        spec_from_fleet(fleet)
-    return fleet
+    return _Validator(doc).fleet(data, file)
 
 
 def load(path: str | Path) -> FleetConfig:
@@ -625,8 +1380,10 @@ def load(path: str | Path) -> FleetConfig:
 
     Every failure (missing, unreadable, too large, not UTF-8, invalid) is a ConfigError.
     """
-    p = Path(path)
     name = str(path)
+    if not name:
+        raise ConfigError("''", None, "", "no file name given")
+    p = Path(path)
     try:
         if p.is_dir():
             raise ConfigError(name, None, "", "is a directory, not a fleet file")
@@ -644,9 +1401,4 @@ def load(path: str | Path) -> FleetConfig:
         raise ConfigError(name, None, "", f"cannot read: {exc.strerror or exc}") from None
     if len(raw) > MAX_FILE_BYTES:
         raise ConfigError(name, None, "", f"file larger than {MAX_FILE_BYTES} bytes")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise ConfigError(name, line, "", "not valid UTF-8 text") from None
-    return loads(text, name)
+    return loads(raw, name)

@@ -40,8 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from auvform.config import ConfigError, FleetConfig
-from auvform.paths import PATHS, leader_path
+from auvform.config import ConfigError, FleetConfig, SimulationSpec, simulation_spec
+from auvform.paths import leader_path
 
 __all__ = [
     "Setup",
@@ -57,25 +57,6 @@ __all__ = [
 
 CHANNELS = ("x", "y", "z", "theta", "psi")
 DIVERGED = 1e8  # metres: a run past this error has diverged
-
-
-@dataclass(frozen=True)
-class SimulationSpec:
-    """What to simulate (the file's ``simulation`` section plus CLI overrides)."""
-
-    path: str = "paper-2d"
-    offsets: tuple[tuple[float, ...], ...] | None = None
-    rotate_offsets: bool = False
-    seed: int = 0
-    duration: float | None = None
-    delay_schedule: str | tuple[int, ...] = "random"
-    topology_schedule: str | tuple[tuple[str, int], ...] = "random"
-    initial: tuple[tuple[float, ...], ...] | None = None
-    runs: int = 1
-    speed: float = 1.0
-    waypoints: tuple[tuple[float, ...], ...] | None = None
-    tolerance: float | None = None  # metres; default 2 % of the run's initial error
-    witness: tuple[Any, ...] | None = None  # sequence for the "witness" schedules
 
 
 @dataclass(frozen=True, eq=False)
@@ -412,119 +393,13 @@ def simulate_core(
 # --------------------------------------------------------------------------- from a fleet file
 
 
-def _fail(fleet: FleetConfig, key: str, message: str) -> ConfigError:
-    line = fleet.line_of(key) or fleet.line_of("simulation")
-    return ConfigError(fleet.path, line, key, message)
-
-
 def spec_from_fleet(fleet: FleetConfig, **overrides: Any) -> SimulationSpec:
-    """Validate the file's ``simulation`` section (line numbers in errors) and apply overrides."""
-    sim = dict(fleet.simulation or {})
-    for k, v in overrides.items():
-        if v is not None:
-            sim[k] = v
-    n = fleet.followers
-    kw: dict[str, Any] = {}
-    path = sim.get("path", "paper-2d" if fleet.delay is None else "paper-3d")
-    if path not in PATHS:
-        raise _fail(fleet, "simulation.path", f"unknown path {path!r} (known: {', '.join(PATHS)})")
-    kw["path"] = path
+    """Validate the file's ``simulation`` section with ``overrides`` applied (None keeps the file's).
 
-    def number(key: str, v: Any, positive: bool = True) -> float:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise _fail(fleet, f"simulation.{key}", f"expected a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise _fail(fleet, f"simulation.{key}", f"must be positive, got {v}")
-        return float(v)
-
-    def points(key: str, v: Any, count: int | None) -> tuple[tuple[float, ...], ...]:
-        if not isinstance(v, (list, tuple)) or (count is not None and len(v) != count):
-            want = f"{count} points" if count is not None else "a list of points"
-            raise _fail(fleet, f"simulation.{key}", f"expected {want}")
-        out = []
-        for i, p in enumerate(v):
-            if not isinstance(p, (list, tuple)) or not 2 <= len(p) <= 3:
-                raise _fail(fleet, f"simulation.{key}[{i}]", "expected [x, y] or [x, y, z]")
-            out.append(tuple(number(f"{key}[{i}]", x, positive=False) for x in p))
-        return tuple(out)
-
-    if "offsets" in sim:
-        kw["offsets"] = points("offsets", sim["offsets"], n)
-    if "initial" in sim:
-        kw["initial"] = points("initial", sim["initial"], n)
-    if "waypoints" in sim:
-        kw["waypoints"] = points("waypoints", sim["waypoints"], None)
-    if path == "waypoints" and "waypoints" not in kw:
-        raise _fail(fleet, "simulation.path", "path 'waypoints' needs simulation.waypoints")
-    for key in ("duration", "speed"):
-        if key in sim:
-            kw[key] = number(key, sim[key])
-    if "seed" in sim:
-        s = sim["seed"]
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise _fail(fleet, "simulation.seed", f"expected a non-negative integer, got {s!r}")
-        kw["seed"] = s
-    if "runs" in sim:
-        r = sim["runs"]
-        if isinstance(r, bool) or not isinstance(r, int) or not 1 <= r <= 100_000:
-            raise _fail(fleet, "simulation.runs", f"expected an integer in 1..100000, got {r!r}")
-        kw["runs"] = r
-    if "rotate_offsets" in sim:
-        if not isinstance(sim["rotate_offsets"], bool):
-            raise _fail(fleet, "simulation.rotate_offsets", "expected true or false")
-        kw["rotate_offsets"] = sim["rotate_offsets"]
-    if "delay_schedule" in sim:
-        ds = sim["delay_schedule"]
-        if isinstance(ds, str):
-            if ds not in ("random", "constant", "max", "witness") and not ds.startswith(
-                "constant:"
-            ):
-                raise _fail(
-                    fleet,
-                    "simulation.delay_schedule",
-                    f"unknown schedule {ds!r} (random, constant, constant:D, max, witness, or a list)",
-                )
-            kw["delay_schedule"] = ds
-        elif isinstance(ds, list) and ds:
-            vals = []
-            for i, d in enumerate(ds):
-                if isinstance(d, bool) or not isinstance(d, int) or d < 0:
-                    raise _fail(fleet, f"simulation.delay_schedule[{i}]", "delays are samples >= 0")
-                vals.append(d)
-            kw["delay_schedule"] = tuple(vals)
-        else:
-            raise _fail(fleet, "simulation.delay_schedule", "expected a name or a list of delays")
-    if "topology_schedule" in sim:
-        ts = sim["topology_schedule"]
-        names = [t.name for t in fleet.topologies]
-        if isinstance(ts, str):
-            if ts not in ("random", "witness"):
-                raise _fail(
-                    fleet, "simulation.topology_schedule", "expected random, witness or a list"
-                )
-            kw["topology_schedule"] = ts
-        elif isinstance(ts, list) and ts:
-            items = []
-            for i, it in enumerate(ts):
-                key = f"simulation.topology_schedule[{i}]"
-                if not (isinstance(it, list) and len(it) == 2):
-                    raise _fail(fleet, key, "expected [topology name, samples]")
-                name, samples = it
-                if name not in names:
-                    raise _fail(
-                        fleet, key, f"unknown topology {name!r} (known: {', '.join(names)})"
-                    )
-                if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-                    raise _fail(fleet, key, "samples must be a positive integer")
-                items.append((name, samples))
-            kw["topology_schedule"] = tuple(items)
-        else:
-            raise _fail(fleet, "simulation.topology_schedule", "expected a name or a list")
-    if "tolerance" in sim:
-        kw["tolerance"] = number("tolerance", sim["tolerance"])
-    if "witness" in sim:
-        kw["witness"] = tuple(sim["witness"])
-    return SimulationSpec(**kw)
+    The rules and the resource limits live in `auvform.config.simulation_spec`; errors about an
+    override name its option (``--runs``), errors about the file give its line and column.
+    """
+    return simulation_spec(fleet, overrides)
 
 
 def _default_initial(path: str, rng: np.random.Generator, n: int, start: np.ndarray) -> np.ndarray:

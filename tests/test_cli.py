@@ -73,7 +73,7 @@ def test_invalid_file_exit_2_one_line_no_traceback(write):
     assert "Traceback" not in r.output
     lines = [ln for ln in r.stderr.splitlines() if "error" in ln]
     assert len(lines) == 1
-    assert f"{p}:5: topologies[0].edges[0]: follower 5 does not exist (followers: 4)" in lines[0]
+    assert f"{p}:5:13: topologies[0].edges[0]: follower 5 does not exist (followers: 4)" in lines[0]
 
 
 def test_invalid_in_json(write):

@@ -96,7 +96,8 @@ def test_bad_values(change, line, key, fragment):
     e = err(GOOD.replace(*change))
     assert (e.line, e.key) == (line, key), str(e)
     assert fragment in e.message
-    assert str(e).startswith(f"f.yaml:{line}: {key}: ")
+    assert e.column is not None
+    assert str(e).startswith(f"f.yaml:{line}:{e.column}: {key}: ")
 
 
 def test_duplicate_key():
