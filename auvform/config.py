@@ -108,16 +108,16 @@ MAX_LIFTED = 1200
 """Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
 MAX_NAME = 200
 """Longest fleet or topology name, in characters."""
-MAX_STEPS = 1_000_000
-"""Most samples in one simulation (duration / T): bounds the time of the per-step loop."""
+MAX_STEPS = 250_000
+"""Most samples in one simulation (duration / T)."""
 MAX_RUNS = 10_000
 """Most Monte-Carlo runs of one simulation."""
-MAX_SCHEDULE = 1_000_000
+MAX_SCHEDULE = 250_000
 """Most samples in one repeating schedule (the sum of a topology schedule's samples)."""
 MAX_SIM_BYTES = 2_000_000_000
 """Largest estimated resident memory of one simulation (`simulation_bytes`), ~2 GB."""
-MAX_SIM_WORK = 200_000_000
-"""Largest estimated work of one simulation (`simulation_work`, about 0.2–0.6 µs per unit)."""
+MAX_SIM_WORK = 100_000_000
+"""Largest estimated work of one simulation (`simulation_work`; 0.1–1 µs per unit measured)."""
 MAX_COORDINATE = 1e6
 """Largest absolute coordinate of an offset, initial position or waypoint, in metres."""
 MAX_SPEED = 1e3
@@ -725,13 +725,17 @@ def simulation_bytes(
 
 
 def simulation_work(followers: int, steps: int, runs: int, topologies: int = 1) -> int:
-    """Work units of one simulation: K (R n (1 + m n / 16) + 64) for m switching topologies.
+    """Work units of one simulation: K (R n c + 256), c = 1 + n/16, or 3 + m n/16 when switching.
 
-    One unit is one follower-channel update (about 0.2–0.6 µs on a laptop core); the m n / 16
-    term is the m neighbour products of (17) per step, the 64 the fixed cost of a step.
+    One unit is about the time of one follower-channel update of (7) and (17) (0.1–1 µs
+    measured, depending on the machine and its load). A step costs 256 units whatever its size
+    (the Python loop's overhead, ~70 µs); each (run, follower) costs 1 unit plus the neighbour
+    product Σ_j a_ij (n/16 units), and with m > 1 topologies the m products and the gathers of
+    each run's topology (3 + m n/16 units).
     """
-    m = topologies if topologies > 1 else 1
-    return int(steps) * (int(runs) * int(followers) * (16 + m * int(followers)) // 16 + 64)
+    n, m = int(followers), int(topologies)
+    per_cell16 = 16 + n if m <= 1 else 48 + m * n
+    return int(steps) * ((int(runs) * n * per_cell16) // 16 + 256)
 
 
 def _default_path(fleet: FleetConfig) -> str:
@@ -1370,9 +1374,31 @@ def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
         data = doc.value(node, "")
     except RecursionError:
         raise ConfigError(file, None, "", "nesting too deep") from None
+    if "!" in text:
+        _no_tags(text, file, doc)
     if not isinstance(data, dict):
         raise ConfigError(file, 1, "", f"expected a mapping at the top level, got {_kind(data)}")
     return _Validator(doc).fleet(data, file)
+
+
+def _no_tags(text: str, file: str, doc: _Doc) -> None:
+    """Refuse the tags the resolver cannot see: libyaml reports a lone ``!`` on a plain scalar
+    as untagged. The walk has refused every other tag already, with its key."""
+    for token in yaml.scan(text, Loader=_Loader):
+        if isinstance(token, yaml.TagToken):
+            m = token.start_mark
+            line, col = m.line + 1, m.column + 1
+            # the key whose value starts here, for the message
+            here = [k for k, ln in doc.lines.items() if ln == line and doc.columns[k] <= col]
+            key = max(here, key=lambda k: (doc.columns[k], len(k)), default="")
+            raise ConfigError(
+                file,
+                line,
+                key,
+                "explicit YAML tags are not allowed (got '!'): a fleet file holds plain values, "
+                "lists and mappings only",
+                col,
+            )
 
 
 def load(path: str | Path) -> FleetConfig:

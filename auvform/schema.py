@@ -10,7 +10,19 @@ from __future__ import annotations
 
 from typing import Any
 
-from auvform.config import MAX_DELAY, MAX_FOLLOWERS, MAX_GAIN, MAX_PERIOD, MAX_TOPOLOGIES
+from auvform.config import (
+    MAX_COORDINATE,
+    MAX_DELAY,
+    MAX_FOLLOWERS,
+    MAX_GAIN,
+    MAX_NAME,
+    MAX_PERIOD,
+    MAX_RUNS,
+    MAX_SCHEDULE,
+    MAX_SEED,
+    MAX_SPEED,
+    MAX_TOPOLOGIES,
+)
 
 __all__ = ["SCHEMA_ID", "fleet_schema"]
 
@@ -31,13 +43,22 @@ def fleet_schema() -> dict[str, Any]:
     follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS}
     binary = {"enum": [0, 1]}
     positive = {"type": "number", "exclusiveMinimum": 0}
-    point = {"type": "array", "minItems": 2, "maxItems": 3, "items": {"type": "number"}}
+    coordinate = {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
+    point = {"type": "array", "minItems": 2, "maxItems": 3, "items": coordinate}
+    delay_value = {"type": "integer", "minimum": 0, "maximum": MAX_DELAY}
+    # printable, no surrounding spaces (the loader also refuses other control characters)
+    name = {
+        "type": "string",
+        "minLength": 1,
+        "maxLength": MAX_NAME,
+        "pattern": "^[^\\s\\x00-\\x1f\\x7f-\\x9f]([^\\x00-\\x1f\\x7f-\\x9f]*[^\\s\\x00-\\x1f\\x7f-\\x9f])?$",
+    }
     topology = {
         "type": "object",
         "description": "One communication topology: leader links G_B and the follower graph G.",
         "additionalProperties": False,
         "properties": {
-            "name": {"type": "string", "minLength": 1},
+            "name": name,
             "leader": {
                 "description": "Followers (1-based) that receive the leader's state (b_i0 = 1).",
                 "type": "array",
@@ -84,7 +105,7 @@ def fleet_schema() -> dict[str, Any]:
         "required": ["version", "followers", "topologies"],
         "properties": {
             "version": {"const": 1},
-            "name": {"type": "string", "minLength": 1},
+            "name": name,
             "followers": {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS},
             "topologies": {
                 "type": "array",
@@ -114,32 +135,33 @@ def fleet_schema() -> dict[str, Any]:
             "switching": {
                 "type": "object",
                 "additionalProperties": False,
-                "properties": {"dwell": {"type": "integer", "minimum": 1}},
+                "properties": {"dwell": {"type": "integer", "minimum": 1, "maximum": 100_000}},
             },
             "simulation": {
                 "type": "object",
                 "additionalProperties": False,
                 "properties": {
                     "path": {"enum": ["paper-2d", "paper-3d", "line", "waypoints"]},
-                    "offsets": {"type": "array", "items": point},
-                    "initial": {"type": "array", "items": point},
+                    "offsets": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
+                    "initial": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
                     "waypoints": {"type": "array", "items": point, "minItems": 2},
                     "rotate_offsets": {"type": "boolean"},
-                    "seed": {"type": "integer", "minimum": 0},
-                    "runs": {"type": "integer", "minimum": 1, "maximum": 100000},
+                    "seed": {"type": "integer", "minimum": 0, "maximum": MAX_SEED},
+                    "runs": {"type": "integer", "minimum": 1, "maximum": MAX_RUNS},
                     "duration": positive,
-                    "speed": positive,
+                    "speed": {**positive, "maximum": MAX_SPEED},
                     "tolerance": positive,
                     "delay_schedule": {
                         "anyOf": [
                             {
                                 "type": "string",
-                                "pattern": "^(random|constant|max|witness|constant:[0-9]+)$",
+                                "pattern": "^(random|constant|max|witness|constant:0*([0-9]|[1-4][0-9]|50))$",
                             },
                             {
                                 "type": "array",
-                                "items": {"type": "integer", "minimum": 0},
+                                "items": delay_value,
                                 "minItems": 1,
+                                "maxItems": MAX_SCHEDULE,
                             },
                         ]
                     },
@@ -153,7 +175,7 @@ def fleet_schema() -> dict[str, Any]:
                                     "type": "array",
                                     "prefixItems": [
                                         {"type": "string"},
-                                        {"type": "integer", "minimum": 1},
+                                        {"type": "integer", "minimum": 1, "maximum": MAX_SCHEDULE},
                                     ],
                                     "minItems": 2,
                                     "maxItems": 2,
@@ -161,7 +183,25 @@ def fleet_schema() -> dict[str, Any]:
                             },
                         ]
                     },
-                    "witness": {"type": "array"},
+                    "witness": {
+                        "type": "array",
+                        "minItems": 1,
+                        "items": {
+                            "anyOf": [
+                                delay_value,
+                                {"type": "string"},
+                                {
+                                    "type": "object",
+                                    "additionalProperties": False,
+                                    "minProperties": 1,
+                                    "properties": {
+                                        "delay": delay_value,
+                                        "topology": {"type": "string"},
+                                    },
+                                },
+                            ]
+                        },
+                    },
                 },
             },
         },

@@ -1,4 +1,9 @@
-"""JUnit XML: one <testcase> per file; <failure> for rejected/inconclusive, <error> for invalid."""
+"""JUnit XML: one <testcase> per file; <failure> for rejected/inconclusive, <error> for invalid.
+
+Every string from outside (file names, topology names, keys, messages) goes through
+`auvform.report.escape.escape` line by line, so the document is well-formed XML 1.0 whatever
+the input holds (control characters, bytes that are not UTF-8, lone surrogates).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,14 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
 from auvform.certify import CertifyResult
+from auvform.report.escape import escape
 
 __all__ = ["render_junit"]
+
+
+def _text(s: str) -> str:
+    """Escaped text that keeps its line breaks (element text, not attributes)."""
+    return "\n".join(escape(line) for line in str(s).split("\n"))
 
 
 def render_junit(results: Sequence[CertifyResult]) -> str:
@@ -21,19 +32,19 @@ def render_junit(results: Sequence[CertifyResult]) -> str:
         errors=str(errors),
     )
     for r in results:
-        case = ET.SubElement(suite, "testcase", classname="auvform.certify", name=r.file)
+        case = ET.SubElement(suite, "testcase", classname="auvform.certify", name=escape(r.file))
         detail = "\n".join(
             f"{c.name}{' (paper)' if c.paper else ''}: {'-' if c.holds is None else c.holds}: {c.summary}"
             for c in r.checks
         )
         if r.verdict == "invalid":
-            el = ET.SubElement(case, "error", message=r.message, type="invalid")
-            el.text = r.message
+            el = ET.SubElement(case, "error", message=escape(r.message), type="invalid")
+            el.text = _text(r.message)
         elif r.verdict != "certified":
-            el = ET.SubElement(case, "failure", message=r.message, type=r.verdict)
-            el.text = detail
+            el = ET.SubElement(case, "failure", message=escape(r.message), type=escape(r.verdict))
+            el.text = _text(detail)
         else:
             out = ET.SubElement(case, "system-out")
-            out.text = r.message + "\n" + detail
+            out.text = _text(r.message + "\n" + detail)
     ET.indent(suite)
     return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suite, encoding="unicode")
