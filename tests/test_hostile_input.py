@@ -178,19 +178,64 @@ def test_nul_and_utf8_errors_have_line_and_column():
         (EX1, "  witness: \n", "simulation.witness", "non-empty list"),
         (EX1, "  witness: [nope]\n", "simulation.witness[0]", "unknown topology"),
         (EX3, '  delay_schedule: "constant:-3"\n', "simulation.delay_schedule", "0..50"),
-        (EX3, '  delay_schedule: "constant:abc"\n', "simulation.delay_schedule", "unknown schedule"),
-        (EX3, f'  delay_schedule: "constant:{MAX_DELAY + 1}"\n', "simulation.delay_schedule", "0..50"),
-        (EX3, "  delay_schedule: [100000000000000000000000000000]\n", "simulation.delay_schedule[0]", "0..50"),
+        (
+            EX3,
+            '  delay_schedule: "constant:abc"\n',
+            "simulation.delay_schedule",
+            "unknown schedule",
+        ),
+        (
+            EX3,
+            f'  delay_schedule: "constant:{MAX_DELAY + 1}"\n',
+            "simulation.delay_schedule",
+            "0..50",
+        ),
+        (
+            EX3,
+            "  delay_schedule: [100000000000000000000000000000]\n",
+            "simulation.delay_schedule[0]",
+            "0..50",
+        ),
         (EX3, "  delay_schedule: [1000000000]\n", "simulation.delay_schedule[0]", "0..50"),
         (EX3, "  delay_schedule: [1, -1]\n", "simulation.delay_schedule[1]", "0..50"),
         (EX3, "  delay_schedule: []\n", "simulation.delay_schedule", "non-empty"),
         (EX3, "  delay_schedule: witness\n", "simulation.delay_schedule", "witness"),
-        (EX3, "  delay_schedule: witness\n  witness: [degraded]\n", "simulation.witness[0]", "delay"),
-        (SWITCH, "  topology_schedule: [[a, 1000000000000]]\n", "simulation.topology_schedule[0]", "1..250000"),
-        (SWITCH, "  topology_schedule: [[c, 1]]\n", "simulation.topology_schedule[0]", "unknown topology"),
-        (SWITCH, "  topology_schedule: witness\n  witness: [1, 2]\n", "simulation.witness[0]", "topology"),
-        (EX1.replace("path: paper-2d", "path: waypoints"), "  waypoints: [[0, 0]]\n", "simulation.waypoints", "at least 2"),
-        (EX1.replace("path: paper-2d", "path: waypoints"), "", "simulation.path", "needs simulation.waypoints"),
+        (
+            EX3,
+            "  delay_schedule: witness\n  witness: [degraded]\n",
+            "simulation.witness[0]",
+            "delay",
+        ),
+        (
+            SWITCH,
+            "  topology_schedule: [[a, 1000000000000]]\n",
+            "simulation.topology_schedule[0]",
+            "1..250000",
+        ),
+        (
+            SWITCH,
+            "  topology_schedule: [[c, 1]]\n",
+            "simulation.topology_schedule[0]",
+            "unknown topology",
+        ),
+        (
+            SWITCH,
+            "  topology_schedule: witness\n  witness: [1, 2]\n",
+            "simulation.witness[0]",
+            "topology",
+        ),
+        (
+            EX1.replace("path: paper-2d", "path: waypoints"),
+            "  waypoints: [[0, 0]]\n",
+            "simulation.waypoints",
+            "at least 2",
+        ),
+        (
+            EX1.replace("path: paper-2d", "path: waypoints"),
+            "",
+            "simulation.path",
+            "needs simulation.waypoints",
+        ),
         (EX1, "  speed: 0\n", "simulation.speed", "positive"),
         (EX1, "  speed: 1e9\n", "simulation.speed", "at most"),
         (EX1, "  duration: .nan\n", "simulation.duration", "finite"),
@@ -201,7 +246,12 @@ def test_nul_and_utf8_errors_have_line_and_column():
         (SWITCH, "  seed: -1\n", "simulation.seed", "0.."),
         (EX1, "  tolerance: -1\n", "simulation.tolerance", "positive"),
         (EX1, "  rotate_offsets: 1\n", "simulation.rotate_offsets", "true or false"),
-        (EX1, "  initial: [[0, 0], [0, 0], [0, 0], [1e300, 0]]\n", "simulation.initial[3][0]", "at most"),
+        (
+            EX1,
+            "  initial: [[0, 0], [0, 0], [0, 0], [1e300, 0]]\n",
+            "simulation.initial[3][0]",
+            "at most",
+        ),
     ],
 )
 def test_simulation_section_checked_at_load_with_position(base, extra, key, fragment):
@@ -227,7 +277,12 @@ def test_every_command_refuses_a_bad_simulation_section_the_same_way(tmp_path):
     p = tmp_path / "f.yaml"
     p.write_text(EX3 + '  delay_schedule: "constant:-3"\n')
     msgs = set()
-    for cmd in (["certify", "--no-simulate"], ["topology"], ["simulate"], ["sweep", "--no-certify"]):
+    for cmd in (
+        ["certify", "--no-simulate"],
+        ["topology"],
+        ["simulate"],
+        ["sweep", "--no-certify"],
+    ):
         r = runner.invoke(app, [*cmd, str(p)])
         assert r.exit_code == 2, (cmd, r.output)
         lines = [ln for ln in r.stderr.splitlines() if ln.startswith("auvform: error:")]
@@ -310,7 +365,11 @@ def test_simulate_command_names_the_flag(args, flag, fragment):
 
 def test_with_gains_goes_through_the_file_rules():
     fleet = load(CONFIGS / "paper-example-1.yaml")
-    for kw, flag in (({"alpha": math.nan}, "--alpha"), ({"beta": -1.0}, "--beta"), ({"T": 1e5}, "--T")):
+    for kw, flag in (
+        ({"alpha": math.nan}, "--alpha"),
+        ({"beta": -1.0}, "--beta"),
+        ({"T": 1e5}, "--T"),
+    ):
         with pytest.raises(OptionError) as info:
             fleet.with_gains(**kw)
         assert info.value.source == flag
@@ -318,7 +377,7 @@ def test_with_gains_goes_through_the_file_rules():
     with pytest.raises(OptionError, match="steps") as info:
         fleet.with_gains(T=1e-9)
     assert info.value.source == "--T"
-    with pytest.raises(OptionError, match="^alpha"):
+    with pytest.raises(OptionError, match=r"^alpha"):
         fleet.with_gains(alpha=math.inf, sources={"alpha": "alpha"})
     g = fleet.with_gains(alpha=0.3)
     assert g.gains.alpha == 0.3 and g.gains.beta == fleet.gains.beta
@@ -329,7 +388,7 @@ def test_with_delay_goes_through_the_loader_checks():
     assert fleet.with_delay(Delay(1, 4)).delay == Delay(1, 4)
     assert fleet.with_delay(None).delay is None
     for bad in (Delay(3, 1), Delay(-1, 2), Delay(0, MAX_DELAY + 1), Delay(1, 2, "yes")):  # type: ignore[arg-type]
-        with pytest.raises(OptionError, match="^--delay: "):
+        with pytest.raises(OptionError, match=r"^--delay: "):
             fleet.with_delay(bad)
     big = loads("version: 1\nfollowers: 20\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\n")
     with pytest.raises(OptionError, match="lifted delay loop") as info:
@@ -372,7 +431,9 @@ def test_error_line_cannot_be_split_or_reach_the_terminal_raw():
     e = err(text, "dir/\udcff\x1b.yaml")
     s = str(e)
     assert "\n" not in s and "\x1b" not in s and "\x01" not in s and "\udcff" not in s
-    assert s.startswith("dir/\\xff\\x1b.yaml:") and "k\\x01\\x1b]0;pwned\\x07\\n::error::injected" in s
+    assert (
+        s.startswith("dir/\\xff\\x1b.yaml:") and "k\\x01\\x1b]0;pwned\\x07\\n::error::injected" in s
+    )
 
 
 @pytest.mark.parametrize("fmt", ["text", "json", "github", "junit"])
@@ -444,7 +505,7 @@ def test_github_annotations_stay_one_line_each(s):
     assert len(lines) == 3  # the certified one has no annotation
     for ln in lines:
         assert ln.startswith("::error file=") and "\r" not in ln
-        props, _, msg = ln[len("::error ") :].partition("::")
+        props, _, _msg = ln[len("::error ") :].partition("::")
         assert "::" not in props and props.endswith(",title=auvform")
     assert sum(",line=3," in ln for ln in lines) == 2
     assert "%25" in out  # the % of the message is encoded
