@@ -396,11 +396,11 @@ def _rule_number(
     if not math.isfinite(x):
         return None, f"must be finite, got {x}"
     if positive and x <= 0:
-        return None, f"must be positive, got {x:g}"
+        return None, f"must be positive, got {x:.12g}"
     if x > hi:
-        return None, f"must be at most {hi:g}, got {x:g}"
+        return None, f"must be at most {hi:g}, got {x:.12g}"
     if x < lo:
-        return None, f"must be at least {lo:g}, got {x:g}"
+        return None, f"must be at least {lo:g}, got {x:.12g}"
     return x, None
 
 
