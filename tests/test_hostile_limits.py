@@ -271,6 +271,7 @@ print(json.dumps(out))
 """
 
 
+@pytest.mark.slow
 def test_memory_estimate_bounds_the_measured_peak():
     """Peak allocation (tracemalloc) of real simulations vs the estimate's arrays (no allowance).
 
