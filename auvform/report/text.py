@@ -1,4 +1,8 @@
-"""Human-readable rendering with rich: a table per file, the verdict first."""
+"""Human-readable rendering with rich: a table per file, the verdict first.
+
+Text from outside (file names, topology names, messages) is passed through
+`auvform.report.escape.escape` and given to rich as `Text`, never as markup.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from rich.table import Table
 from rich.text import Text
 
 from auvform.certify import CertifyResult
+from auvform.report.escape import escape
 from auvform.topology import TopologyAnalysis
 
 __all__ = ["render_text", "render_topology"]
@@ -30,12 +35,12 @@ def _mark(holds: bool | None) -> Text:
 def render_text(results: Sequence[CertifyResult], console: Console) -> None:
     for r in results:
         title = Text.assemble(
-            (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (r.file, "bold")
+            (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (escape(r.file), "bold")
         )
         if r.name:
-            title.append(f"  ({r.name})", style="dim")
+            title.append(f"  ({escape(r.name)})", style="dim")
         console.print(title)
-        console.print(Text("  " + r.message))
+        console.print(Text("  " + escape(r.message)))
         if r.checks:
             table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
             table.add_column("  check", no_wrap=True)
@@ -43,7 +48,7 @@ def render_text(results: Sequence[CertifyResult], console: Console) -> None:
             table.add_column("detail")
             for c in r.checks:
                 name = f"  {c.name}" + (" (paper)" if c.paper else "")
-                table.add_row(name, _mark(c.holds), c.summary)
+                table.add_row(name, _mark(c.holds), Text(escape(c.summary)))
             console.print(table)
         if r.rate is not None and r.settling_samples is not None:
             secs = r.settling_seconds
@@ -56,10 +61,13 @@ def render_text(results: Sequence[CertifyResult], console: Console) -> None:
 
 
 def render_topology(file: str, analyses: Sequence[TopologyAnalysis], console: Console) -> None:
-    console.print(Text(file, style="bold"))
+    console.print(Text(escape(file), style="bold"))
     for a in analyses:
         table = Table(
-            title=f"topology {a.name!r}", title_justify="left", box=None, show_header=False
+            title=Text(f"topology '{escape(a.name)}'"),
+            title_justify="left",
+            box=None,
+            show_header=False,
         )
         table.add_column("key", style="bold")
         table.add_column("value")
