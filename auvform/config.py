@@ -289,9 +289,9 @@ class FleetConfig:
         """Return a copy with overrides applied (None keeps the file's value).
 
         The values go through the file's rules (`validate_gain_option`) and the copy through the
-        loader's whole-fleet checks (the simulation section is re-checked with the new T).
-        Errors are `OptionError` naming ``sources[name]`` (default ``--alpha``, ``--beta``,
-        ``--T``).
+        loader's whole-fleet checks; the simulation's size at the new T is checked when a
+        simulation is specified (`simulation_spec`, naming the option). Errors are
+        `OptionError` naming ``sources[name]`` (default ``--alpha``, ``--beta``, ``--T``).
         """
         given = {"alpha": alpha, "beta": beta, "T": T}
         flags = {"alpha": "--alpha", "beta": "--beta", "T": "--T", **(sources or {})}
@@ -312,7 +312,7 @@ class FleetConfig:
                 **{f"gains.{k}": flags[k] for k, v in checked.items() if v is not None},
             },
         )
-        _check_fleet(new)
+        _check_fleet(new, simulation=False)
         return new
 
     def with_delay(self, delay: Delay | None, *, source: str = "--delay") -> FleetConfig:
@@ -333,7 +333,7 @@ class FleetConfig:
             if delay.min > delay.max:
                 raise OptionError(source, f"min ({delay.min}) is greater than max ({delay.max})")
         new = replace(self, delay=delay, sources={**self.sources, "delay": source})
-        _check_fleet(new)
+        _check_fleet(new, simulation=False)
         return new
 
 
@@ -865,8 +865,14 @@ def _check_size(
         raise blame_time(message)
 
 
-def _check_fleet(fleet: FleetConfig) -> None:
-    """The checks that span sections, run on every fleet the loader or a with_* method builds."""
+def _check_fleet(fleet: FleetConfig, simulation: bool = True) -> None:
+    """The checks that span sections, run on every fleet the loader or a with_* method builds.
+
+    ``simulation=False`` (the with_* copies) leaves out the simulation section: its size under
+    a new period or delay is a property of a simulation request, checked when one is made
+    (`simulation_spec`, which names the option). A sweep over T must not fail because the
+    file's simulation would be long at one of its points.
+    """
     n = fleet.followers
     if fleet.delay is not None and 2 * n * (fleet.delay.max + 1) > MAX_LIFTED:
         raise fleet.error(
@@ -874,7 +880,7 @@ def _check_fleet(fleet: FleetConfig) -> None:
             f"with {n} followers the lifted delay loop would have dimension "
             f"{2 * n * (fleet.delay.max + 1)} (at most {MAX_LIFTED}): lower delay.max",
         )
-    if fleet.simulation is not None:
+    if simulation and fleet.simulation is not None:
         simulation_spec(fleet)
 
 

@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from auvform.config import ConfigError, loads  # noqa: E402
-from tests.test_hostile_fuzz import fleet_file, run_all  # noqa: E402
+from tests.test_hostile_fuzz import cli_options, fleet_file, run_all  # noqa: E402
 
 
 def main() -> None:
@@ -43,8 +43,8 @@ def main() -> None:
         phases=[Phase.generate],
         suppress_health_check=list(HealthCheck),
     )
-    @given(fleet_file(), st.sampled_from(["text", "json", "github", "junit"]))
-    def one(data: bytes, fmt: str) -> None:
+    @given(fleet_file(), st.sampled_from(["text", "json", "github", "junit"]), cli_options())
+    def one(data: bytes, fmt: str, opts: dict[str, list[str]]) -> None:
         stats["files"] += 1
         try:
             loads(data, "f.yaml")
@@ -54,7 +54,7 @@ def main() -> None:
         path = tmp / "fleet.yaml"
         path.write_bytes(data)
         try:
-            run_all(path, fmt, sweep_certify=False)
+            run_all(path, fmt, sweep_certify=False, opts=opts)
         except AssertionError as exc:  # the oracle's verdict: record, keep going
             sig = str(exc).split("\n", 1)[0][:300]
             seen[sig] += 1

@@ -444,10 +444,48 @@ def check(r, what: str, fmt: str = "text") -> None:
             assert ln == "" or ln.startswith("::error file="), (what, ln)
 
 
-def run_all(path: Path, fmt: str, sweep_certify: bool) -> None:
+@st.composite
+def cli_options(draw) -> dict[str, list[str]]:
+    """Extra options for simulate and sweep: mostly none, sometimes odd or out of range."""
+    sim: list[str] = []
+    if draw(st.booleans()):
+        flag, values = draw(
+            st.sampled_from(
+                [
+                    ("--delay-schedule", ["constant:-1", "3,4", "max", "x", "1,-2", "constant:51"]),
+                    ("--topology-schedule", ["nope:3", "random", "a:0", "t0:2,t1:2"]),
+                    ("--runs", ["2", "100000", "10000"]),
+                    ("--T", ["1e-9", "0.2", "1e5"]),
+                    ("--alpha", ["nan", "-1", "0.3"]),
+                    ("--path", ["line", "spiral", "waypoints"]),
+                    ("--tolerance", ["0.5"]),
+                ]
+            )
+        )
+        sim += [flag, draw(st.sampled_from(values))]
+    sweep: list[str] = []
+    if draw(st.booleans()):
+        flag, values = draw(
+            st.sampled_from(
+                [
+                    ("--T", ["1e-4:2e-4:2", "0:1:2", "1e5:2e5:2", "0.3"]),
+                    ("--delay", ["none", "1:2", "1:60", "0:8", "x"]),
+                    ("--alpha", ["nan:1:2", "0.1:0.2:3", "1e7"]),
+                ]
+            )
+        )
+        sweep += [flag, draw(st.sampled_from(values))]
+    return {"simulate": sim, "sweep": sweep}
+
+
+def run_all(
+    path: Path, fmt: str, sweep_certify: bool, opts: dict[str, list[str]] | None = None
+) -> None:
     p = str(path)
+    extra = opts or {"simulate": [], "sweep": []}
     r = runner.invoke(
-        app, ["certify", p, "--no-simulate", "--time-budget", "1", "--search-depth", "3", "-f", fmt]
+        app,
+        ["certify", p, "--no-simulate", "--time-budget", "1", "--search-depth", "3", "-f", fmt],
     )
     check(r, f"certify -f {fmt}", fmt)
     r = runner.invoke(app, ["topology", p, "-f", "json"])
@@ -456,20 +494,22 @@ def run_all(path: Path, fmt: str, sweep_certify: bool) -> None:
     check(r, "topology")
     r = runner.invoke(app, ["simulate", p, "--duration", "0.6", "-f", "json"])
     check(r, "simulate -f json", "json")
-    r = runner.invoke(app, ["simulate", p, "--duration", "0.6", "--runs", "2"])
-    check(r, "simulate")
+    sim = ["simulate", p, "--duration", "0.6", "--runs", "2", *extra["simulate"]]
+    check(runner.invoke(app, sim), " ".join(sim[2:]))
     grid = ["--alpha", "0.1:0.3:2", "--beta", "0.5:0.9:2", "--T", "0.1:0.2:2", "--top", "1"]
     cert = ["--certify", "--budget", "1"] if sweep_certify else ["--no-certify"]
-    r = runner.invoke(app, ["sweep", p, *grid, *cert, "-f", "json"])
-    check(r, "sweep -f json", "json")
+    args = ["sweep", p, *grid, *cert, *extra["sweep"], "-f", "json"]
+    check(runner.invoke(app, args), " ".join(args[2:]), "json")
 
 
 @FUZZ
-@given(fleet_file(), st.sampled_from(["text", "json", "github", "junit"]), st.booleans())
-def test_generated_files_through_every_command(tmp_path_factory, data, fmt, sweep_certify):
+@given(
+    fleet_file(), st.sampled_from(["text", "json", "github", "junit"]), st.booleans(), cli_options()
+)
+def test_generated_files_through_every_command(tmp_path_factory, data, fmt, sweep_certify, opts):
     path = tmp_path_factory.mktemp("fuzz") / "fleet.yaml"
     path.write_bytes(data)
-    run_all(path, fmt, sweep_certify and not BIG)
+    run_all(path, fmt, sweep_certify and not BIG, opts)
 
 
 @settings(

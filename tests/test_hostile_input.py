@@ -373,9 +373,10 @@ def test_with_gains_goes_through_the_file_rules():
         with pytest.raises(OptionError) as info:
             fleet.with_gains(**kw)
         assert info.value.source == flag
-    # a period the file's simulation section cannot run at
+    # a period the file's simulation section cannot run at: refused when simulating, naming --T
+    tiny = fleet.with_gains(T=1e-9)
     with pytest.raises(OptionError, match="steps") as info:
-        fleet.with_gains(T=1e-9)
+        simulation_spec(tiny)
     assert info.value.source == "--T"
     with pytest.raises(OptionError, match=r"^alpha"):
         fleet.with_gains(alpha=math.inf, sources={"alpha": "alpha"})
