@@ -320,6 +320,9 @@ def test_mutated_configs_never_crash(tmp_path_factory, name, rnd):
     r = invoke("certify", f, "--no-simulate", "--time-budget", "2", "-f", "json")
     assert r.exit_code in (0, 1, 2), r.output
     assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    # the CLI turns a crash into an "inconclusive (internal error)" verdict: that is a failure here
+    assert "internal error" not in (r.stdout + r.stderr).lower(), r.output
+    assert "Traceback" not in r.output
     json.loads(r.stdout)
 
 
@@ -337,4 +340,4 @@ def test_fuzz_bytes_loader(data):
     try:
         loads(text, "fuzz.yaml")
     except ConfigError as e:
-        assert "\n" not in str(e)
+        assert "\n" not in str(e) and str(e).isprintable()

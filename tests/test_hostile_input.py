@@ -466,7 +466,7 @@ def test_escape_is_one_safe_xml_line_and_idempotent(s):
     assert "\n" not in e and "\r" not in e
     assert all(_xml_char(c) for c in e)
     assert all(unicodedata.category(c) not in ("Cc", "Cs", "Zl", "Zp") for c in e)
-    assert escape(e) == e and is_clean(e)
+    assert escape(e) == e and is_clean(e) and e.isprintable()
     if s.isascii() and s.isprintable():
         assert e == s
 
@@ -479,6 +479,7 @@ def test_escape_examples():
     assert escape(os.fsdecode(b"caf\xe9.yaml")) == "caf\\xe9.yaml"
     assert escape(Path("a/b.yaml")) == "a/b.yaml"
     assert escape("Süd ✓ 北") == "Süd ✓ 北"
+    assert escape("a\u00a0b\u200bc\U000e0001") == "a\\xa0b\\u200bc\\U000e0001"
     assert escape("C:\\fleet\\x.yaml") == "C:\\fleet\\x.yaml"
 
 

@@ -3,11 +3,13 @@
 Everything auvform prints that a user did not type into the program itself passes through
 `escape` before it reaches a terminal, a GitHub Actions log or an XML report. The output
 
-* holds no control character (C0, DEL, C1), no line or paragraph separator, no bidirectional
-  override and no lone surrogate: each is shown as a Python-style escape (``\\x01``, ``\\n``,
+* holds only characters Python calls printable (`str.isprintable`: no control character, no
+  line or paragraph separator, no format character such as a bidirectional override or a
+  zero-width space, no lone surrogate, no unassigned or private-use code point, no space but
+  U+0020): every other one is shown as a Python-style escape (``\\x01``, ``\\n``,
   ``\\u202e``), so a file cannot move the cursor, retitle the terminal, split a line (nothing
-  from a file can start a line with ``::``, which GitHub would read as a workflow command) or
-  reorder what is displayed;
+  from a file can start a line with ``::``, which GitHub would read as a workflow command),
+  hide text or reorder what is displayed;
 * shows the bytes of a file name that is not valid UTF-8 as ``\\xNN``: Python decodes such
   names with ``surrogateescape`` (U+DC80..U+DCFF), and `escape` maps those back;
 * consists only of characters allowed by XML 1.0 (U+FFFE and U+FFFF are escaped too), so any
@@ -26,21 +28,15 @@ Example
 from __future__ import annotations
 
 import os
-import unicodedata
 
 __all__ = ["escape", "is_clean"]
 
 _NAMED = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
-_BIDI = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
-_UNSAFE_CATEGORIES = frozenset({"Cc", "Cs", "Zl", "Zp"})
 
 
 def _unsafe(ch: str) -> bool:
-    if " " <= ch <= "~":  # printable ASCII: the common case, decided without a table lookup
-        return False
-    return (
-        unicodedata.category(ch) in _UNSAFE_CATEGORIES or ch in _BIDI or ch in ("\ufffe", "\uffff")
-    )
+    # U+FFFE and U+FFFF (not XML characters) are unassigned, hence not printable
+    return not ch.isprintable()
 
 
 def _one(ch: str) -> str:
@@ -51,7 +47,7 @@ def _one(ch: str) -> str:
         return f"\\x{o - 0xDC00:02x}"
     if o <= 0xFF:
         return f"\\x{o:02x}"
-    return f"\\u{o:04x}"
+    return f"\\u{o:04x}" if o <= 0xFFFF else f"\\U{o:08x}"
 
 
 def escape(text: str | bytes | os.PathLike[str]) -> str:
@@ -74,7 +70,7 @@ def escape(text: str | bytes | os.PathLike[str]) -> str:
         s = text
     else:
         s = os.fspath(text)
-    if s.isascii() and s.isprintable():  # fast path: nothing to do
+    if s.isprintable():  # fast path: nothing to do
         return s
     return "".join(_one(ch) if _unsafe(ch) else ch for ch in s)
 
