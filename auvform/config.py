@@ -369,14 +369,13 @@ def _rule_integer(
 ) -> tuple[Any, str | None]:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         return None, f"expected an integer, got {_kind(value)}"
-    if not isinstance(value, numbers.Integral):
-        try:
-            whole = math.isfinite(value) and value == int(value)
-        except (OverflowError, ValueError):
-            whole = False
-        if not whole:
+    if isinstance(value, numbers.Integral):
+        value = int(value)
+    else:
+        x = float(value)
+        if not (math.isfinite(x) and x.is_integer()):
             return None, f"expected an integer, got {value!r}"
-    value = int(value)
+        value = int(x)
     if lo is not None and value < lo:
         return None, f"must be at least {lo}, got {value}"
     if hi is not None and value > hi:
@@ -701,27 +700,38 @@ def _simulation_value(
 
 
 def simulation_bytes(
-    followers: int, steps: int, runs: int, *, delay_max: int = 0, rotate_offsets: bool = False
+    followers: int,
+    steps: int,
+    runs: int,
+    *,
+    delay_max: int = 0,
+    rotate_offsets: bool = False,
+    topologies: int = 1,
 ) -> int:
     """Upper estimate of the resident memory of `auvform.simulate.simulate`, in bytes.
 
     Counted from the arrays the simulation keeps (float64 / int64, 8 bytes per entry), with
-    K = steps, R = runs, n = followers, L = delay_max + 1:
+    K = steps, R = runs, n = followers, L = delay_max + 1, m = topologies, B = 3 R columns:
 
     * per (step, run): the error norms (kept, transposed and joined: 3 copies), the delay and
-      topology schedules (2, plus a transient copy of the random delay draws): 6 × 8 × K R;
+      topology schedules (2, plus a transient copy of the random delay draws): 6 K R;
     * per (step, follower), run 0 only: positions and velocities in five channels, errors and
-      offsets over time: 40 × 8 × K n;
-    * rotating offsets: their increments for every run, 3 × 8 × K n R;
-    * the delay ring buffers and the 65-step history: 8 × 3 n R (2 L + 65);
-    * the leader path and fixed overhead: 25 × 8 × K + 64 MiB.
+      offsets over time: 40 K n;
+    * rotating offsets: their increments for every run, 3 K n R;
+    * per column, independent of K: the delay ring buffers and the 65-step history
+      n (2 L + 65), the per-step products n (m + 4), the 64-step chunk of delay indices 384:
+      B (n (2 L + 69 + m) + 384);
+    * the leader path (25 K) and a fixed 64 MiB for the interpreter and libraries.
 
-    ``bench/`` is not needed to trust it: tests/test_hostile_limits.py runs small simulations
-    and checks the measured peak stays below the estimate.
+    Both halves of the runs advance at once in two threads, so every term is counted in full.
+    tests/test_hostile_limits.py checks the estimate bounds the measured peak (tracemalloc);
+    ``python bench/sim_limits.py`` prints the ratio.
     """
-    K, R, n, L = int(steps) + 1, int(runs), int(followers), int(delay_max) + 1
+    K, R, n = int(steps) + 1, int(runs), int(followers)
+    L, m = int(delay_max) + 1, max(1, int(topologies))
     per_step = 6 * R + 40 * n + 25 + (3 * n * R if rotate_offsets else 0)
-    return 8 * (K * per_step + 3 * n * R * (2 * L + 65)) + (64 << 20)
+    per_column = n * (2 * L + 69 + m) + 384
+    return 8 * (K * per_step + 3 * R * per_column) + (64 << 20)
 
 
 def simulation_work(followers: int, steps: int, runs: int, topologies: int = 1) -> int:
@@ -843,7 +853,7 @@ def _check_size(
     n, R = fleet.followers, spec.runs
     d = _schedule_delay_max(fleet, spec)
     m = len(fleet.topologies)
-    size = simulation_bytes(n, K, R, delay_max=d, rotate_offsets=spec.rotate_offsets)
+    size = simulation_bytes(n, K, R, delay_max=d, rotate_offsets=spec.rotate_offsets, topologies=m)
     work = simulation_work(n, K, R, m)
     for what, value, cap, unit in (
         ("memory", size, MAX_SIM_BYTES, "bytes"),
@@ -856,7 +866,7 @@ def _check_size(
             f"{value:.3g} {unit} of {what} (at most {cap:.3g})"
         )
         one = (
-            simulation_bytes(n, K, 1, delay_max=d, rotate_offsets=spec.rotate_offsets)
+            simulation_bytes(n, K, 1, delay_max=d, rotate_offsets=spec.rotate_offsets, topologies=m)
             if what == "memory"
             else simulation_work(n, K, 1, m)
         )
@@ -1091,7 +1101,7 @@ def _compose(text: str, file: str) -> yaml.Node | None:
     if text.count(",") + text.count("\n") > 2 * MAX_NODES:
         raise ConfigError(file, None, "", f"too many values for a fleet file (over {MAX_NODES})")
     try:
-        return yaml.compose(text, Loader=_Loader)  # type: ignore[no-any-return]
+        return yaml.compose(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         line, col, message = _yaml_problem(text, exc)
         raise ConfigError(file, line, "", message, col) from None

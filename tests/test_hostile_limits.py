@@ -253,9 +253,10 @@ import json, sys, tracemalloc
 from auvform.config import loads, simulation_bytes
 from auvform.simulate import simulate, spec_from_fleet
 out = []
-for n, K, R, d, rot in json.loads(sys.argv[1]):
+for n, K, R, d, rot, m in json.loads(sys.argv[1]):
     edges = [[i + 1, i] for i in range(1, n)]
-    text = f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
+    tops = "".join(f"  - name: t{j}\n    leader: [1]\n    edges: {edges}\n" for j in range(m))
+    text = f"version: 1\nfollowers: {n}\ntopologies:\n{tops}"
     text += "gains: {alpha: 0.25, beta: 0.92, T: 0.25}\n"
     if d:
         text += f"delay: {{min: 0, max: {d}}}\n"
@@ -265,8 +266,9 @@ for n, K, R, d, rot in json.loads(sys.argv[1]):
     simulate(fleet, spec).summary()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    est = simulation_bytes(n, K, R, delay_max=d, rotate_offsets=bool(rot)) - (64 << 20)
-    out.append({"case": [n, K, R, d, rot], "allocated": peak, "arrays_estimate": est})
+    est = simulation_bytes(n, K, R, delay_max=d, rotate_offsets=bool(rot), topologies=m)
+    est -= 64 << 20
+    out.append({"case": [n, K, R, d, rot, m], "allocated": peak, "arrays_estimate": est})
 print(json.dumps(out))
 """
 
@@ -275,9 +277,14 @@ print(json.dumps(out))
 def test_memory_estimate_bounds_the_measured_peak():
     """Peak allocation (tracemalloc) of real simulations vs the estimate's arrays (no allowance).
 
-    Measured ratios 0.56-0.9: the estimate is an upper bound and not a loose one.
+    Measured ratios 0.58-0.81: the estimate is an upper bound and not a loose one.
     """
-    cases = [(4, 400, 200, 4, 0), (4, 400, 100, 0, 1), (24, 400, 20, 2, 0)]
+    cases = [
+        (4, 400, 200, 4, 0, 1),
+        (4, 400, 100, 0, 1, 1),
+        (24, 400, 20, 2, 0, 1),
+        (6, 300, 80, 3, 0, 3),
+    ]
     out = subprocess.run(
         [sys.executable, "-c", PROBE, json.dumps(cases)],
         capture_output=True,
