@@ -489,6 +489,15 @@ class _progress:
         return False
 
 
+def _safe(text: str) -> str:
+    """A file name for rich markup: escaped (auvform.report.escape), then markup-quoted."""
+    from rich.markup import escape as markup_escape
+
+    from auvform.report.escape import escape
+
+    return markup_escape(escape(text))
+
+
 def _render_simulation(s: dict) -> None:
     from rich.table import Table
 
@@ -500,7 +509,7 @@ def _render_simulation(s: dict) -> None:
     )
     style = "bold green" if s["converged"] else "bold red"
     out.print(
-        f"[{style}]{title}[/]  {s['file']}  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, {s['runs']} run(s))"
+        f"[{style}]{title}[/]  {_safe(s['file'])}  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, {s['runs']} run(s))"
     )
     t = Table(box=None, show_header=False, pad_edge=False)
     t.add_column("metric", style="bold")
@@ -787,7 +796,7 @@ def _render_sweep(doc: dict) -> None:
 
     g = doc["grid"]
     out.print(
-        f"[bold]sweep[/] {doc['file']}: {doc['points']} points "
+        f"[bold]sweep[/] {_safe(doc['file'])}: {doc['points']} points "
         f"(α {g['alpha'][0]:g}…{g['alpha'][1]:g} ×{g['alpha'][2]}, β {g['beta'][0]:g}…{g['beta'][1]:g} ×{g['beta'][2]}, "
         f"T {g['T'][0]:g}…{g['T'][1]:g} ×{g['T'][2]})"
         + (

@@ -524,3 +524,20 @@ def test_junit_from_the_cli_with_hostile_file_names(tmp_path):
     assert len(cases) == 3 and all(c.find("error") is not None for c in cases)
     got = sorted(c.get("name").rsplit("/", 1)[-1] for c in cases)
     assert got == sorted(["ctl\\x01name.yaml", "latin\\xe9.yaml", "esc\\x1b[31m.yaml"])
+
+
+def test_file_names_are_not_rich_markup(tmp_path):
+    d = tmp_path / "["
+    d.mkdir()
+    p = d / "red]\x1b[2J.yaml"  # the path holds "[/red]" and an escape sequence
+    p.write_text(EX1)
+    for cmd in (
+        ["simulate", str(p), "--duration", "1"],
+        ["sweep", str(p), "--alpha", "0.2:0.3:2", "--beta", "0.9:1:2", "--T", "0.1:0.2:2"],
+        ["certify", str(p), "--no-simulate"],
+        ["topology", str(p)],
+    ):
+        r = runner.invoke(app, [*cmd, "--no-certify"] if cmd[0] == "sweep" else cmd)
+        assert r.exception is None or isinstance(r.exception, SystemExit), (cmd, r.exception)
+        assert r.exit_code in (0, 1), (cmd, r.output)
+        assert "[/red]" in r.stdout and "\x1b" not in r.stdout and "\\x1b[2J" in r.stdout
