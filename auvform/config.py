@@ -58,6 +58,7 @@ from auvform.topology import Topology
 __all__ = [
     "MAX_COORDINATE",
     "MAX_DELAY",
+    "MAX_DWELL",
     "MAX_FILE_BYTES",
     "MAX_FOLLOWERS",
     "MAX_GAIN",
@@ -124,6 +125,8 @@ MAX_SPEED = 1e3
 """Largest leader speed in m/s."""
 MAX_SEED = 2**63 - 1
 """Largest simulation seed."""
+MAX_DWELL = 100_000
+"""Largest ``switching.dwell``, in samples."""
 
 
 def _escape(text: str) -> str:
@@ -1348,7 +1351,7 @@ class _Validator:
         s = self.mapping(value, "switching", ("dwell",))
         dwell = s.get("dwell")
         if dwell is not None:
-            dwell = self.integer(dwell, "switching.dwell", 1, 100_000)
+            dwell = self.integer(dwell, "switching.dwell", 1, MAX_DWELL)
         return Switching(dwell)
 
 

@@ -13,6 +13,7 @@ from typing import Any
 from auvform.config import (
     MAX_COORDINATE,
     MAX_DELAY,
+    MAX_DWELL,
     MAX_FOLLOWERS,
     MAX_GAIN,
     MAX_NAME,
@@ -135,7 +136,7 @@ def fleet_schema() -> dict[str, Any]:
             "switching": {
                 "type": "object",
                 "additionalProperties": False,
-                "properties": {"dwell": {"type": "integer", "minimum": 1, "maximum": 100_000}},
+                "properties": {"dwell": {"type": "integer", "minimum": 1, "maximum": MAX_DWELL}},
             },
             "simulation": {
                 "type": "object",

@@ -114,6 +114,23 @@ def test_delay_and_lifted_dimension():
     refused(fleet(n=20, delay="{min: 0, max: 30}"), "delay.max", "dimension 1240")
 
 
+def test_dwell():
+    dwell = "switching: {{dwell: {}}}\n"
+    assert loads(fleet(n=2, topologies=2, extra=dwell.format(C.MAX_DWELL))).switching.dwell == (
+        C.MAX_DWELL
+    )
+    refused(
+        fleet(n=2, topologies=2, extra=dwell.format(C.MAX_DWELL + 1)), "switching.dwell", "at most"
+    )
+
+
+def test_delay_schedule_length_from_an_option():
+    ok = ",".join(["1"] * C.MAX_SCHEDULE)
+    assert len(C.validate_simulation_option("--delay-schedule", ok)) == C.MAX_SCHEDULE
+    with pytest.raises(OptionError, match="at most 250000 delays"):
+        C.validate_simulation_option("--delay-schedule", ok + ",1")
+
+
 def test_steps():
     edge = C.MAX_STEPS * 0.25  # T = 0.25 is exact in binary: duration / T is exact
     loads(fleet(simulation=f"path: line\nduration: {edge!r}"))
