@@ -139,7 +139,9 @@ def _escape(text: str) -> str:
 class ConfigError(ValueError):
     """Invalid fleet file: carries the file, line and column (1-based, or None) and key path.
 
-    ``str(error)`` is ``file:line:column: key: message`` with every part escaped
+    The position is that of the key (``alpha:``) or list item (``[5, 1]``) concerned, or of
+    the character YAML could not read. ``str(error)`` is ``file:line:column: key: message``
+    (``file:line: …`` or ``file: …`` when less is known) with every part escaped
     (`auvform.report.escape.escape`), so it is always one printable line.
     """
 
