@@ -118,7 +118,7 @@ MAX_SCHEDULE = 250_000
 MAX_SIM_BYTES = 2_000_000_000
 """Largest estimated resident memory of one simulation (`simulation_bytes`), ~2 GB."""
 MAX_SIM_WORK = 100_000_000
-"""Largest estimated work of one simulation (`simulation_work`; 0.1–1 µs per unit measured)."""
+"""Largest estimated work of one simulation (`simulation_work`; 37–740 ns per unit measured)."""
 MAX_COORDINATE = 1e6
 """Largest absolute coordinate of an offset, initial position or waypoint, in metres."""
 MAX_SPEED = 1e3
@@ -740,16 +740,16 @@ def simulation_bytes(
 
 
 def simulation_work(followers: int, steps: int, runs: int, topologies: int = 1) -> int:
-    """Work units of one simulation: K (R n c + 256), c = 1 + n/16, or 3 + m n/16 when switching.
+    """Work units of one simulation: K (R n c + 256), c = 1 + n/16, or 5 + m n/16 when switching.
 
-    One unit is about the time of one follower-channel update of (7) and (17) (0.1–1 µs
-    measured, depending on the machine and its load). A step costs 256 units whatever its size
-    (the Python loop's overhead, ~70 µs); each (run, follower) costs 1 unit plus the neighbour
-    product Σ_j a_ij (n/16 units), and with m > 1 topologies the m products and the gathers of
-    each run's topology (3 + m n/16 units).
+    One unit is about the time of one follower-channel update of (7) and (17). A step costs 256
+    units whatever its size (the Python loop's overhead); each (run, follower) costs 1 unit plus
+    the neighbour product Σ_j a_ij (n/16 units), and with m > 1 topologies the m products and
+    the gathers of each run's topology (5 + m n/16 units). ``python bench/sim_limits.py``
+    measured 37–740 ns per unit on a loaded 2-core machine (the model over-counts large fleets).
     """
     n, m = int(followers), int(topologies)
-    per_cell16 = 16 + n if m <= 1 else 48 + m * n
+    per_cell16 = 16 + n if m <= 1 else 80 + m * n
     return int(steps) * ((int(runs) * n * per_cell16) // 16 + 256)
 
 
