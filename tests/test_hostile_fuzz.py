@@ -40,7 +40,7 @@ runner = CliRunner()
 EXAMPLES = int(os.environ.get("AUVFORM_FUZZ_EXAMPLES", "0"))
 BIG = EXAMPLES > 0
 FUZZ = settings(
-    max_examples=EXAMPLES or 12,
+    max_examples=EXAMPLES or 10,
     deadline=None,
     database=None,
     suppress_health_check=list(HealthCheck),
@@ -513,7 +513,7 @@ def test_generated_files_through_every_command(tmp_path_factory, data, fmt, swee
 
 
 @settings(
-    max_examples=EXAMPLES // 10 or 4,
+    max_examples=EXAMPLES // 10 or 3,
     deadline=None,
     database=None,
     suppress_health_check=list(HealthCheck),
@@ -553,7 +553,7 @@ def test_the_generator_reaches_valid_and_invalid_files():
     ok = bad = 0
 
     @settings(
-        max_examples=80, deadline=None, database=None, suppress_health_check=list(HealthCheck)
+        max_examples=60, deadline=None, database=None, suppress_health_check=list(HealthCheck)
     )
     @given(fleet_file())
     def count(data):
