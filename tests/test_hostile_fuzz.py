@@ -502,6 +502,7 @@ def run_all(
     check(runner.invoke(app, args), " ".join(args[2:]), "json")
 
 
+@pytest.mark.slow
 @FUZZ
 @given(
     fleet_file(), st.sampled_from(["text", "json", "github", "junit"]), st.booleans(), cli_options()
@@ -546,6 +547,7 @@ def test_schema_command():
     assert r.exit_code == 0
 
 
+@pytest.mark.slow
 def test_the_generator_reaches_valid_and_invalid_files():
     """The grammar must produce files every command accepts, not only errors."""
     from auvform.config import ConfigError, loads
