@@ -1110,6 +1110,20 @@ def _compose(text: str, file: str) -> yaml.Node | None:
     except yaml.MarkedYAMLError as exc:
         line, col, message = _yaml_problem(text, exc)
         raise ConfigError(file, line, "", message, col) from None
+    except yaml.reader.ReaderError as exc:
+        # a character YAML does not take anywhere (a control character). libyaml gives a byte
+        # offset; the first occurrence of the character is the one it stopped at
+        ch = exc.character if isinstance(exc.character, str) else chr(int(exc.character))
+        at = text.find(ch)
+        line, col = _position(text, at if at >= 0 else min(int(exc.position), len(text)))
+        raise ConfigError(
+            file,
+            line,
+            "",
+            f"character {ch!r} is not allowed in YAML (write it as an escape in a double-quoted "
+            "string)",
+            col,
+        ) from None
     except yaml.YAMLError as exc:
         problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
         raise ConfigError(file, None, "", f"invalid YAML: {problem}") from None
@@ -1382,6 +1396,11 @@ def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
         raise TypeError(f"loads() takes str or bytes, not {type(text).__name__}")
     if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
         raise ConfigError(file, None, "", f"file larger than {MAX_FILE_BYTES} bytes")
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        line, col = _position(text, exc.start)
+        raise ConfigError(file, line, "", "not valid Unicode text (a lone surrogate)", col) from None
     if text.startswith("\ufeff"):
         text = text[1:]  # a UTF-8 byte-order mark
     if "\x00" in text:

@@ -541,3 +541,20 @@ def test_file_names_are_not_rich_markup(tmp_path):
         assert r.exception is None or isinstance(r.exception, SystemExit), (cmd, r.exception)
         assert r.exit_code in (0, 1), (cmd, r.output)
         assert "[/red]" in r.stdout and "\x1b" not in r.stdout and "\\x1b[2J" in r.stdout
+
+
+def test_raw_control_characters_and_lone_surrogates_have_a_position():
+    e = err("version: 1\nname: éé\x1b[2J\n")
+    assert (e.line, e.column) == (2, 9) and "not allowed in YAML" in e.message
+    assert "\x1b" not in str(e) and "\\x1b" in str(e)
+    e = err("version: 1\nname: a\udcffb\n")
+    assert (e.line, e.column) == (2, 8) and "surrogate" in e.message
+
+
+@given(st.text(alphabet=st.characters(codec=None), max_size=80))
+def test_loads_any_text_is_a_fleet_or_one_clean_config_error(text):
+    try:
+        loads("version: 1\nfollowers: 2\nname: " + text, "f.yaml")
+    except ConfigError as e:
+        s = str(e)
+        assert "\n" not in s and s.isprintable() and s.startswith("f.yaml:")
