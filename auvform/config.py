@@ -43,6 +43,7 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -1400,7 +1401,9 @@ def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
         text.encode("utf-8")
     except UnicodeEncodeError as exc:
         line, col = _position(text, exc.start)
-        raise ConfigError(file, line, "", "not valid Unicode text (a lone surrogate)", col) from None
+        raise ConfigError(
+            file, line, "", "not valid Unicode text (a lone surrogate)", col
+        ) from None
     if text.startswith("\ufeff"):
         text = text[1:]  # a UTF-8 byte-order mark
     if "\x00" in text:
@@ -1441,15 +1444,17 @@ def _no_tags(text: str, file: str, doc: _Doc) -> None:
             )
 
 
-def load(path: str | Path) -> FleetConfig:
+def load(path: str | bytes | Path) -> FleetConfig:
     """Read, parse and validate a fleet file.
 
     Every failure (missing, unreadable, too large, not UTF-8, invalid) is a ConfigError.
     """
-    name = str(path)
+    name = os.fsdecode(path)
     if not name:
         raise ConfigError("''", None, "", "no file name given")
-    p = Path(path)
+    if "\x00" in name:
+        raise ConfigError(name, None, "", "invalid file name (NUL byte)")
+    p = Path(name)
     try:
         if p.is_dir():
             raise ConfigError(name, None, "", "is a directory, not a fleet file")

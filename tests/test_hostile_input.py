@@ -404,6 +404,12 @@ def test_loads_takes_bytes_and_load_refuses_an_empty_name():
     assert loads("\ufeff" + raw.decode()).followers == 4
     with pytest.raises(ConfigError, match="no file name"):
         load("")
+    with pytest.raises(ConfigError, match="NUL"):
+        load("a\x00b.yaml")
+    with pytest.raises(ConfigError, match="no such file") as info:
+        load(b"/nonexistent/caf\xe9.yaml")
+    assert str(info.value).startswith("/nonexistent/caf\\xe9.yaml: ")
+    assert load(os.fsencode(CONFIGS / "paper-example-1.yaml")).followers == 4
     with pytest.raises(TypeError):
         loads(3)  # type: ignore[arg-type]
 
