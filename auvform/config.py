@@ -354,6 +354,14 @@ def _parent(key: str) -> str:
 # value is judged by the same code wherever it comes from.
 
 
+def _did_you_mean(value: Any, known: Sequence[str]) -> str:
+    """'; did you mean 'x'?' for the closest known name, or the list of known names."""
+    close = difflib.get_close_matches(value, known, n=1) if isinstance(value, str) else []
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    return f" (known: {', '.join(known)})"
+
+
 def _kind(value: Any) -> str:
     if value is None:
         return "nothing"
@@ -583,7 +591,7 @@ def _sim_topology_schedule(
             raise _SimError(k, "expected [topology name, samples]")
         name, samples = it
         if not isinstance(name, str) or (names is not None and name not in names):
-            known = f" (known: {', '.join(names)})" if names is not None else ""
+            known = _did_you_mean(name, names) if names is not None else ""
             raise _SimError(k, f"unknown topology {name!r}{known}")
         s = _sim_int(k, samples, 1, MAX_SCHEDULE)
         total += s
@@ -673,7 +681,7 @@ def _simulation_value(
     """The rule of one simulation key; ``label`` is the key path used in messages."""
     if key == "path":
         if v not in PATHS:
-            raise _SimError(label, f"unknown path {v!r} (known: {', '.join(PATHS)})")
+            raise _SimError(label, f"unknown path {v!r}{_did_you_mean(v, PATHS)}")
         return v
     if key in ("offsets", "initial"):
         return _sim_points(label, v, n)

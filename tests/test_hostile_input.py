@@ -310,6 +310,7 @@ def test_every_command_refuses_a_bad_simulation_section_the_same_way(tmp_path):
         ("--tolerance", math.nan, "finite"),
         ("--seed", -3, "0.."),
         ("--path", "spiral", "unknown path"),
+        ("--path", "paper2d", "did you mean 'paper-2d'?"),
         ("--speed", 1e9, "at most"),
     ],
 )
