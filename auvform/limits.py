@@ -7,13 +7,23 @@
 from __future__ import annotations
 
 __all__ = [
+    "MAX_COORDINATE",
     "MAX_DELAY",
+    "MAX_DWELL",
     "MAX_FILE_BYTES",
     "MAX_FOLLOWERS",
     "MAX_GAIN",
     "MAX_LIFTED",
+    "MAX_NAME",
     "MAX_NODES",
     "MAX_PERIOD",
+    "MAX_RUNS",
+    "MAX_SCHEDULE",
+    "MAX_SEED",
+    "MAX_SIM_BYTES",
+    "MAX_SIM_WORK",
+    "MAX_SPEED",
+    "MAX_STEPS",
     "MAX_TOPOLOGIES",
 ]
 
@@ -28,8 +38,28 @@ MAX_PERIOD = 1e4
 MAX_FOLLOWERS = 128
 """Largest fleet (the lifted delay systems grow as 2 n (d_max + 1))."""
 MAX_DELAY = 50
-"""Largest delay bound in samples."""
+"""Largest delay in samples: the delay bound, and every delay of a simulation schedule."""
 MAX_TOPOLOGIES = 16
 """Largest number of topologies in one alterable-topology file."""
 MAX_LIFTED = 1200
 """Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
+MAX_NAME = 200
+"""Longest fleet or topology name, in characters."""
+MAX_STEPS = 250_000
+"""Most samples in one simulation (duration / T)."""
+MAX_RUNS = 10_000
+"""Most Monte-Carlo runs of one simulation."""
+MAX_SCHEDULE = 250_000
+"""Most samples in one repeating schedule (the sum of a topology schedule's samples)."""
+MAX_SIM_BYTES = 2_000_000_000
+"""Largest estimated resident memory of one simulation (`simulation_bytes`), ~2 GB."""
+MAX_SIM_WORK = 100_000_000
+"""Largest estimated work of one simulation (`simulation_work`; 37–740 ns per unit measured)."""
+MAX_COORDINATE = 1e6
+"""Largest absolute coordinate of an offset, initial position or waypoint, in metres."""
+MAX_SPEED = 1e3
+"""Largest leader speed in m/s."""
+MAX_SEED = 2**63 - 1
+"""Largest simulation seed."""
+MAX_DWELL = 100_000
+"""Largest ``switching.dwell``, in samples."""

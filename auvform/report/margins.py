@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.text import Text
 
 from auvform.margins import GainMargin, Margins
+from auvform.report.escape import escape
 
 __all__ = ["margins_to_dict", "render_margins", "statements"]
 
@@ -93,7 +94,7 @@ def render_margins(m: Margins, console: Console) -> None:
         Text.assemble(
             ("MARGINS", "bold"),
             "  ",
-            (m.file, "bold"),
+            (escape(m.file), "bold"),
             f"  ({m.name})" if m.name else "",
             f"  gains α = {m.alpha:g}, β = {m.beta:g}, T = {m.T:g}: ",
             (m.verdict, style),

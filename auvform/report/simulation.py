@@ -9,6 +9,8 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from auvform.report.escape import escape
+
 __all__ = ["render_simulation", "simulation_title"]
 
 
@@ -35,7 +37,7 @@ def render_simulation(s: Mapping[str, Any], console: Console) -> None:
     head = Text.assemble(
         (title, style),
         "  ",
-        (str(s["file"]), "bold"),
+        (escape(str(s["file"])), "bold"),
         f"  ({s['path']}, {s['duration']:.1f} s, {s['steps']} steps, "
         f"{runs} run{'s' if runs != 1 else ''})",
     )

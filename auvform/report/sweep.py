@@ -9,13 +9,15 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from auvform.report.escape import escape
+
 __all__ = ["render_sweep"]
 
 
 def render_sweep(doc: Mapping[str, Any], console: Console) -> None:
     g = doc["grid"]
     head = (
-        f"sweep {doc['file']}: {doc['points']} points "
+        f"sweep {escape(str(doc['file']))}: {doc['points']} points "
         f"(α {g['alpha'][0]:g}…{g['alpha'][1]:g} ×{g['alpha'][2]}, "
         f"β {g['beta'][0]:g}…{g['beta'][1]:g} ×{g['beta'][2]}, "
         f"T {g['T'][0]:g}…{g['T'][1]:g} ×{g['T'][2]})"
