@@ -152,6 +152,15 @@ def fleet_schema() -> dict[str, Any]:
                     "duration": positive,
                     "speed": {**positive, "maximum": MAX_SPEED},
                     "tolerance": positive,
+                    "current": {
+                        "type": "array",
+                        "minItems": 2,
+                        "maxItems": 3,
+                        "items": {"type": "number", "minimum": -5.0, "maximum": 5.0},
+                        "description": "ocean current (m/s) for the remus100 runs",
+                    },
+                    "current_walk": {"type": "number", "minimum": 0, "maximum": 1},
+                    "packet_loss": {"type": "number", "minimum": 0, "exclusiveMaximum": 1},
                     "delay_schedule": {
                         "anyOf": [
                             {
