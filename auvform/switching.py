@@ -52,6 +52,13 @@ __all__ = [
 
 EPS = np.finfo(float).eps
 MAX_SDP_DIMENSION = 80  # larger P make the interior-point solve take minutes
+MODE_REL_ERROR = 64 * EPS
+"""Entrywise relative distance between a mode built in floating point and the exact rational
+mode of the same decimal gains (a few roundings per entry, padded): certificates cover it."""
+PRODUCT_SLACK = 1e-7
+"""Rounding allowance added to a product bound: the norms of products are computed in floating
+point (in a P-norm whose Cholesky factor is itself rounded), so a product bound never claims a
+joint spectral radius closer to 1 than this."""
 DEFAULT_PRODUCT_WORK = 4e9
 """Default work budget of a product search, in N³ units (about 2 s of BLAS on one core)."""
 
@@ -123,9 +130,39 @@ def verify_quadratic_certificate(
         gammas.append(g)
     gmax = max(gammas)
     margin = 64.0 * N * EPS * cond * max(1.0, gmax) + 1e-12
+    gamma = gmax + margin
+    if gamma < 1.0:
+        gamma = _rigorous_gamma(S, matrices, gamma)
     return QuadraticCertificate(
-        P=S, gamma=gmax + margin, gammas=tuple(gammas), margin=margin, method=method
+        P=S, gamma=gamma, gammas=tuple(gammas), margin=gamma - gmax, method=method
     )
+
+
+def _rigorous_gamma(P: np.ndarray, matrices: Sequence[np.ndarray], gamma: float) -> float:
+    """The estimate γ < 1 proven, or the smallest proven value between it and 1 (else inf).
+
+    The first-order margin of `verify_quadratic_certificate` is an estimate; this proves
+    c·P − AᵢᵀPAᵢ ≻ 0 with c = γ² for every mode by the rigorous floating-point test of
+    `auvform.verify.float_positive_definite_arrays` (rounding of forming the matrix and of
+    Cholesky bounded, Higham 2002 §3.5 and Thm 10.3), for these very matrices, and P ≻ 0 too.
+    Then ‖Aᵢ‖_P ≤ γ. The proof covers every matrix within ``MODE_REL_ERROR``·|Aᵢ| of Aᵢ,
+    entrywise, so it holds for the exact rational modes the floating-point ones were built from
+    (gains as decimals, each entry a few roundings away). Tries γ, then closer to 1; returns inf
+    if none is proven.
+    """
+    from auvform.verify import float_positive_definite_arrays
+
+    Z = np.zeros_like(P)
+    if not float_positive_definite_arrays(1.0, P, Z, Z)[0]:
+        return math.inf
+    for g in (gamma, gamma + 0.5 * (1.0 - gamma), gamma + 0.9 * (1.0 - gamma)):
+        c = g * g * (1.0 + 4.0 * EPS)
+        if all(
+            float_positive_definite_arrays(c, P, P, np.asarray(A, float), MODE_REL_ERROR)[0]
+            for A in matrices
+        ):
+            return math.sqrt(c) * (1.0 + 2.0 * EPS)
+    return math.inf
 
 
 def _dlyap(A: np.ndarray, r: float) -> np.ndarray | None:
@@ -933,11 +970,11 @@ def _deep_bounds(
         max_depth=max_depth,
         max_work=max_work,
         norm_matrices=norm_mats,
-        theta=1 - 10 * tol if norm_mats is not None else None,
+        theta=1 - PRODUCT_SLACK * 10 if norm_mats is not None else None,
     )
     lower = max(lower, deep.lower)
-    if deep.complete and deep.upper < upper:
-        margin = 0.0 if cert is None else cert.margin * deep.depth
+    margin = (0.0 if cert is None else cert.margin * deep.depth) + PRODUCT_SLACK
+    if deep.complete and deep.upper + margin < upper:
         upper = deep.upper + margin
         upper_method = (
             f"products of length ≤ {deep.depth} in the "

@@ -274,23 +274,33 @@ def float_positive_definite(c: Fraction, P: Any, Q: Any, Pi: Any) -> tuple[bool,
     Assumes IEEE binary64 with round to nearest and conventional (not Strassen) BLAS.
     Returns (proved, the lower bound on λ_min(S)).
     """
-    import numpy as np
-
-    N = P.nrows()
     try:
         Pf, Qf, Af = _to_float(P), _to_float(Q), _to_float(Pi)
     except OverflowError:
         return False, -math.inf
-    cf = c.numerator / c.denominator
+    return float_positive_definite_arrays(c.numerator / c.denominator, Pf, Qf, Af)
+
+
+def float_positive_definite_arrays(
+    cf: float, Pf: Any, Qf: Any, Af: Any, rel_error: float = 0.0
+) -> tuple[bool, float]:
+    """`float_positive_definite` for inputs that are already floats (exact as given): a rigorous
+    proof that cf·P − AᵀQA ≻ 0 for these very numbers (used by `auvform.switching` too).
+
+    With ``rel_error`` = r the proof covers every A' with |A' − A| ≤ r|A| entrywise (the true
+    rational mode of which A is the floating-point build): |A'ᵀQA' − AᵀQA| ≤ (2r + r²)|A|ᵀ|Q||A|
+    is added to the entrywise error bound E."""
+    import numpy as np
+
+    N = Pf.shape[0]
     if not (np.all(np.isfinite(Pf)) and np.all(np.isfinite(Qf)) and np.all(np.isfinite(Af))):
         return False, -math.inf
     S = cf * Pf - Af.T @ (Qf @ Af)
     S = (S + S.T) / 2.0  # symmetrizing: each entry moves by at most u|Ŝ|, inside E's |Ŝ| term
-    E = (
-        2.0
-        * _gam(2 * N + 8)
-        * (np.abs(Af).T @ (np.abs(Qf) @ np.abs(Af)) + abs(cf) * np.abs(Pf) + np.abs(S))
-    )
+    AQA = np.abs(Af).T @ (np.abs(Qf) @ np.abs(Af))
+    E = 2.0 * _gam(2 * N + 8) * (AQA + abs(cf) * np.abs(Pf) + np.abs(S))
+    if rel_error:
+        E = E + (2.0 * rel_error + rel_error * rel_error) * AQA * (1.0 + _gam(2 * N + 8))
     e_inf = float(np.max(np.sum(E, axis=1))) * (1.0 + _gam(N + 1))
     g1 = _gam(N + 1)
     tr_guess = float(np.sum(np.abs(np.diag(S))))

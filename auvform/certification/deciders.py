@@ -798,7 +798,7 @@ def switched_certify(ctx: Context) -> Step:
     kappa: float | None = 0.0
     for grp in ctx.groups:
         c = grp.analysis.certificate
-        if c is None:
+        if c is None or not c.gamma < 1 - ctx.opt.tol:  # the bound came from products
             kappa = None
             continue
         if kappa is not None:
@@ -818,7 +818,7 @@ def switched_certify(ctx: Context) -> Step:
         Decision(
             "certified",
             f"{_what(ctx)}: stable under every switching sequence, JSR ≤ {upper:.6f} "
-            f"(verified common Lyapunov function); {paper}",
+            f"({'; '.join(sorted({grp.analysis.upper_method for grp in ctx.groups}))}); {paper}",
             "switched system",
             rate=upper,
             kappa=kappa,
