@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from auvform.config import ConfigError, FleetConfig, SimulationSpec, simulation_spec
+from auvform.config import ConfigError, FleetConfig, Gains, SimulationSpec, simulation_spec
 from auvform.paths import leader_path
 
 __all__ = [
@@ -92,24 +92,29 @@ class SimulationResult:
 
     def _last(self, r: int) -> int:
         if math.isnan(self.diverged_at[r]):
-            return self.error.shape[1] - 1
-        return round(self.diverged_at[r] / self.T)
+            return int(self.error.shape[1]) - 1
+        return round(float(self.diverged_at[r]) / self.T)
 
     @property
     def diverged(self) -> np.ndarray:
-        return ~np.isnan(self.diverged_at)
+        return np.asarray(~np.isnan(self.diverged_at), dtype=bool)
 
     @property
     def growing(self) -> np.ndarray:
         """Runs whose error grows over the second half (by more than `GROWING` per step) and
         ends outside the tolerance band: diverging, even if they never reached `DIVERGED`."""
-        return ~self.diverged & (self.growth > GROWING) & (self.final_error > self.tolerance)
+        return np.asarray(
+            ~self.diverged & (self.growth > GROWING) & (self.final_error > self.tolerance),
+            dtype=bool,
+        )
 
     @property
     def converged(self) -> np.ndarray:
         """Runs that stay inside the tolerance band from their settling time to the end and
         whose error does not grow."""
-        return ~self.diverged & ~self.growing & ~np.isnan(self.settling_time)
+        return np.asarray(
+            ~self.diverged & ~self.growing & ~np.isnan(self.settling_time), dtype=bool
+        )
 
     @property
     def settling_time(self) -> np.ndarray:
@@ -387,7 +392,7 @@ def simulate_core(
                 else:
                     np.take(buf, flat_ch[i], axis=1, out=G)  # [W; S](k − d) per column
                     Wd, Sd = G[:n], G[n:]
-                if switching:
+                if topology is not None and switching:
                     sw = topology[:, k][run_of]  # (B,)
                     nb = np.stack([AS_all[q] @ Wd for q in range(m)])[sw, :, cols].T
                     b_r = bS_all[sw].T
@@ -545,8 +550,19 @@ def dwell_schedule(rng: np.random.Generator, m: int, K: int, dwell: int) -> np.n
 
 
 def _positions_in_parallel(
-    links, adj, g, lx, lv, offsets, x0, v0, delays, topo, threshold, progress=None
-):
+    links: np.ndarray,
+    adj: np.ndarray,
+    g: Gains,
+    lx: np.ndarray,
+    lv: np.ndarray,
+    offsets: np.ndarray,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    delays: np.ndarray | None,
+    topo: np.ndarray | None,
+    threshold: float,
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, np.ndarray]:
     """Run the core on halves of the runs in two threads (NumPy releases the GIL in the loop's
     array operations); run 0's trajectories come from the first half."""
     R = x0.shape[0]
@@ -555,7 +571,10 @@ def _positions_in_parallel(
     else:
         parts = [slice(0, R // 2), slice(R // 2, R)]
 
+    assert g.alpha is not None and g.beta is not None and g.T is not None
+
     def job(i: int) -> dict[str, np.ndarray]:
+        assert g.alpha is not None and g.beta is not None and g.T is not None
         sl = parts[i]
         return simulate_core(
             links, adj, g.alpha, g.beta, g.T, lx, lv, offsets, x0[sl], v0[sl],
@@ -602,6 +621,7 @@ def prepare(fleet: FleetConfig, spec: SimulationSpec) -> Setup:
     if not g.complete():
         missing = next(k for k in ("alpha", "beta", "T") if getattr(g, k) is None)
         raise ConfigError(fleet.path, fleet.line_of("gains") or 1, f"gains.{missing}", "missing")
+    assert g.alpha is not None and g.beta is not None and g.T is not None
     n = fleet.followers
     lp = leader_path(spec.path, speed=spec.speed, waypoints=spec.waypoints, duration=spec.duration)
     K = max(1, round(lp.duration / g.T))
@@ -680,7 +700,7 @@ def build_result(
         topology_names=tuple(tp.name for tp in s.fleet.topologies),
         diverged_at=diverged_at,
         tolerance=tol,
-        T=s.fleet.gains.T,
+        T=float(s.fleet.gains.T or 0.0),
         offsets=s.offsets_xyz,
         path=s.spec.path,
         dims=s.dims,
@@ -702,6 +722,7 @@ def simulate(
     """
     s = prepare(fleet, spec)
     g = fleet.gains
+    assert g.alpha is not None and g.beta is not None and g.T is not None
     n, R = fleet.followers, spec.runs
     V0 = np.zeros((R, n, 5)) if v0 is None else np.broadcast_to(v0, (R, n, 5)).copy()
     links = np.array([tp.leader_links for tp in fleet.topologies])
