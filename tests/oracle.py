@@ -768,6 +768,84 @@ def check_witness(
     return WitnessCheck(replays, respects, "; ".join(reasons), (glo, ghi), mis)
 
 
+# --------------------------------------------------------------------------- certificates
+
+
+def exact_positive_definite(X: fmpq_mat) -> bool:
+    """Symmetric X ≻ 0, decided exactly: Gaussian elimination, every pivot > 0 (Sylvester)."""
+    n = X.nrows()
+    A = [[X[i, j] for j in range(n)] for i in range(n)]
+    for k in range(n):
+        if A[k][k] <= 0:
+            return False
+        for i in range(k + 1, n):
+            f = A[i][k] / A[k][k]
+            if f != 0:
+                for j in range(k, n):
+                    A[i][j] -= f * A[k][j]
+    return True
+
+
+def _rational(M: np.ndarray) -> fmpq_mat:
+    n, m = M.shape
+    out = fmpq_mat(n, m)
+    for i in range(n):
+        for j in range(m):
+            f = Fraction(float(M[i, j]))
+            out[i, j] = fmpq(f.numerator, f.denominator)
+    return out
+
+
+def _certificates(result: Any) -> list[tuple[np.ndarray, tuple[np.ndarray, ...]]]:
+    """(P, matrices) of every quadratic certificate a CertifyResult exposes (either API)."""
+    out = []
+    for c in getattr(result, "certificates", ()) or ():
+        if isinstance(c, tuple) and len(c) == 3:  # (label, QuadraticCertificate, matrices)
+            q, mats = c[1], c[2]
+        else:
+            q, mats = getattr(c, "quadratic", None), getattr(c, "matrices", ())
+        P = getattr(q, "P", None)
+        if P is not None and mats:
+            out.append((np.asarray(P, dtype=float), tuple(np.asarray(A) for A in mats)))
+    return out
+
+
+def check_certificates(spec: Spec, result: Any) -> list[Finding]:
+    """Re-verify, in exact arithmetic on the oracle's own P of (10), each quadratic certificate
+    of an undelayed fleet: P ≻ 0 and P − AᵀPA ≻ 0 for every mode A it covers (so ‖A‖_P < 1).
+    A certificate whose matrices are not the file's P (e.g. a reduced delay lift) is skipped."""
+    if spec.delay is not None or spec.n > 8:
+        return []
+    modes = Modes(spec)
+    mine = [(modes.float(x), modes.exact(x)) for x in letters(spec)]
+    out = []
+    for P, mats in _certificates(result):
+        if P.shape != (2 * spec.n, 2 * spec.n):
+            continue
+        exact_modes = []
+        for A in mats:
+            hit = [E for F, E in mine if F.shape == A.shape and np.allclose(F, A, atol=1e-12)]
+            if not hit:
+                break
+            exact_modes.append(hit[0])
+        else:
+            Pq = _rational((P + P.T) / 2)
+            if not exact_positive_definite(Pq):
+                out.append(Finding("unproven-certificate", "P is not positive definite (exact)"))
+                continue
+            for A in exact_modes:
+                if not exact_positive_definite(Pq - A.transpose() * Pq * A):
+                    out.append(
+                        Finding(
+                            "unproven-certificate",
+                            "P − AᵀPA is not positive definite in exact arithmetic: the "
+                            "certificate does not prove ‖A‖_P < 1",
+                        )
+                    )
+                    break
+    return out
+
+
 # --------------------------------------------------------------------------- truth and judgement
 
 
@@ -808,6 +886,7 @@ def truth(spec: Spec, search: bool = True, **search_kw: Any) -> Truth:
 
 KINDS = (
     "false-certificate",
+    "unproven-certificate",
     "false-rejection",
     "witness-breaks-file",
     "exact-undecided",
@@ -1277,6 +1356,7 @@ class Verdict:
     witness: Mapping[str, Any] | None
     message: str
     smallest_dwell: int | None = None  # "smallest certified dwell" of the dwell check, if any
+    result: Any = None  # the CertifyResult itself
 
 
 def _claimed_dwell(result: Any) -> int | None:
@@ -1298,7 +1378,7 @@ def run_auvform(spec: Spec, **options: Any) -> Verdict:
         w = witness_json(r.witness)
     except Exception as exc:  # the harness reports, it does not crash
         return Verdict("inconclusive", None, f"internal error: {type(exc).__name__}: {exc}")
-    return Verdict(str(r.verdict), w, r.message, _claimed_dwell(r))
+    return Verdict(str(r.verdict), w, r.message, _claimed_dwell(r), r)
 
 
 def examine(spec: Spec, options: Mapping[str, Any] | None = None, **search_kw: Any) -> Outcome:
@@ -1311,5 +1391,7 @@ def examine(spec: Spec, options: Mapping[str, Any] | None = None, **search_kw: A
     findings, _ = judge(spec, v.verdict, v.witness, v.message, **search_kw)
     if v.smallest_dwell is not None and len(spec.topologies) > 1:
         findings += judge_dwell_claim(spec, v.smallest_dwell, **search_kw)
+    if v.verdict == "certified" and v.result is not None:
+        findings += check_certificates(spec, v.result)
     t2 = time.perf_counter()
     return Outcome(spec, v.verdict, v.witness, v.message, tuple(findings), t1 - t0, t2 - t1)

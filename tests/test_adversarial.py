@@ -263,3 +263,18 @@ def _slow_fleets() -> tuple[O.Spec, ...]:
 @pytest.mark.parametrize("index", range(SLOW_COUNT))
 def test_slow_profile(index: int) -> None:
     assert_sound(_slow_fleets()[index])
+
+
+def test_certificate_recheck_catches_a_planted_bad_certificate() -> None:
+    """check_certificates: a Lyapunov P of the mode passes, the identity (‖P‖₂ > 1) does not."""
+    import types
+
+    import scipy.linalg as sla
+
+    s = O.Spec("ex2", 4, (O.EX2,), "0.25", "0.92", "0.2")
+    A = O.Modes(s).float(O.Letter(0, None))
+    good = sla.solve_discrete_lyapunov(A.T / 0.98, np.eye(8))
+    for P, bad in ((good, False), (np.eye(8), True)):
+        cert = types.SimpleNamespace(quadratic=types.SimpleNamespace(P=P), matrices=(A,))
+        found = O.check_certificates(s, types.SimpleNamespace(certificates=(cert,)))
+        assert bool(found) == bad
