@@ -761,7 +761,7 @@ def check_witness(
     else:
         glo, ghi = growth_bounds(modes, seq)
         replays = glo > 1.0
-    stated = w.get("growth", w.get("rho", w.get("proven_growth")))
+    stated = w.get("growth", w.get("rho"))
     mis = stated is not None and math.isfinite(ghi) and abs(float(stated) - (glo + ghi) / 2) > 1e-6
     if not replays:
         reasons.insert(0, f"does not grow: ρ(Π)^(1/k) ≤ {ghi:.9f}")

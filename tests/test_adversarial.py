@@ -187,14 +187,17 @@ def test_witness_checks_reject_what_they_should() -> None:
 
 
 def test_yaml_round_trip() -> None:
-    for s in O.generate(25, seed=7, max_chain=16):
+    for s in O.generate(25, seed=7, max_chain=16, edge_dwell=False):
         back = O.spec_from_yaml(s.to_yaml(), s.family)
         assert dataclasses.replace(back, name=s.name) == s
 
 
 def test_generator_is_deterministic_and_near_the_boundary() -> None:
-    a = O.generate(30, seed=3, max_chain=16)
-    assert a == O.generate(30, seed=3, max_chain=16)
+    a = O.generate(30, seed=3, max_chain=16, edge_dwell=False)
+    assert a == O.generate(30, seed=3, max_chain=16, edge_dwell=False)
+    # the dwell-threshold search is seeded too
+    plan = [it for it in O.plan(60, seed=3) if it[0] == "dwell3"][:2]
+    assert [O.build(it, 3) for it in plan] == [O.build(it, 3) for it in plan]
     rhos = [max(m.rho_hi for m in O.single_modes(s)) for s in a if s.family == "random"]
     assert rhos and sum(0.93 <= r <= 1.04 for r in rhos) >= 0.8 * len(rhos)
 
