@@ -281,3 +281,28 @@ def test_certificate_recheck_catches_a_planted_bad_certificate() -> None:
         cert = types.SimpleNamespace(quadratic=types.SimpleNamespace(P=P), matrices=(A,))
         found = O.check_certificates(s, types.SimpleNamespace(certificates=(cert,)))
         assert bool(found) == bad
+
+
+def test_judge_catches_planted_false_verdicts() -> None:
+    """A planted wrong verdict turns into a finding of the right kind."""
+    pair2 = O.Spec("pair2", 2, O.RING_STAR, *O.PAIR_GAINS, dwell=2)  # ring×5 star×2 is allowed
+    found, _ = O.judge(pair2, "certified", None)
+    assert [f.kind for f in found] == ["false-certificate"]
+    assert [f.kind for f in O.judge_dwell_claim(dataclasses.replace(pair2, dwell=40), 2)] == [
+        "false-certificate"
+    ]
+    chain = O.Spec("c", 6, (O.chain(6),), "1.002001", "1", "1")  # ρ = 1.001 exactly
+    assert [f.kind for f in O.judge(chain, "certified", None)[0]] == ["false-certificate"]
+    assert [f.kind for f in O.judge(chain, "inconclusive", None)[0]] == ["exact-undecided"]
+    w = {"kind": "switching", "sequence": ["ring"] * 5 + ["star"] * 2, "growth": 1.0081513}
+    assert [f.kind for f in O.judge(pair2, "rejected", w)[0]] == []
+    pair8 = dataclasses.replace(pair2, dwell=8)
+    assert [f.kind for f in O.judge(pair8, "rejected", w)[0]] == ["witness-breaks-file"]
+    dw = {
+        "kind": "dwell",
+        "runs": [
+            {"topology": "ring", "delay": None, "samples": 40},
+            {"topology": "star", "delay": None, "samples": 40},
+        ],
+    }
+    assert [f.kind for f in O.judge(pair8, "rejected", dw)[0]] == ["false-rejection"]
