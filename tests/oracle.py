@@ -1165,7 +1165,7 @@ def dwell_near_threshold(spec: Spec, rng: random.Random, hi: int = 64) -> int | 
     """A dwell time at the edge of what the fleet tolerates.
 
     Bisection for τ*, the largest dwell in [1, ``hi``] at which a quick oracle search still finds
-    a growing schedule (assuming, as is typical, that longer dwells are safer); then τ* minus 0–3
+    a growing schedule (assuming, as is typical, that longer dwells are safer); then τ* minus 0–6
     (the truth is "unstable", barely: a false certificate there is caught) or, 30 % of the time,
     τ* plus 1–3 (probably stable, barely). None when even arbitrary switching looks stable.
     """
@@ -1192,7 +1192,7 @@ def dwell_near_threshold(spec: Spec, rng: random.Random, hi: int = 64) -> int | 
             up = mid
     if rng.random() < 0.3:
         return lo + rng.randint(1, 3)
-    return max(2, lo - rng.choice([0, 0, 1, 2, 3]))
+    return max(2, lo - rng.choice([0, 0, 1, 2, 3, 4, 5, 6]))
 
 
 def family_dwell3(rng: random.Random, i: int, edge: bool = True) -> Spec:
@@ -1203,7 +1203,11 @@ def family_dwell3(rng: random.Random, i: int, edge: bool = True) -> Spec:
     for _ in range(8 if edge else 1):  # prefer fleets whose arbitrary switching diverges
         tops = tuple(random_topology(2, f"t{k + 1}", rng) for k in range(3))
         s = Spec("d", 2, tops, "1", "1", "1")
-        a, b, T = near_boundary_gains(s, rng, 0.96, 0.995)
+        a, b, T = (
+            near_boundary_gains(s, rng, 0.97, 0.998)
+            if edge
+            else near_boundary_gains(s, rng, 0.96, 0.995)
+        )
         s = dataclasses.replace(s, alpha=a, beta=b, T=T)
         r = search_witness(s, width=16, depth=4, randoms=30, seed=rng.randrange(1 << 30), verify=0)
         if r.best_growth > 1.0:

@@ -220,6 +220,22 @@ REGRESSIONS = {
     "pair-dwell-40-delay-0": O.Spec(
         "pair40d", 2, O.RING_STAR, *O.PAIR_GAINS, dwell=40, delay=(0, 0, True), family="pair"
     ),
+    # found by the adversarial hunt on 0.1.0: certified for dwell 13 ("smallest certified
+    # dwell: 13"), yet runs of 15, 17, 15 and 16 samples grow ×1.000836 per step (proven)
+    "dwell3-13-false-certificate": O.Spec(
+        "fc13",
+        2,
+        (
+            O.Topo("t1", (2,), ((1, 2),)),
+            O.Topo("t2", (1,), ((1, 2), (2, 1))),
+            O.Topo("t3", (1, 2), ((1, 2), (2, 1))),
+        ),
+        "2.2614",
+        "1.4375",
+        "0.5016",
+        dwell=13,
+        family="dwell3",
+    ),
     # the examples that must stay right
     "pair": O.Spec("pair", 2, O.RING_STAR, *O.PAIR_GAINS, family="pair"),
     "pair-dwell-40": O.Spec("pair40", 2, O.RING_STAR, *O.PAIR_GAINS, dwell=40, family="pair"),
