@@ -341,12 +341,45 @@ def certify(
 
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
+    from auvform.certification import CertifyOptions
+
+    fmt, gains, depth, work, files = _check_certify_options(
+        paths,
+        exclude,
+        format,
+        (alpha, beta, T),
+        (search_depth, product_work),
+        (output, save_certificate, certificates),
+    )
+    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
+    results, fleets = _certify_files(
+        files, fmt, gains, opts, output, certificates, _Progress(quiet, progress)
+    )
+    if save_certificate is not None:
+        _store_certificates(results, fleets, save_certificate)
+    raise typer.Exit(_certify_summary(results, quiet))
+
+
+def _check_certify_options(
+    paths: list[Path],
+    exclude: list[str] | None,
+    format: str | None,
+    gain_texts: tuple[str | None, str | None, str | None],
+    search: tuple[str, str],
+    outputs: tuple[Path | None, Path | None, Path | None],
+) -> tuple[str, tuple[Any, Any, Any], int, float, list[str]]:
+    """``certify``'s options checked (one line and exit 2 on a bad one): the format, the gain
+    overrides, the search depth and work, and the fleet files."""
     from auvform.options import OptionError, parse_integer, parse_number
+
+    alpha, beta, T = gain_texts
+    search_depth, product_work = search
+    output, save_certificate, certificates = outputs
 
     fmt = _format(
         format or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text"), FORMATS_ALL
     )
-    a, b, t = _gains(alpha, beta, T, fmt)
+    gains = _gains(alpha, beta, T, fmt)
     try:
         depth = parse_integer(search_depth, "--search-depth", lo=1, hi=40)
         work = parse_number(product_work, "--product-work", lo=1e6, lo_inclusive=True)
@@ -364,19 +397,30 @@ def certify(
     files = expand_paths(paths, exclude or ())
     if not files:
         _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
-    json_certificate = save_certificate is not None and save_certificate.suffix.lower() == ".json"
-    if json_certificate and len(files) != 1:
+    if _json_certificate(save_certificate) and len(files) != 1:
         _fail("--save-certificate FILE.json takes one fleet file; use --certificates DIR", fmt)
-
-    from auvform.certification import CertifyOptions, internal_error_result, invalid_result
-    from auvform.certification import certify as run_certify
-    from auvform.config import ConfigError
-    from auvform.lint import fleet_warnings
-    from auvform.report.outputs import OutputError, describe_os_error
-
     assert depth is not None and work is not None
-    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
-    bar = _Progress(quiet, progress)
+    return fmt, gains, depth, work, files
+
+
+def _json_certificate(save_certificate: Path | None) -> bool:
+    """Whether ``--save-certificate`` names a ``.json`` certificate (not a ``.npz`` dump)."""
+    return save_certificate is not None and save_certificate.suffix.lower() == ".json"
+
+
+def _certify_files(
+    files: list[str],
+    fmt: str,
+    gains: tuple[Any, Any, Any],
+    opts: Any,
+    output: Path | None,
+    certificates: Path | None,
+    bar: Any,
+) -> tuple[list[Any], dict[int, FleetConfig]]:
+    """Certify each file in order, streaming each result as it is decided: the results, and the
+    fleets by result index (for ``--save-certificate FILE.json``)."""
+    from auvform.report.outputs import describe_os_error
+
     sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
     if output is not None:
         try:
@@ -393,49 +437,82 @@ def certify(
     with _stdout_guard():
         for i, f in enumerate(files, 1):
             t0 = time.perf_counter()
-            status: str | None = None
-            try:
-                with bar.phase(f"certifying {f} ({i}/{len(files)})"):
-                    fleet = _load(f).with_gains(a, b, t)
-                    fleets[i - 1] = fleet
-                    w = fleet_warnings(fleet)
-                    _warn(w)
-                    warnings += w
-                    if certificates is not None:
-                        from auvform.gate import certify_with_store
-
-                        outcome = certify_with_store(fleet, certificates, opts)
-                        r, status = outcome.result, outcome.status
-                    else:
-                        r = run_certify(fleet, opts)
-            except ConfigError as exc:
-                r = invalid_result(exc)
-                _say(f"auvform: error: {exc}")
-            except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
-                r = internal_error_result(f, exc)
-                _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+            with bar.phase(f"certifying {f} ({i}/{len(files)})"):
+                r, status = _certify_one(f, i - 1, gains, opts, certificates, fleets, warnings)
             seconds.append(time.perf_counter() - t0)
             results.append(r)
             if stream.certificate_status is not None:
                 stream.certificate_status.append(status)
             stream.add(r)
         stream.finish(results, seconds, warnings)
-    if json_certificate and save_certificate is not None:
-        _save_json_certificate(results[0], fleets.get(0), save_certificate)
-    elif save_certificate is not None:
-        from auvform.report.writers import save_certificates
+    return results, fleets
 
-        try:
-            n = save_certificates(results, save_certificate, "--save-certificate")
-        except OutputError as exc:
-            _fail(str(exc))
-        if n:
-            _say(f"auvform: wrote {n} arrays to {save_certificate}")
+
+def _certify_one(
+    f: str,
+    index: int,
+    gains: tuple[Any, Any, Any],
+    opts: Any,
+    certificates: Path | None,
+    fleets: dict[int, FleetConfig],
+    warnings: list[str],
+) -> tuple[Any, str | None]:
+    """One file's result and certificate-store status; an invalid file or an internal error
+    becomes its result (told on stderr), never an exception that stops the gate."""
+    from auvform.certification import certify as run_certify
+    from auvform.certification import internal_error_result, invalid_result
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings
+
+    status: str | None = None
+    try:
+        fleet = _load(f).with_gains(*gains)
+        fleets[index] = fleet
+        w = fleet_warnings(fleet)
+        _warn(w)
+        warnings += w
+        if certificates is not None:
+            from auvform.gate import certify_with_store
+
+            outcome = certify_with_store(fleet, certificates, opts)
+            r, status = outcome.result, outcome.status
         else:
-            _say(
-                "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
-                f"function); {save_certificate} not written"
-            )
+            r = run_certify(fleet, opts)
+    except ConfigError as exc:
+        r = invalid_result(exc)
+        _say(f"auvform: error: {exc}")
+    except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
+        r = internal_error_result(f, exc)
+        _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+    return r, status
+
+
+def _store_certificates(
+    results: list[Any], fleets: dict[int, FleetConfig], save_certificate: Path
+) -> None:
+    """``--save-certificate``: one file's JSON certificate, or the ``.npz`` array dump."""
+    if _json_certificate(save_certificate):
+        _save_json_certificate(results[0], fleets.get(0), save_certificate)
+        return
+    from auvform.report.outputs import OutputError
+    from auvform.report.writers import save_certificates
+
+    try:
+        n = save_certificates(results, save_certificate, "--save-certificate")
+    except OutputError as exc:
+        _fail(str(exc))
+    if n:
+        _say(f"auvform: wrote {n} arrays to {save_certificate}")
+    else:
+        _say(
+            "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
+            f"function); {save_certificate} not written"
+        )
+
+
+def _certify_summary(results: list[Any], quiet: bool) -> int:
+    """The summary line on stderr (unless quiet) and the exit code: 2 some file invalid, 0 every
+    file certified, else 1."""
     counts = {
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
@@ -446,8 +523,7 @@ def certify(
             f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
             f"in {len(results)} file{'s' if len(results) != 1 else ''}"
         )
-    code = 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
-    raise typer.Exit(code)
+    return 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
 
 
 def _save_json_certificate(result: Any, fleet: FleetConfig | None, path: Path) -> None:
