@@ -20,6 +20,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
@@ -802,17 +803,61 @@ def simulate(
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """
+    o = _parse_simulate_options(
+        format,
+        (alpha, beta, T),
+        (runs, duration, seed, tolerance, path),
+        (plant, actuation, params, scheduler, lag, substeps, saturation),
+        (delay_schedule, topology_schedule),
+    )
+    _check_simulate_outputs(plot, save)
+    fleet, warnings = _simulation_fleet(file, o)
+    result = _run_simulation(file, fleet, o, warnings)
+    summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
+    raise typer.Exit(0 if summary["converged"] else 1)
+
+
+@dataclass(frozen=True)
+class _SimulateOptions:
+    """``simulate``'s parsed options: the format, gain overrides, `spec_from_fleet` overrides
+    and the plant choices (``overrides`` gains the schedules once the fleet is loaded)."""
+
+    fmt: str
+    gains: tuple[Any, Any, Any]
+    overrides: dict[str, Any]
+    plant: str
+    actuation: str
+    params: str
+    lag: float | None
+    substeps: int
+    saturation: bool
+    scheduler: str | None
+    delay_schedule: str | None
+    topology_schedule: str | None
+    delay: Any
+
+
+def _parse_simulate_options(
+    format: str,
+    gain_texts: tuple[str | None, str | None, str | None],
+    spec_texts: tuple[str | None, str | None, str | None, str | None, str | None],
+    plant_texts: tuple[str, str, str | None, str | None, str | None, str, bool],
+    schedules: tuple[str | None, str | None],
+) -> _SimulateOptions:
+    """Parse ``simulate``'s options (one line and exit 2 on a bad one)."""
     from auvform.options import (
         OptionError,
         parse_choice,
         parse_delay_schedule,
         parse_integer,
         parse_number,
-        parse_topology_schedule,
     )
 
+    runs, duration, seed, tolerance, path = spec_texts
+    plant, actuation, params, scheduler, lag, substeps, saturation = plant_texts
+    delay_schedule, topology_schedule = schedules
     fmt = _format(format, FORMATS_TEXT_JSON)
-    a, b, t = _gains(alpha, beta, T, fmt)
+    a, b, t = _gains(*gain_texts, fmt)
     try:
         overrides: dict[str, Any] = {
             "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
@@ -840,6 +885,26 @@ def simulate(
         delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
+    assert plant_v is not None and actuation_v is not None
+    return _SimulateOptions(
+        fmt,
+        (a, b, t),
+        overrides,
+        plant_v,
+        actuation_v,
+        params_v,
+        lag_v,
+        substeps_v,
+        saturation,
+        scheduler,
+        delay_schedule,
+        topology_schedule,
+        delay_v,
+    )
+
+
+def _check_simulate_outputs(plot: Path | None, save: Path | None) -> None:
+    """``--plot`` must be a folder that can be created, ``--save`` a writable .npz/.csv."""
     if plot is not None:
         from auvform.report.outputs import OutputError, check_dir_target
 
@@ -849,32 +914,48 @@ def simulate(
             _fail(str(exc))
     _check_output(save, "--save", (".npz", ".csv"))
 
+
+def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, list[str]]:
+    """Load the fleet with the gain overrides, add the schedules to ``o.overrides``, and tell
+    the warnings (returned)."""
     from auvform.config import ConfigError
     from auvform.lint import fleet_warnings, simulate_option_warnings
+    from auvform.options import OptionError, parse_topology_schedule
+
+    try:
+        fleet = _load(str(file)).with_gains(*o.gains)
+    except ConfigError as exc:
+        _fail(str(exc), o.fmt, exc)
+    overrides, delay_v = o.overrides, o.delay
+    try:
+        if delay_v is not None:
+            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
+        if o.topology_schedule is not None:
+            names = [tp.name for tp in fleet.topologies]
+            ts = parse_topology_schedule(o.topology_schedule, names)
+            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
+    except OptionError as exc:
+        _fail(str(exc), o.fmt, exc)
+    warnings = fleet_warnings(fleet) + simulate_option_warnings(
+        fleet, o.delay_schedule, o.topology_schedule, delay_v
+    )
+    _warn(warnings)
+    return fleet, warnings
+
+
+def _run_simulation(
+    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str]
+) -> Any:
+    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2)."""
+    from auvform.config import ConfigError
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
 
     try:
-        fleet = _load(str(file)).with_gains(a, b, t)
-    except ConfigError as exc:
-        _fail(str(exc), fmt, exc)
-    try:
-        if delay_v is not None:
-            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
-        if topology_schedule is not None:
-            ts = parse_topology_schedule(topology_schedule, [tp.name for tp in fleet.topologies])
-            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
-    except OptionError as exc:
-        _fail(str(exc), fmt, exc)
-    warnings = fleet_warnings(fleet) + simulate_option_warnings(
-        fleet, delay_schedule, topology_schedule, delay_v
-    )
-    _warn(warnings)
-    try:
-        if "witness" in (delay_schedule or "", topology_schedule or ""):
-            overrides["witness"] = _witness_for(fleet)
-        spec = spec_from_fleet(fleet, **overrides)
-        if plant_v == "remus100" and actuation_v == "real":
+        if "witness" in (o.delay_schedule or "", o.topology_schedule or ""):
+            o.overrides["witness"] = _witness_for(fleet)
+        spec = spec_from_fleet(fleet, **o.overrides)
+        if o.plant == "remus100" and o.actuation == "real":
             from auvform.plants.bridge import run_guided
 
             with _Progress(False, None).phase(
@@ -883,14 +964,14 @@ def simulate(
                 result = run_guided(
                     fleet,
                     spec,
-                    params_v,
-                    substeps=substeps_v,
-                    lag=lag_v or None,
-                    scheduler=scheduler,
+                    o.params,
+                    substeps=o.substeps,
+                    lag=o.lag or None,
+                    scheduler=o.scheduler,
                 )
             for w in result.meta.get("warnings", []):
                 _say(f"auvform: warning: {w}")
-        elif plant_v == "remus100":
+        elif o.plant == "remus100":
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
@@ -901,10 +982,10 @@ def simulate(
                     fleet,
                     spec,
                     "remus100",
-                    params_v,
-                    saturation=saturation,
-                    lag=lag_v or None,
-                    substeps=substeps_v,
+                    o.params,
+                    saturation=o.saturation,
+                    lag=o.lag or None,
+                    substeps=o.substeps,
                 )
             for w in result.meta.get("warnings", []):
                 _say(f"auvform: warning: {w}")
@@ -918,37 +999,28 @@ def simulate(
                     fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
                 )
     except ConfigError as exc:
-        _fail(str(exc), fmt, exc)
+        _fail(str(exc), o.fmt, exc)
     except ValueError as exc:
-        _fail(f"{file}: {exc}", fmt)
-    summary = result.summary()
+        _fail(f"{file}: {exc}", o.fmt)
+    return result
+
+
+def _write_simulation_outputs(
+    result: Any,
+    fleet: FleetConfig,
+    warnings: list[str],
+    plot: Path | None,
+    save: Path | None,
+    fmt: str,
+) -> dict[str, Any]:
+    """The figures (``--plot``), trajectories (``--save``) and the summary on stdout (returned)."""
+    summary: dict[str, Any] = result.summary()
     summary["file"] = fleet.path
     summary["warnings"] = warnings + [
         w for w in result.meta.get("warnings", []) if w not in warnings
     ]
     if plot is not None:
-        from auvform.plot import plot_actuators, plot_simulation
-
-        rate = None
-        if fleet.gains.complete():
-            from auvform.certification import CertifyOptions
-            from auvform.certification import certify as run_certify
-
-            verdict = run_certify(fleet, CertifyOptions(simulate=False))
-            rate = verdict.rate if verdict.verdict == "certified" else None
-        try:
-            plot.mkdir(exist_ok=True)
-            written = plot_simulation(result, plot, rate=rate, title=fleet.name)
-            if "_inputs" in result.meta:
-                written += plot_actuators(result, plot, title=fleet.name)
-            if "_log0" in result.meta:
-                from auvform.plants.remus_plot import plot_guidance
-
-                written += plot_guidance(result, plot, title=fleet.name)
-        except OSError as exc:
-            from auvform.report.outputs import describe_os_error
-
-            _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
+        written = _simulation_figures(result, fleet, plot)
         summary["figures"] = [str(p) for p in written]
         _say(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
@@ -967,7 +1039,34 @@ def simulate(
             from auvform.report.simulation import render_simulation
 
             render_simulation(summary, _out())
-    raise typer.Exit(0 if summary["converged"] else 1)
+    return summary
+
+
+def _simulation_figures(result: Any, fleet: FleetConfig, plot: Path) -> list[Path]:
+    """Draw the figures into ``plot`` (the certified rate's envelope when certified)."""
+    from auvform.plot import plot_actuators, plot_simulation
+
+    rate = None
+    if fleet.gains.complete():
+        from auvform.certification import CertifyOptions
+        from auvform.certification import certify as run_certify
+
+        verdict = run_certify(fleet, CertifyOptions(simulate=False))
+        rate = verdict.rate if verdict.verdict == "certified" else None
+    try:
+        plot.mkdir(exist_ok=True)
+        written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+        if "_inputs" in result.meta:
+            written += plot_actuators(result, plot, title=fleet.name)
+        if "_log0" in result.meta:
+            from auvform.plants.remus_plot import plot_guidance
+
+            written += plot_guidance(result, plot, title=fleet.name)
+    except OSError as exc:
+        from auvform.report.outputs import describe_os_error
+
+        _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
+    return written
 
 
 @app.command()
