@@ -1221,8 +1221,54 @@ def sweep(
 
     Example: auvform sweep --delay 1:4
     """
+    fmt, top_v, margin_v, budget, delay_v = _parse_sweep_options(
+        format, top, margin, (budget, time_limit), delay, out_file, plot
+    )
+    t_start = time.perf_counter()
+    fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    result = _run_sweep(fleet, grid, top_v, margin_v)
+    from auvform.tuning import sweep_document
+
+    doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    _warn(doc["warnings"])
+    _write_sweep_outputs(result, fleet, doc, out_file, plot)
+    doc["process_seconds"] = time.perf_counter() - t_start
+    _print_sweep(doc, fmt)
+    if not certify_best:
+        raise typer.Exit(0)
+    best = doc["best"]
+    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
+
+
+def _print_sweep(doc: dict[str, Any], fmt: str) -> None:
+    """The sweep document on stdout: indented JSON or the text report."""
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            from auvform.report.sweep import render_sweep
+
+            render_sweep(doc, _out())
+
+
+def _parse_sweep_options(
+    format: str,
+    top: str,
+    margin: str,
+    budget_texts: tuple[str, str | None],
+    delay: str | None,
+    out_file: Path | None,
+    plot: Path | None,
+) -> tuple[str, int, float, Any, tuple[int, int] | None]:
+    """``sweep``'s options checked (one line and exit 2 on a bad one): the format, top, margin,
+    the certifying budget and the delay range."""
     from auvform.options import OptionError, parse_delay_range, parse_integer, parse_number
 
+    budget, time_limit = budget_texts
     fmt = _format(format, FORMATS_TEXT_JSON)
     try:
         top_v = parse_integer(top, "--top", lo=1, hi=100)
@@ -1235,16 +1281,26 @@ def sweep(
     assert top_v is not None and margin_v is not None and budget_v is not None
     _check_output(out_file, "--out", (".csv", ".npz"))
     _check_output(plot, "--plot", (".png", ".svg", ".pdf"))
+    from auvform.sweep import CertifyBudget
 
+    return fmt, top_v, margin_v, CertifyBudget(solves=budget_v, time_limit=limit_v), delay_v
+
+
+def _sweep_fleet_and_grid(
+    file: Path | None,
+    fmt: str,
+    axes: tuple[str | None, str | None, str | None],
+    delay: str | None,
+    delay_v: tuple[int, int] | None,
+    varying: bool | None,
+) -> tuple[FleetConfig, Any]:
+    """The fleet with the delay overrides, and the (α, β, T) grid (defaults by delay)."""
     import numpy as np
 
     from auvform.config import ConfigError, Delay
     from auvform.report.json import tidy_decimal
     from auvform.sweep import Grid, parse_range
-    from auvform.sweep import sweep as run_sweep
-    from auvform.tuning import sweep_document
 
-    t_start = time.perf_counter()
     path = file if file is not None else _default_fleet()
     try:
         fleet = _load(str(path))
@@ -1267,6 +1323,7 @@ def sweep(
         # certified and reported
         return np.array([tidy_decimal(float(v)) for v in parse_range(text, name)])
 
+    alpha, beta, T = axes
     try:
         grid = Grid(
             axis(alpha or defaults[0], "alpha"),
@@ -1277,25 +1334,31 @@ def sweep(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
+    return fleet, grid
 
+
+def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float) -> Any:
+    """The exact sweep over ``grid`` (progress on a terminal stderr)."""
     from rich.progress import Progress
+
+    from auvform.sweep import sweep as run_sweep
 
     err = _err()
     with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
         task = bar.add_task("sweeping", total=grid.points)
-        result = run_sweep(
+        return run_sweep(
             fleet,
             grid,
-            top=max(top_v, 200),
-            margin=margin_v,
+            top=max(top, 200),
+            margin=margin,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    from auvform.sweep import CertifyBudget
 
-    doc = sweep_document(
-        fleet, result, top_v, certify_best, CertifyBudget(solves=budget_v, time_limit=limit_v)
-    )
-    _warn(doc["warnings"])
+
+def _write_sweep_outputs(
+    result: Any, fleet: FleetConfig, doc: dict[str, Any], out_file: Path | None, plot: Path | None
+) -> None:
+    """The grid (``--out``) and the feasible-region figure (``--plot``)."""
     if out_file is not None:
         from auvform.report.writers import write_grid
 
@@ -1313,22 +1376,6 @@ def sweep(
 
             _fail(f"--plot: cannot write {str(plot)!r}: {describe_os_error(exc)}")
         _say(f"auvform: wrote {plot}")
-    doc["process_seconds"] = time.perf_counter() - t_start
-    with _stdout_guard():
-        if fmt == "json":
-            import json
-
-            from auvform.report.json import jsonable
-
-            _write_stdout(json.dumps(jsonable(doc), indent=2))
-        else:
-            from auvform.report.sweep import render_sweep
-
-            render_sweep(doc, _out())
-    if not certify_best:
-        raise typer.Exit(0)
-    best = doc["best"]
-    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
 
 
 # --------------------------------------------------------------------------- margins
