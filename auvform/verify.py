@@ -568,180 +568,194 @@ def _norm_estimate(A: Any, P: Any, Q: Any | None = None, power: int = 1) -> floa
         return None
 
 
-def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> RecordCheck:
+def _record_dimension(data: FleetData, rec: CertificateRecord) -> tuple[int, str | None]:
+    """The lifted dimension N of ``rec``'s modes, and why the record cannot be checked against
+    this fleet (``None`` when it can): unknown topologies, delays that do not fit the lift, sizes
+    beyond the kind's limit, matrices of the wrong shape."""
     n = data.followers
     # the modes must exist in this fleet and fit the lift
     for m in rec.modes:
         if data.topology(m.topology) is None:
-            return RecordCheck(
-                index,
-                rec.kind,
-                False,
-                (),
-                f"names topology {m.topology!r}, which the fleet does not have",
-            )
+            return 0, f"names topology {m.topology!r}, which the fleet does not have"
         if (m.delay is None) != (data.delay is None):
-            return RecordCheck(
-                index,
-                rec.kind,
-                False,
-                (),
+            return 0, (
                 f"mode {m.label} {'has' if m.delay is not None else 'lacks'} a delay, the fleet "
-                f"{'has none' if data.delay is None else 'has one'}",
+                f"{'has none' if data.delay is None else 'has one'}"
             )
         if m.delay is not None and (rec.d_max is None or m.delay > rec.d_max):
-            return RecordCheck(
-                index, rec.kind, False, (), f"mode {m.label} exceeds the lift d_max = {rec.d_max}"
-            )
+            return 0, f"mode {m.label} exceeds the lift d_max = {rec.d_max}"
     if data.delay is None and rec.d_max is not None:
-        return RecordCheck(index, rec.kind, False, (), "a lift d_max for delay-free modes")
+        return 0, "a lift d_max for delay-free modes"
     N = 2 * n if data.delay is None else n * ((rec.d_max or 0) + 2)
     limit = MAX_SCHUR_DIMENSION if rec.kind in ("exact-schur", "witness") else MAX_DIMENSION
     if N > limit:
-        return RecordCheck(
-            index, rec.kind, False, (), f"modes of {N}×{N} exceed this kind's limit {limit}"
-        )
+        return N, f"modes of {N}×{N} exceed this kind's limit {limit}"
     if rec.kind == "witness" and len(rec.modes) > MAX_WITNESS_LENGTH:
-        return RecordCheck(
-            index, rec.kind, False, (), f"a witness longer than {MAX_WITNESS_LENGTH} modes"
-        )
+        return N, f"a witness longer than {MAX_WITNESS_LENGTH} modes"
     for M in rec.matrices:
         if M.shape != (N, N):
-            return RecordCheck(
-                index,
-                rec.kind,
-                False,
-                (),
-                f"a matrix is {M.shape[0]}×{M.shape[1]}, the modes are {N}×{N}",
-            )
-    checks: list[ModeCheck] = []
+            return N, f"a matrix is {M.shape[0]}×{M.shape[1]}, the modes are {N}×{N}"
+    return N, None
 
-    def pd_check(label: str, P: Any) -> None:
-        ok, method, detail = _pd(Fraction(1), P)
-        checks.append(ModeCheck(label, "P ≻ 0", ok, method, None, None, detail))
 
-    def decrease(
-        label: str, A: Any, P: Any, g: Fraction, Q: Any | None = None, power: int = 1
-    ) -> None:
-        c = g ** (2 * power)
-        ok, method, detail = _pd(c, P, P if Q is None else Q, A)
-        est = _norm_estimate(A, P, Q, power)
-        cond = "γ²P − AᵀPA ≻ 0" if Q is None else f"γ^{2 * power}·P_i − ΠᵀP_jΠ ≻ 0"
-        checks.append(ModeCheck(label, cond, ok, method, est, float(g), detail))
+def _pd_check(checks: list[ModeCheck], label: str, P: Any) -> None:
+    """Append the exact check P ≻ 0."""
+    ok, method, detail = _pd(Fraction(1), P)
+    checks.append(ModeCheck(label, "P ≻ 0", ok, method, None, None, detail))
 
-    if rec.kind == "exact-schur":
-        radius = rec.gamma if rec.gamma is not None else Fraction(1)
-        for m in rec.modes:
-            # states E(k − j), j > d, are never read: the lift only adds zero roots
-            A = mode_matrix(data, m.topology, m.delay, m.delay)
-            ok = schur_stable(_charpoly(A), radius)
-            import numpy as np
 
-            est: float | None
-            try:
-                est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
-            except (OverflowError, np.linalg.LinAlgError):
-                est = None
-            checks.append(
-                ModeCheck(
-                    m.label,
-                    f"every root of det(zI − A) in |z| < {decimal_text(radius)}",
-                    ok,
-                    "exact",
-                    est,
-                    float(radius),
-                    "" if ok else "Schur–Cohn fails",
-                )
-            )
-    elif rec.kind in ("quadratic", "per-mode"):
-        Ps = [_rational(M) for M in rec.matrices]
-        if rec.kind == "quadratic":
-            pd_check("P", Ps[0])
-            for m in rec.modes:
-                decrease(
-                    m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), Ps[0], rec.gammas[0]
-                )
-        else:
-            for m, P, g in zip(rec.modes, Ps, rec.gammas):
-                pd_check(f"P of {m.label}", P)
-                decrease(m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), P, g)
-    elif rec.kind == "witness":
-        g = rec.gammas[0]
-        k = len(rec.modes)
-        Pi = _identity(N)
-        for m in rec.modes:  # time order: the first mode acts first
-            Pi = mode_matrix(data, m.topology, m.delay, rec.d_max) * Pi
-        # ρ(Π) ≥ g^k ⇔ not every root of det(zI − Π) lies in |z| < g^k
-        ok = not schur_stable(_charpoly(Pi), g**k)
-        detail = ""
-        if not ok:
-            import numpy as np
+def _decrease_check(
+    checks: list[ModeCheck],
+    label: str,
+    A: Any,
+    P: Any,
+    g: Fraction,
+    Q: Any | None = None,
+    power: int = 1,
+) -> None:
+    """Append the exact check g^(2 power)·P − AᵀQA ≻ 0 (Q = P by default)."""
+    c = g ** (2 * power)
+    ok, method, detail = _pd(c, P, P if Q is None else Q, A)
+    est = _norm_estimate(A, P, Q, power)
+    cond = "γ²P − AᵀPA ≻ 0" if Q is None else f"γ^{2 * power}·P_i − ΠᵀP_jΠ ≻ 0"
+    checks.append(ModeCheck(label, cond, ok, method, est, float(g), detail))
 
-            try:
-                rho = float(np.max(np.abs(np.linalg.eigvals(_to_float(Pi)))))
-                detail = (
-                    f"ρ(Π)^(1/{k}) ≈ {rho ** (1 / k):.7f} is below the stated growth {float(g):.7f}"
-                )
-            except (OverflowError, np.linalg.LinAlgError):
-                detail = f"ρ(Π)^(1/{k}) is below the stated growth {float(g):.7f}"
-        shown = ", ".join(m.label for m in rec.modes[:8]) + (", …" if k > 8 else "")
+
+def _check_exact_schur(data: FleetData, rec: CertificateRecord, checks: list[ModeCheck]) -> None:
+    """Every mode's characteristic polynomial has its roots inside the stated radius."""
+    import numpy as np
+
+    radius = rec.gamma if rec.gamma is not None else Fraction(1)
+    for m in rec.modes:
+        # states E(k − j), j > d, are never read: the lift only adds zero roots
+        A = mode_matrix(data, m.topology, m.delay, m.delay)
+        ok = schur_stable(_charpoly(A), radius)
+        est: float | None
+        try:
+            est = float(np.max(np.abs(np.linalg.eigvals(_to_float(A)))))
+        except (OverflowError, np.linalg.LinAlgError):
+            est = None
         checks.append(
             ModeCheck(
-                f"sequence {shown}",
-                f"a root of det(zI − Π) with |z| ≥ {decimal_text(g)}^{k}",
+                m.label,
+                f"every root of det(zI − A) in |z| < {decimal_text(radius)}",
                 ok,
                 "exact",
-                None,
-                None,
-                detail,
+                est,
+                float(radius),
+                "" if ok else "Schur–Cohn fails",
             )
         )
-    elif rec.kind == "dwell":
-        tau = rec.dwell or 1
-        g = rec.gammas[0]
-        names = rec.topologies
-        Pd = dict(zip(names, (_rational(M) for M in rec.matrices)))
-        sets = {
-            t: [
-                mode_matrix(data, m.topology, m.delay, rec.d_max)
-                for m in rec.modes
-                if m.topology == t
-            ]
-            for t in names
-        }
-        labels = {t: [m.label for m in rec.modes if m.topology == t] for t in names}
-        for t in names:
-            pd_check(f"P of {t}", Pd[t])
-            for A, lab in zip(sets[t], labels[t]):
-                decrease(lab, A, Pd[t], g)
-        if tau > MAX_DWELL:
-            return RecordCheck(
-                index, rec.kind, False, tuple(checks), f"dwell {tau} exceeds {MAX_DWELL}"
+
+
+def _check_lyapunov(data: FleetData, rec: CertificateRecord, checks: list[ModeCheck]) -> None:
+    """A common quadratic (``quadratic``) or one P per mode (``per-mode``): P ≻ 0 and decrease."""
+    Ps = [_rational(M) for M in rec.matrices]
+    if rec.kind == "quadratic":
+        _pd_check(checks, "P", Ps[0])
+        for m in rec.modes:
+            A = mode_matrix(data, m.topology, m.delay, rec.d_max)
+            _decrease_check(checks, m.label, A, Ps[0], rec.gammas[0])
+    else:
+        for m, P, g in zip(rec.modes, Ps, rec.gammas):
+            _pd_check(checks, f"P of {m.label}", P)
+            _decrease_check(
+                checks, m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), P, g
             )
-        for i in names:
-            count = len(sets[i]) ** tau if len(sets[i]) > 1 else 1
-            if len(names) > 1 and count > MAX_DWELL_PRODUCTS:
-                return RecordCheck(
-                    index,
-                    rec.kind,
-                    False,
-                    tuple(checks),
-                    f"topology {i} has {count} products of {tau} modes (at most {MAX_DWELL_PRODUCTS})",
+
+
+def _check_witness(data: FleetData, rec: CertificateRecord, N: int) -> ModeCheck:
+    """The witness product Π of k modes has a root with |z| ≥ g^k (exactly)."""
+    g = rec.gammas[0]
+    k = len(rec.modes)
+    Pi = _identity(N)
+    for m in rec.modes:  # time order: the first mode acts first
+        Pi = mode_matrix(data, m.topology, m.delay, rec.d_max) * Pi
+    # ρ(Π) ≥ g^k ⇔ not every root of det(zI − Π) lies in |z| < g^k
+    ok = not schur_stable(_charpoly(Pi), g**k)
+    detail = ""
+    if not ok:
+        import numpy as np
+
+        try:
+            rho = float(np.max(np.abs(np.linalg.eigvals(_to_float(Pi)))))
+            detail = (
+                f"ρ(Π)^(1/{k}) ≈ {rho ** (1 / k):.7f} is below the stated growth {float(g):.7f}"
+            )
+        except (OverflowError, np.linalg.LinAlgError):
+            detail = f"ρ(Π)^(1/{k}) is below the stated growth {float(g):.7f}"
+    shown = ", ".join(m.label for m in rec.modes[:8]) + (", …" if k > 8 else "")
+    return ModeCheck(
+        f"sequence {shown}",
+        f"a root of det(zI − Π) with |z| ≥ {decimal_text(g)}^{k}",
+        ok,
+        "exact",
+        None,
+        None,
+        detail,
+    )
+
+
+def _check_dwell(
+    data: FleetData, rec: CertificateRecord, N: int, checks: list[ModeCheck]
+) -> str | None:
+    """One P per topology: P ≻ 0, decrease within each topology, and after ``dwell`` samples in
+    topology i the switch to j decreases P_j against P_i. Returns why the record is too large
+    to check (``None`` when it was checked)."""
+    tau = rec.dwell or 1
+    g = rec.gammas[0]
+    names = rec.topologies
+    Pd = dict(zip(names, (_rational(M) for M in rec.matrices)))
+    sets = {
+        t: [mode_matrix(data, m.topology, m.delay, rec.d_max) for m in rec.modes if m.topology == t]
+        for t in names
+    }
+    labels = {t: [m.label for m in rec.modes if m.topology == t] for t in names}
+    for t in names:
+        _pd_check(checks, f"P of {t}", Pd[t])
+        for A, lab in zip(sets[t], labels[t]):
+            _decrease_check(checks, lab, A, Pd[t], g)
+    if tau > MAX_DWELL:
+        return f"dwell {tau} exceeds {MAX_DWELL}"
+    for i in names:
+        count = len(sets[i]) ** tau if len(sets[i]) > 1 else 1
+        if len(names) > 1 and count > MAX_DWELL_PRODUCTS:
+            return (
+                f"topology {i} has {count} products of {tau} modes (at most {MAX_DWELL_PRODUCTS})"
+            )
+        for seq in itertools.product(range(len(sets[i])), repeat=tau) if len(names) > 1 else ():
+            if len(sets[i]) == 1:
+                Pi = sets[i][0] ** tau  # repeated squaring
+            else:
+                Pi = _identity(N)
+                for s in seq:  # time order: s_1 acts first
+                    Pi = sets[i][s] * Pi
+            for j in names:
+                if j == i:
+                    continue
+                lab = f"{i}→{j} after {tau} samples" + (
+                    "" if len(sets[i]) == 1 else f" ({', '.join(labels[i][s] for s in seq)})"
                 )
-            for seq in itertools.product(range(len(sets[i])), repeat=tau) if len(names) > 1 else ():
-                if len(sets[i]) == 1:
-                    Pi = sets[i][0] ** tau  # repeated squaring
-                else:
-                    Pi = _identity(N)
-                    for s in seq:  # time order: s_1 acts first
-                        Pi = sets[i][s] * Pi
-                for j in names:
-                    if j == i:
-                        continue
-                    lab = f"{i}→{j} after {tau} samples" + (
-                        "" if len(sets[i]) == 1 else f" ({', '.join(labels[i][s] for s in seq)})"
-                    )
-                    decrease(lab, Pi, Pd[i], g, Pd[j], tau)
+                _decrease_check(checks, lab, Pi, Pd[i], g, Pd[j], tau)
+    return None
+
+
+def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> RecordCheck:
+    """Check one record exactly against ``data``: verified when it has checks and all hold."""
+    N, problem = _record_dimension(data, rec)
+    if problem is not None:
+        return RecordCheck(index, rec.kind, False, (), problem)
+    checks: list[ModeCheck] = []
+    if rec.kind == "exact-schur":
+        _check_exact_schur(data, rec, checks)
+    elif rec.kind in ("quadratic", "per-mode"):
+        _check_lyapunov(data, rec, checks)
+    elif rec.kind == "witness":
+        checks.append(_check_witness(data, rec, N))
+    elif rec.kind == "dwell":
+        problem = _check_dwell(data, rec, N, checks)
+        if problem is not None:
+            return RecordCheck(index, rec.kind, False, tuple(checks), problem)
     verified = bool(checks) and all(c.holds for c in checks)
     return RecordCheck(index, rec.kind, verified, tuple(checks))
 
