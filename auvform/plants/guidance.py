@@ -22,7 +22,7 @@ whole batch (docs/remus.md §4).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -319,6 +319,165 @@ def disturbances_from(sim: dict[str, Any] | None) -> Disturbances:
     return Disturbances((c3[0], c3[1], c3[2]), float(walk), float(loss))
 
 
+@dataclass
+class _ChunkTally:
+    """Running totals of one chunk (mutable, internal to `guided_chunk`): the inner-loop shortfall
+    ε, actuator peaks and saturation counts, and run 0's log."""
+
+    log0: np.ndarray
+    ex_max: float = 0.0
+    ev_max: float = 0.0
+    ex_ss: float = 0.0
+    ev_ss: float = 0.0
+    n_eps: int = 0
+    n_peak: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    sat_count: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    samples: int = 0
+
+    def actuators(
+        self, k: int, fl: GuidedFleet, state: np.ndarray, cmd: Any, p: RemusParams, n: int
+    ) -> None:
+        """Sample k's applied actuators (peaks), saturated commands, and run 0's log row."""
+        lim = np.array([p.n_max, p.delta_max, p.delta_max])
+        applied = np.stack([state[:, 10], state[:, 11], state[:, 12]], axis=1)
+        self.n_peak = np.maximum(self.n_peak, np.abs(applied).max(axis=0))
+        self.sat_count += (np.abs(np.stack(cmd[:3], axis=1)) >= lim * (1 - 1e-9)).sum(axis=0)
+        self.samples += state.shape[0]
+        ed0 = fl.model.eta_dot(state[:n, 0:5], state[:n, 5:10])
+        self.log0[k] = np.column_stack(
+            [
+                cmd[4][:n],
+                fl.model.speed(state[:n, 5:10]),
+                cmd[5][:n],
+                np.arctan2(ed0[:, 1], ed0[:, 0]),
+                cmd[6][:n],
+                ed0[:, 2],
+                state[:n, 10],
+                state[:n, 11],
+                state[:n, 12],
+            ]
+        )
+
+    def shortfall(self, X: np.ndarray, V: np.ndarray, k: int, T: float, u: np.ndarray) -> None:
+        """ε of sample k: the vehicles' step against the step of (7) under input u."""
+        ex = X[k + 1] - (X[k] + T * V[k])
+        ev = V[k + 1] - (V[k] + T * u)
+        exn = np.sqrt((ex * ex).sum(axis=2))
+        evn = np.sqrt((ev * ev).sum(axis=2))
+        self.ex_max = max(self.ex_max, float(exn.max()))
+        self.ev_max = max(self.ev_max, float(evn.max()))
+        self.ex_ss += float((exn * exn).sum())
+        self.ev_ss += float((evn * evn).sum())
+        self.n_eps += exn.size
+
+
+def _chunk_input(
+    k: int,
+    d: np.ndarray,
+    tix: np.ndarray,
+    fleet_arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    X: np.ndarray,
+    V: np.ndarray,
+    gains: tuple[float, float, float],
+    loss: tuple[float, list[Any], list[np.ndarray] | None],
+) -> np.ndarray:
+    """The consensus input (8) of sample k for every run: from the delayed states, or with packet
+    loss from each receiver's held copies (``held``, updated in place of its two entries)."""
+    links_all, adj_all, offsets, lx, lv = fleet_arrays
+    alpha, beta, T = gains
+    packet_loss, drng, held = loss
+    n = X.shape[2]
+    ar = np.arange(X.shape[1])
+    kd = np.maximum(k - d, 0)
+    xd = X[kd, ar] - offsets[kd]
+    vd = V[kd, ar]
+    x0d, v0d = lx[kd], lv[kd]
+    if held is not None:
+        src_x = np.concatenate([x0d[:, None, :], xd], axis=1)  # (R, n+1, 3)
+        src_v = np.concatenate([v0d[:, None, :], vd], axis=1)
+        if k == 0:
+            held[0][:] = src_x[:, None]
+            held[1][:] = src_v[:, None]
+        else:
+            keep = np.stack([r.uniform(size=(n, n + 1)) for r in drng]) < packet_loss
+            upd = ~keep[..., None]
+            held[0] = np.where(upd, src_x[:, None], held[0])
+            held[1] = np.where(upd, src_v[:, None], held[1])
+        return batched_consensus_held(
+            links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
+            held[0], held[1], vd, d,
+        )  # fmt: skip
+    return batched_consensus(
+        links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
+        xd, vd, x0d, v0d, d,
+    )  # fmt: skip
+
+
+def _advance(
+    fl: GuidedFleet,
+    state: np.ndarray,
+    vref: np.ndarray,
+    steps: tuple[float, int],
+    dist: Disturbances,
+    cur_rows: np.ndarray,
+) -> np.ndarray:
+    """One sample period: ``substeps`` RK4 steps of length h, drifting with the water.
+
+    Raises
+    ------
+    PlantError
+        When the plant leaves its model's domain.
+    """
+    h, substeps = steps
+    for _ in range(substeps):
+        state = fl.step(state, vref, h)
+        if dist.active:
+            state[:, 0:3] += h * cur_rows  # drift with the water
+    return state
+
+
+def _walk_current(current: np.ndarray, dist: Disturbances, drng: list[Any], T: float) -> None:
+    """The current's random walk over one period (in place), from each run's own generator."""
+    if dist.current_walk > 0:
+        current += (
+            np.stack([r.normal(size=3) for r in drng]) * FLIP3 * dist.current_walk * math.sqrt(T)
+        )
+
+
+def _chunk_output(
+    lo: int,
+    err: np.ndarray,
+    runs: tuple[np.ndarray, np.ndarray],
+    X: np.ndarray,
+    V: np.ndarray,
+    tally: _ChunkTally,
+    stop: tuple[str | None, int, float],
+) -> dict[str, Any]:
+    """The chunk's raw arrays; after an early stop (sample ``last``) the rest is NaN, and a
+    pitch-limit stop marks the runs still alive as diverged."""
+    diverged_at, alive = runs
+    reason, last, T = stop
+    K = X.shape[0] - 1
+    if last < K:
+        X[last + 1 :] = np.nan
+        V[last + 1 :] = np.nan
+        if reason and "pitch" in reason:
+            diverged_at[alive] = (last + 1) * T
+    return {
+        "lo": lo,
+        "err": err,
+        "diverged_at": diverged_at,
+        "X0": X[:, 0].copy(),
+        "V0": V[:, 0].copy(),
+        "log0": tally.log0,
+        "eps": (tally.ex_max, tally.ex_ss, tally.ev_max, tally.ev_ss, tally.n_eps),
+        "n_peak": tally.n_peak,
+        "sat_count": tally.sat_count,
+        "samples": tally.samples,
+        "reason": reason,
+    }
+
+
 def guided_chunk(
     fleet: FleetConfig,
     spec: SimulationSpec,
@@ -350,9 +509,9 @@ def guided_chunk(
     lx, lv = s.leader_x[:, :3], s.leader_v[:, :3]
     links_all = np.array([tp.leader_links for tp in fleet.topologies], dtype=float)
     adj_all = np.array([tp.adjacency for tp in fleet.topologies], dtype=float)
+    fleet_arrays = (links_all, adj_all, offsets, lx, lv)
     heading0 = float(s.leader_x[0, 4])
-    x0 = s.x0[lo:hi]
-    state = fl.initial(x0[:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
+    state = fl.initial(s.x0[lo:hi][:, :, :3].reshape(R * n, 3), np.full(R * n, heading0))
     X = np.empty((K + 1, R, n, 3))
     V = np.empty((K + 1, R, n, 3))
     # disturbances, drawn from each run's own seed (independent of the chunking)
@@ -371,102 +530,39 @@ def guided_chunk(
 
     err[:, 0] = error(0)
     h = T / substeps
-    ar = np.arange(R)
     delays = s.delays[lo:hi] if s.delays is not None else np.zeros((R, K), dtype=np.int64)
     topo = s.topology[lo:hi]
-    lossy = dist.packet_loss > 0
-    if lossy:  # held copies per receiver of what each source sent: leader, then followers
-        held_x = np.zeros((R, n, n + 1, 3))
-        held_v = np.zeros((R, n, n + 1, 3))
-    ex_max = ev_max = 0.0
-    ex_ss = ev_ss = 0.0
-    n_eps = 0
-    log0 = np.full((K, n, 9), np.nan)  # U_d, U, χ_d, χ, ż_d, ż, n, δ_s, δ_r (first run)
-    n_peak = np.zeros(3)
-    sat_count = np.zeros(3)
-    samples = 0
+    # held copies per receiver of what each source sent: leader, then followers
+    held = (
+        [np.zeros((R, n, n + 1, 3)), np.zeros((R, n, n + 1, 3))] if dist.packet_loss > 0 else None
+    )
+    tally = _ChunkTally(np.full((K, n, 9), np.nan))  # U_d, U, χ_d, χ, ż_d, ż, n, δ_s, δ_r (run 0)
     reason = None
     last = K
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(K):
             d = delays[:, k]
-            kd = np.maximum(k - d, 0)
-            tix = topo[:, k]
-            xd = X[kd, ar] - offsets[kd]
-            vd = V[kd, ar]
-            x0d, v0d = lx[kd], lv[kd]
-            if lossy:
-                src_x = np.concatenate([x0d[:, None, :], xd], axis=1)  # (R, n+1, 3)
-                src_v = np.concatenate([v0d[:, None, :], vd], axis=1)
-                if k == 0:
-                    held_x[:] = src_x[:, None]
-                    held_v[:] = src_v[:, None]
-                else:
-                    keep = np.stack([r.uniform(size=(n, n + 1)) for r in drng]) < dist.packet_loss
-                    upd = ~keep[..., None]
-                    held_x = np.where(upd, src_x[:, None], held_x)
-                    held_v = np.where(upd, src_v[:, None], held_v)
-                u = batched_consensus_held(
-                    links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
-                    held_x, held_v, vd, d,
-                )  # fmt: skip
-            else:
-                u = batched_consensus(
-                    links_all[tix], adj_all[tix], alpha, beta, T, X[k] - offsets[k], V[k],
-                    xd, vd, x0d, v0d, d,
-                )  # fmt: skip
+            u = _chunk_input(
+                k, d, topo[:, k], fleet_arrays, X, V, (alpha, beta, T),
+                (dist.packet_loss, drng, held),
+            )  # fmt: skip
             vraw = V[k] + max(T, ap.horizon) * u
-            vref_ned = shape_reference(vraw, lv[kd], ap, fl.u_hi) * FLIP3  # (R, n, 3)
+            vref_ned = shape_reference(vraw, lv[np.maximum(k - d, 0)], ap, fl.u_hi) * FLIP3
             # the autopilots steer through the water: the reference relative to the current
             vref = (vref_ned - current[:, None, :]).reshape(R * n, 3)
             cur_rows = np.repeat(current, n, axis=0)
             cmd = fl.commands(state, vref)
-            lim = np.array([p.n_max, p.delta_max, p.delta_max])
-            applied = np.stack([state[:, 10], state[:, 11], state[:, 12]], axis=1)
-            n_peak = np.maximum(n_peak, np.abs(applied).max(axis=0))
-            sat_count += (np.abs(np.stack(cmd[:3], axis=1)) >= lim * (1 - 1e-9)).sum(axis=0)
-            samples += R * n
-            ed0 = fl.model.eta_dot(state[:n, 0:5], state[:n, 5:10])
-            log0[k] = np.column_stack(
-                [
-                    cmd[4][:n],
-                    fl.model.speed(state[:n, 5:10]),
-                    cmd[5][:n],
-                    np.arctan2(ed0[:, 1], ed0[:, 0]),
-                    cmd[6][:n],
-                    ed0[:, 2],
-                    state[:n, 10],
-                    state[:n, 11],
-                    state[:n, 12],
-                ]
-            )
+            tally.actuators(k, fl, state, cmd, p, n)
             try:
-                for _ in range(substeps):
-                    state = fl.step(state, vref, h)
-                    if dist.active:
-                        state[:, 0:3] += h * cur_rows  # drift with the water
+                state = _advance(fl, state, vref, (h, substeps), dist, cur_rows)
             except PlantError as exc:
                 reason, last = str(exc), k
                 break
-            if dist.current_walk > 0:
-                current += (
-                    np.stack([r.normal(size=3) for r in drng])
-                    * FLIP3
-                    * dist.current_walk
-                    * math.sqrt(T)
-                )
+            _walk_current(current, dist, drng, T)
             x, v = fl.measure(state)
             v = v + np.repeat(current, n, axis=0) * FLIP3  # ground velocity
             X[k + 1], V[k + 1] = x.reshape(R, n, 3), v.reshape(R, n, 3)
-            ex = X[k + 1] - (X[k] + T * V[k])
-            ev = V[k + 1] - (V[k] + T * u)
-            exn = np.sqrt((ex * ex).sum(axis=2))
-            evn = np.sqrt((ev * ev).sum(axis=2))
-            ex_max = max(ex_max, float(exn.max()))
-            ev_max = max(ev_max, float(evn.max()))
-            ex_ss += float((exn * exn).sum())
-            ev_ss += float((evn * evn).sum())
-            n_eps += exn.size
+            tally.shortfall(X, V, k, T, u)
             e = error(k + 1)
             bad = alive & ~(e < threshold)
             if bad.any():
@@ -476,24 +572,7 @@ def guided_chunk(
             if not alive.any():
                 reason, last = "the formation error passed the divergence threshold", k + 1
                 break
-    if last < K:
-        X[last + 1 :] = np.nan
-        V[last + 1 :] = np.nan
-        if reason and "pitch" in reason:
-            diverged_at[alive] = (last + 1) * T
-    return {
-        "lo": lo,
-        "err": err,
-        "diverged_at": diverged_at,
-        "X0": X[:, 0].copy(),
-        "V0": V[:, 0].copy(),
-        "log0": log0,
-        "eps": (ex_max, ex_ss, ev_max, ev_ss, n_eps),
-        "n_peak": n_peak,
-        "sat_count": sat_count,
-        "samples": samples,
-        "reason": reason,
-    }
+    return _chunk_output(lo, err, (diverged_at, alive), X, V, tally, (reason, last, T))
 
 
 def batched_consensus_held(
