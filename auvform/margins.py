@@ -152,45 +152,30 @@ def _search_int(ok: Callable[[int], bool], start: int, limit: int) -> tuple[int 
     return good, bad
 
 
-def margins(
-    fleet: FleetConfig,
-    steps: int = 5,
-    max_delay: int = 8,
-    max_delta: float = 0.9,
-    certify: Callable[..., object] | None = None,
-) -> Margins:
-    """Delay and gain margins of the fleet's gains (the file's, with CLI overrides applied).
+class _Verdicts:
+    """Cached verdicts of the fleet at given gains and delay, counting the certify calls."""
 
-    ``steps`` bisection steps refine each gain margin after doubling; ``max_delay`` bounds the
-    delay search (the lifted loop grows as 2n(d_max + 1)); ``max_delta`` caps δ (gains stay
-    positive). Deterministic: the tested points depend only on the verdicts.
-    """
-    from auvform.certification import CertifyOptions
-    from auvform.certification import certify as run_certify
+    def __init__(self, fleet: FleetConfig, cert: Callable[..., object], opts: object) -> None:
+        self.fleet, self.cert, self.opts = fleet, cert, opts
+        self.calls = 0
+        self.cache: dict[tuple[float, float, float, Delay | None], str] = {}
+
+    def __call__(self, a: float, b: float, t: float, delay: Delay | None) -> str:
+        key = (a, b, t, delay)
+        if key not in self.cache:
+            self.calls += 1
+            f = self.fleet.with_gains(a, b, t).with_delay(delay)
+            self.cache[key] = str(self.cert(f, self.opts).verdict)  # type: ignore[attr-defined]
+        return self.cache[key]
+
+
+def _delay_margins(
+    fleet: FleetConfig, verdict: _Verdicts, gains: tuple[float, float, float], max_delay: int
+) -> list[DelayMargin]:
+    """The largest certified delay bound, time-varying then constant (`_search_int`)."""
     from auvform.limits import MAX_LIFTED
 
-    cert = certify or run_certify
-    opts = CertifyOptions(simulate=False)
-    g = fleet.gains
-    if not g.complete():
-        missing = next(k for k in ("alpha", "beta", "T") if getattr(g, k) is None)
-        raise ValueError(f"{fleet.path}: gains.{missing} is missing (give it or --{missing})")
-    a0, b0, t0 = float(g.alpha), float(g.beta), float(g.T)  # type: ignore[arg-type]
-    calls = 0
-    cache: dict[tuple[float, float, float, Delay | None], str] = {}
-
-    def verdict(a: float, b: float, t: float, delay: Delay | None) -> str:
-        nonlocal calls
-        key = (a, b, t, delay)
-        if key not in cache:
-            calls += 1
-            f = fleet.with_gains(a, b, t).with_delay(delay)
-            cache[key] = str(cert(f, opts).verdict)  # type: ignore[attr-defined]
-        return cache[key]
-
-    base = verdict(a0, b0, t0, fleet.delay)
-
-    # delay margins
+    a0, b0, t0 = gains
     n = fleet.followers
     d_min = fleet.delay.min if fleet.delay is not None else 0
     start = fleet.delay.max if fleet.delay is not None else 0
@@ -208,88 +193,132 @@ def margins(
         largest, failed = _search_int(ok, max(start, d_min), limit)
         fv = next((v for D, v in tested if D == failed), None)
         delay_out.append(DelayMargin(varying, d_min, largest, failed, fv, limit, tuple(tested)))
+    return delay_out
 
-    # gain margins
+
+def _real_spectrum(fleet: FleetConfig) -> tuple[float, float] | None:
+    """The extreme eigenvalues of a delay-free fleet's single symmetric topology (real), else
+    ``None``: where Theorem 1's box test proves a gain margin (`theorem1_box_holds`)."""
     real_single = (
         fleet.delay is None
         and len(fleet.topologies) == 1
         and bool(np.array_equal(fleet.topologies[0].adjacency, fleet.topologies[0].adjacency.T))
     )
-    lam = None
-    if real_single:
-        from auvform.topology import eigenvalues
+    if not real_single:
+        return None
+    from auvform.topology import eigenvalues
 
-        ev = np.real(eigenvalues(fleet.topologies[0]))
-        lam = (float(ev.min()), float(ev.max()))
+    ev = np.real(eigenvalues(fleet.topologies[0]))
+    return (float(ev.min()), float(ev.max()))
 
-    def points(name: str, delta: float) -> list[tuple[float, float, float]]:
-        lo, hi = 1 - delta, 1 + delta
-        if name == "alpha":
-            return [(a0 * lo, b0, t0), (a0 * hi, b0, t0)]
-        if name == "beta":
-            return [(a0, b0 * lo, t0), (a0, b0 * hi, t0)]
-        if name == "T":
-            return [(a0, b0, t0 * lo), (a0, b0, t0 * hi)]
-        return [(a0 * x, b0 * y, t0 * z) for x, y, z in itertools.product((lo, hi), repeat=3)]
 
-    gain_out = []
-    for name in ("alpha", "beta", "T", "joint"):
-        tested_g: list[tuple[float, bool]] = []
-        failure: dict[float, tuple[tuple[float, float, float], str]] = {}
+def _gain_points(
+    name: str, delta: float, gains: tuple[float, float, float]
+) -> list[tuple[float, float, float]]:
+    """The gain points tested at relative change δ: both ends of one gain, or the 8 corners."""
+    a0, b0, t0 = gains
+    lo, hi = 1 - delta, 1 + delta
+    if name == "alpha":
+        return [(a0 * lo, b0, t0), (a0 * hi, b0, t0)]
+    if name == "beta":
+        return [(a0, b0 * lo, t0), (a0, b0 * hi, t0)]
+    if name == "T":
+        return [(a0, b0, t0 * lo), (a0, b0, t0 * hi)]
+    return [(a0 * x, b0 * y, t0 * z) for x, y, z in itertools.product((lo, hi), repeat=3)]
 
-        def passes(
-            delta: float,
-            name: str = name,
-            tested_g: list[tuple[float, bool]] = tested_g,
-            failure: dict[float, tuple[tuple[float, float, float], str]] = failure,
-        ) -> bool:
-            for p in points(name, delta):
-                v = verdict(*p, fleet.delay)
-                if v != "certified":
-                    failure[delta] = (p, v)
-                    tested_g.append((delta, False))
-                    return False
-            tested_g.append((delta, True))
-            return True
 
-        good, bad = 0.0, None
-        delta = 1 / 64
-        if base == "certified":
-            while bad is None and good < max_delta:
-                d = min(delta, max_delta)
-                if passes(d):
-                    good = d
-                    delta *= 2
-                else:
-                    bad = d
-            for _ in range(steps if bad is not None else 0):
-                mid = (good + bad) / 2  # type: ignore[operator]
-                if passes(mid):
-                    good = mid
-                else:
-                    bad = mid
-        fa = failure.get(bad) if bad is not None else None
-        proven = False
-        if lam is not None and good > 0:
-            lo, hi = 1 - good, 1 + good
-            box = {
-                "alpha": ((a0 * lo, a0 * hi), (b0, b0), (t0, t0)),
-                "beta": ((a0, a0), (b0 * lo, b0 * hi), (t0, t0)),
-                "T": ((a0, a0), (b0, b0), (t0 * lo, t0 * hi)),
-                "joint": ((a0 * lo, a0 * hi), (b0 * lo, b0 * hi), (t0 * lo, t0 * hi)),
-            }[name]
-            proven = theorem1_box_holds(lam[0], lam[1], *box)
-        gain_out.append(
-            GainMargin(
-                name,
-                good,
-                bad,
-                None if fa is None else fa[0],
-                None if fa is None else fa[1],
-                tuple(tested_g),
-                proven,
-            )
-        )
+def _gain_margin(
+    name: str,
+    fleet: FleetConfig,
+    verdict: _Verdicts,
+    gains: tuple[float, float, float],
+    search: tuple[str, int, float],
+    lam: tuple[float, float] | None,
+) -> GainMargin:
+    """One gain margin: δ doubled from 1/64 while every point passes, then ``steps`` bisection
+    steps; proven over the whole box by Theorem 1 when ``lam`` is known."""
+    base, steps, max_delta = search
+    a0, b0, t0 = gains
+    tested_g: list[tuple[float, bool]] = []
+    failure: dict[float, tuple[tuple[float, float, float], str]] = {}
+
+    def passes(delta: float) -> bool:
+        for p in _gain_points(name, delta, gains):
+            v = verdict(*p, fleet.delay)
+            if v != "certified":
+                failure[delta] = (p, v)
+                tested_g.append((delta, False))
+                return False
+        tested_g.append((delta, True))
+        return True
+
+    good, bad = 0.0, None
+    delta = 1 / 64
+    if base == "certified":
+        while bad is None and good < max_delta:
+            d = min(delta, max_delta)
+            if passes(d):
+                good = d
+                delta *= 2
+            else:
+                bad = d
+        for _ in range(steps if bad is not None else 0):
+            mid = (good + bad) / 2  # type: ignore[operator]
+            if passes(mid):
+                good = mid
+            else:
+                bad = mid
+    fa = failure.get(bad) if bad is not None else None
+    proven = False
+    if lam is not None and good > 0:
+        lo, hi = 1 - good, 1 + good
+        box = {
+            "alpha": ((a0 * lo, a0 * hi), (b0, b0), (t0, t0)),
+            "beta": ((a0, a0), (b0 * lo, b0 * hi), (t0, t0)),
+            "T": ((a0, a0), (b0, b0), (t0 * lo, t0 * hi)),
+            "joint": ((a0 * lo, a0 * hi), (b0 * lo, b0 * hi), (t0 * lo, t0 * hi)),
+        }[name]
+        proven = theorem1_box_holds(lam[0], lam[1], *box)
+    return GainMargin(
+        name,
+        good,
+        bad,
+        None if fa is None else fa[0],
+        None if fa is None else fa[1],
+        tuple(tested_g),
+        proven,
+    )
+
+
+def margins(
+    fleet: FleetConfig,
+    steps: int = 5,
+    max_delay: int = 8,
+    max_delta: float = 0.9,
+    certify: Callable[..., object] | None = None,
+) -> Margins:
+    """Delay and gain margins of the fleet's gains (the file's, with CLI overrides applied).
+
+    ``steps`` bisection steps refine each gain margin after doubling; ``max_delay`` bounds the
+    delay search (the lifted loop grows as 2n(d_max + 1)); ``max_delta`` caps δ (gains stay
+    positive). Deterministic: the tested points depend only on the verdicts.
+    """
+    from auvform.certification import CertifyOptions
+    from auvform.certification import certify as run_certify
+
+    g = fleet.gains
+    if not g.complete():
+        missing = next(k for k in ("alpha", "beta", "T") if getattr(g, k) is None)
+        raise ValueError(f"{fleet.path}: gains.{missing} is missing (give it or --{missing})")
+    a0, b0, t0 = float(g.alpha), float(g.beta), float(g.T)  # type: ignore[arg-type]
+    verdict = _Verdicts(fleet, certify or run_certify, CertifyOptions(simulate=False))
+    base = verdict(a0, b0, t0, fleet.delay)
+    delay_out = _delay_margins(fleet, verdict, (a0, b0, t0), max_delay)
+    lam = _real_spectrum(fleet)
+    gain_out = [
+        _gain_margin(name, fleet, verdict, (a0, b0, t0), (base, steps, max_delta), lam)
+        for name in ("alpha", "beta", "T", "joint")
+    ]
     return Margins(
         file=fleet.path,
         name=fleet.name,
@@ -299,5 +328,5 @@ def margins(
         verdict=base,
         delay=tuple(delay_out),
         gains=tuple(gain_out),
-        certify_calls=calls,
+        certify_calls=verdict.calls,
     )
