@@ -56,23 +56,15 @@ def _save(fig: Figure, outdir: Path, stem: str, formats: tuple[str, ...]) -> lis
     return paths
 
 
-def plot_simulation(
-    r: SimulationResult,
-    outdir: str | Path,
-    rate: float | None = None,
-    title: str = "",
-    formats: tuple[str, ...] = ("png", "svg"),
+def _plot_trajectories(
+    r: SimulationResult, out: Path, title: str, formats: tuple[str, ...]
 ) -> list[Path]:
-    """Trajectories, position and velocity states, error norms (with ρ^k) and the schedules."""
-    _use_agg()
+    """The leader's and followers' paths (3-D, or 2-D with the formation at a few instants)."""
     import matplotlib.pyplot as plt
 
-    out = Path(outdir)
-    out.mkdir(exist_ok=True)  # the folder named, never its parents
     written: list[Path] = []
     n = r.followers.shape[1]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-
     # trajectories
     if r.dims == 3:
         fig = plt.figure(figsize=(7, 6))
@@ -105,7 +97,18 @@ def plot_simulation(
     ax.legend(loc="best", fontsize=8)
     written += _save(fig, out, "trajectory", formats)
     plt.close(fig)
+    return written
 
+
+def _plot_states(
+    r: SimulationResult, out: Path, title: str, formats: tuple[str, ...]
+) -> list[Path]:
+    """Each position and velocity channel of the leader and followers over time."""
+    import matplotlib.pyplot as plt
+
+    written: list[Path] = []
+    n = r.followers.shape[1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     # position and velocity states
     for name, data, lead in (
         ("positions", r.followers, r.leader),
@@ -125,7 +128,18 @@ def plot_simulation(
         axes[0].set_title(f"{title} {name}".strip())
         written += _save(fig, out, name, formats)
         plt.close(fig)
+    return written
 
+
+def _plot_errors(
+    r: SimulationResult, out: Path, title: str, formats: tuple[str, ...], rate: float | None
+) -> list[Path]:
+    """Each follower's error norm, the runs' 5–95 % band, the tolerance and the certified rate ρᵏ."""
+    import matplotlib.pyplot as plt
+
+    written: list[Path] = []
+    n = r.followers.shape[1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     # error norms against the certified rate
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i in range(n):
@@ -159,7 +173,16 @@ def plot_simulation(
     ax.legend(loc="upper right", fontsize=8)
     written += _save(fig, out, "errors", formats)
     plt.close(fig)
+    return written
 
+
+def _plot_schedule(
+    r: SimulationResult, out: Path, title: str, formats: tuple[str, ...]
+) -> list[Path]:
+    """The delay and topology schedules: how often each value occurs and the first samples."""
+    import matplotlib.pyplot as plt
+
+    written: list[Path] = []
     # schedules: how often each value occurs (histogram) and the first samples (zoomed steps);
     # a random delay drawn every step drawn over the whole run is a solid block
     rows = [
@@ -203,6 +226,24 @@ def plot_simulation(
         fig.tight_layout()
         written += _save(fig, out, "schedule", formats)
         plt.close(fig)
+    return written
+
+
+def plot_simulation(
+    r: SimulationResult,
+    outdir: str | Path,
+    rate: float | None = None,
+    title: str = "",
+    formats: tuple[str, ...] = ("png", "svg"),
+) -> list[Path]:
+    """Trajectories, position and velocity states, error norms (with ρ^k) and the schedules."""
+    _use_agg()
+    out = Path(outdir)
+    out.mkdir(exist_ok=True)  # the folder named, never its parents
+    written = _plot_trajectories(r, out, title, formats)
+    written += _plot_states(r, out, title, formats)
+    written += _plot_errors(r, out, title, formats, rate)
+    written += _plot_schedule(r, out, title, formats)
     return written
 
 
