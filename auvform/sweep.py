@@ -242,6 +242,192 @@ def _rho2_real_both(
             np.maximum(out, s1, out=out)
 
 
+@dataclass(frozen=True, eq=False)
+class _SweepRun:
+    """What every block of one `sweep` shares: the grid, the spectra, the ranking, and the kept
+    (T-major) arrays, ``None`` unless kept."""
+
+    grid: Grid
+    spectra: list[Any]
+    reduced: bool
+    limit: float
+    top: int
+    rho_all: np.ndarray | None
+    thm_all: np.ndarray | None
+    progress: Callable[[int, int], None] | None
+
+
+def _delay_free_work(
+    run: _SweepRun, sizes: tuple[int, int, int], part: list[tuple[int, int, int]]
+) -> tuple[list[int], list[_HeapItem]]:
+    """One thread's blocks of a delay-free sweep: counts (feasible, theorem_feasible,
+    disagreements) and its best points."""
+    grid, spectra, reduced, limit, top = run.grid, run.spectra, run.reduced, run.limit, run.top
+    rho_all, thm_all, progress, N = run.rho_all, run.thm_all, run.progress, grid.points
+    kt, ka, kb = sizes
+    counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
+    local: list[_HeapItem] = []
+    full = (kt, ka, kb)
+    # scratch arrays reused by every block: no allocation (and no page faults) per block
+    f = [np.empty(full) for _ in range(4)]
+    m = [np.empty(full, dtype=bool) for _ in range(4)]
+    for k0, i0, j0 in part:
+        t = grid.T[k0 : k0 + kt, None, None]
+        a = grid.alpha[None, i0 : i0 + ka, None]
+        b = grid.beta[None, None, j0 : j0 + kb]
+        shape = (t.shape[0], a.shape[1], b.shape[2])
+        sl = tuple(slice(0, x) for x in shape)
+        worst, tmp, s1, s2 = (x[sl] for x in f)
+        thm, th, m1, m2 = (x[sl] for x in m)
+        single = len(spectra) == 1
+        if not single:
+            worst.fill(0.0)
+            thm.fill(True)
+        for lam in spectra:
+            r = worst if single else tmp
+            if reduced:
+                lo, hi = lam[0].real, lam[-1].real
+                _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
+                np.sqrt(r, out=r)
+                # Θ1(λ)/λ = T(αT − 2β)λ + 4 is linear in λ > 0: (11) holds at every
+                # λ ∈ [λ_min, λ_max] iff it holds at λ_max (property-tested)
+                theorem1_holds_real((hi,), a, b, t, thm if single else th, (s1, s2, m1))
+            else:
+                np.copyto(r, quadratic_root_moduli(lam, a, b, t).max(axis=-1))
+                np.copyto(thm if single else th, theorem1_holds(lam, a, b, t))
+            verdict = thm if single else th
+            # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
+            # (Theorem 1 is exact: almost always none, so the boundary test is rare)
+            np.less(r, 1.0, out=m1)
+            if single:
+                counts[0] += int(np.count_nonzero(m1))
+            np.not_equal(verdict, m1, out=m2)
+            if np.count_nonzero(m2):
+                np.subtract(r, 1.0, out=s1)
+                np.abs(s1, out=s1)
+                np.greater(s1, BOUNDARY, out=m1)
+                m2 &= m1
+                counts[2] += int(np.count_nonzero(m2))
+            if not single:
+                np.maximum(worst, r, out=worst)
+                thm &= th
+        if not single:
+            np.less(worst, 1.0, out=m1)
+            counts[0] += int(np.count_nonzero(m1))
+        counts[1] += int(np.count_nonzero(thm))
+        _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
+        if rho_all is not None and thm_all is not None:  # allocated when the arrays are kept
+            rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
+            thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
+        if progress:
+            progress(worst.size, N)
+    return counts, local
+
+
+def _sweep_delay_free(run: _SweepRun, chunk: int) -> tuple[list[int], list[_HeapItem]]:
+    """The delay-free sweep in blocks on up to two threads: the summed counts (feasible,
+    theorem_feasible, disagreements) and the best ``top`` points (a heap)."""
+    Na, Nb, Nt = run.grid.shape
+    # blocks of T × α × β with at most `chunk` points, β innermost (long, contiguous inner
+    # loops); the α-only and β-only parts of the formulas are computed on small slices
+    kb = min(Nb, max(1, chunk))
+    ka = min(Na, max(1, chunk // kb))
+    kt = min(Nt, max(1, chunk // (kb * ka)))
+    blocks = [
+        (k0, i0, j0)
+        for k0 in range(0, Nt, kt)
+        for i0 in range(0, Na, ka)
+        for j0 in range(0, Nb, kb)
+    ]
+
+    def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list[_HeapItem]]:
+        return _delay_free_work(run, (kt, ka, kb), part)
+
+    # NumPy releases the GIL inside each array operation: two threads use both cores
+    workers = 2 if len(blocks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+    parts = [blocks[w::workers] for w in range(workers)]
+    if workers == 1:
+        results = [work(parts[0])]
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            results = list(ex.map(work, parts))
+    totals = [0, 0, 0]
+    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
+    for counts, local in results:
+        totals[0] += counts[0]
+        totals[1] += counts[1]
+        totals[2] += counts[2]
+        for item in local:
+            if len(heap) < run.top:
+                heapq.heappush(heap, item)
+            elif item[0] > heap[0][0]:
+                heapq.heapreplace(heap, item)
+    return totals, heap
+
+
+def _sweep_delayed(
+    run: _SweepRun, fleet: FleetConfig, delay: Delay, chunk: int
+) -> tuple[list[int], list[_HeapItem]]:
+    """The sweep under a delay bound (every constant delay in it, exactly): the counts (feasible,
+    theorem_feasible, theorem accepts unstable, theorem rejects stable) and the best points."""
+    from auvform.delayblocks import delay_pieces
+
+    grid = run.grid
+    Na, Nb, Nt = grid.shape
+    ds = delay.values
+    # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
+    # releases the GIL inside the batched eigenvalue calls
+    kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
+    pieces = [
+        {
+            (ti, d): delay_pieces(tp, d, float(T))
+            for ti, tp in enumerate(fleet.topologies)
+            for d in ds
+        }
+        for T in grid.T
+    ]
+    tasks = [(k, j0) for k in range(Nt) for j0 in range(0, Nb, kb)]
+
+    def delay_work(task: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        k, j0 = task
+        T = float(grid.T[k])
+        A_, B_ = np.meshgrid(grid.alpha, grid.beta[j0 : j0 + kb], indexing="ij")
+        a_flat, b_flat = A_.ravel(), B_.ravel()
+        worst = np.zeros(a_flat.size)
+        thm = np.ones(a_flat.size, dtype=bool)
+        for ti, lam in enumerate(run.spectra):
+            for d in ds:
+                for R0, Ra, Rb in pieces[k][ti, d]:
+                    mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
+                    r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
+                    np.maximum(worst, r, out=worst)
+                thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
+        return worst, thm
+
+    from auvform._threads import single_blas
+
+    counts = [0, 0, 0, 0]
+    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
+    workers = 2 if len(tasks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+    with single_blas(), ThreadPoolExecutor(max_workers=workers) as ex:
+        for (k, j0), (worst, thm) in zip(tasks, ex.map(delay_work, tasks)):
+            nb = min(kb, Nb - j0)
+            ok = worst < 1.0
+            counts[0] += int(np.count_nonzero(ok))
+            counts[1] += int(np.count_nonzero(thm))
+            off = np.abs(worst - 1.0) > BOUNDARY
+            counts[2] += int(np.count_nonzero(off & thm & ~ok))
+            counts[3] += int(np.count_nonzero(off & ~thm & ok))
+            w3 = worst.reshape(Na, nb, 1)
+            _push(heap, w3, run.limit, run.top, grid, 0, j0, k)
+            if run.rho_all is not None and run.thm_all is not None:  # allocated when kept
+                run.rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
+                run.thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
+            if run.progress:
+                run.progress(worst.size, grid.points)
+    return counts, heap
+
+
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -267,154 +453,16 @@ def sweep(
     rho_all = np.empty((Nt, Na, Nb), dtype=np.float32) if keep else None
     thm_all = np.empty((Nt, Na, Nb), dtype=bool) if keep else None
     spectra, reduced = _spectra(fleet.topologies)
-    feasible = theorem_feasible = disagreements = accepts_unstable = rejects_stable = 0
-    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
-    limit = 1.0 - margin
+    run = _SweepRun(grid, spectra, reduced, 1.0 - margin, top, rho_all, thm_all, progress)
     notes: list[str] = []
     t0 = time.perf_counter()
     if delay is None:
-        # blocks of T × α × β with at most `chunk` points, β innermost (long, contiguous inner
-        # loops); the α-only and β-only parts of the formulas are computed on small slices
-        kb = min(Nb, max(1, chunk))
-        ka = min(Na, max(1, chunk // kb))
-        kt = min(Nt, max(1, chunk // (kb * ka)))
-        blocks = [
-            (k0, i0, j0)
-            for k0 in range(0, Nt, kt)
-            for i0 in range(0, Na, ka)
-            for j0 in range(0, Nb, kb)
-        ]
-
-        def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list[_HeapItem]]:
-            counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
-            local: list[_HeapItem] = []
-            full = (kt, ka, kb)
-            # scratch arrays reused by every block: no allocation (and no page faults) per block
-            f = [np.empty(full) for _ in range(4)]
-            m = [np.empty(full, dtype=bool) for _ in range(4)]
-            for k0, i0, j0 in part:
-                t = grid.T[k0 : k0 + kt, None, None]
-                a = grid.alpha[None, i0 : i0 + ka, None]
-                b = grid.beta[None, None, j0 : j0 + kb]
-                shape = (t.shape[0], a.shape[1], b.shape[2])
-                sl = tuple(slice(0, x) for x in shape)
-                worst, tmp, s1, s2 = (x[sl] for x in f)
-                thm, th, m1, m2 = (x[sl] for x in m)
-                single = len(spectra) == 1
-                if not single:
-                    worst.fill(0.0)
-                    thm.fill(True)
-                for lam in spectra:
-                    r = worst if single else tmp
-                    if reduced:
-                        lo, hi = lam[0].real, lam[-1].real
-                        _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
-                        np.sqrt(r, out=r)
-                        # Θ1(λ)/λ = T(αT − 2β)λ + 4 is linear in λ > 0: (11) holds at every
-                        # λ ∈ [λ_min, λ_max] iff it holds at λ_max (property-tested)
-                        theorem1_holds_real((hi,), a, b, t, thm if single else th, (s1, s2, m1))
-                    else:
-                        np.copyto(r, quadratic_root_moduli(lam, a, b, t).max(axis=-1))
-                        np.copyto(thm if single else th, theorem1_holds(lam, a, b, t))
-                    verdict = thm if single else th
-                    # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
-                    # (Theorem 1 is exact: almost always none, so the boundary test is rare)
-                    np.less(r, 1.0, out=m1)
-                    if single:
-                        counts[0] += int(np.count_nonzero(m1))
-                    np.not_equal(verdict, m1, out=m2)
-                    if np.count_nonzero(m2):
-                        np.subtract(r, 1.0, out=s1)
-                        np.abs(s1, out=s1)
-                        np.greater(s1, BOUNDARY, out=m1)
-                        m2 &= m1
-                        counts[2] += int(np.count_nonzero(m2))
-                    if not single:
-                        np.maximum(worst, r, out=worst)
-                        thm &= th
-                if not single:
-                    np.less(worst, 1.0, out=m1)
-                    counts[0] += int(np.count_nonzero(m1))
-                counts[1] += int(np.count_nonzero(thm))
-                _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
-                if keep:
-                    assert rho_all is not None and thm_all is not None  # allocated when keep
-                    rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
-                    thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
-                if progress:
-                    progress(worst.size, N)
-            return counts, local
-
-        # NumPy releases the GIL inside each array operation: two threads use both cores
-        workers = 2 if len(blocks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
-        parts = [blocks[w::workers] for w in range(workers)]
-        if workers == 1:
-            results = [work(parts[0])]
-        else:
-            with ThreadPoolExecutor(max_workers=workers) as ex:
-                results = list(ex.map(work, parts))
-        for counts, local in results:
-            feasible += counts[0]
-            theorem_feasible += counts[1]
-            disagreements += counts[2]
-            for item in local:
-                if len(heap) < top:
-                    heapq.heappush(heap, item)
-                elif item[0] > heap[0][0]:
-                    heapq.heapreplace(heap, item)
+        (feasible, theorem_feasible, disagreements), heap = _sweep_delay_free(run, chunk)
+        accepts_unstable = rejects_stable = 0
     else:
-        from auvform.delayblocks import delay_pieces
-
-        ds = delay.values
-        # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
-        # releases the GIL inside the batched eigenvalue calls
-        kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
-        pieces = [
-            {
-                (ti, d): delay_pieces(tp, d, float(T))
-                for ti, tp in enumerate(fleet.topologies)
-                for d in ds
-            }
-            for T in grid.T
-        ]
-        tasks = [(k, j0) for k in range(Nt) for j0 in range(0, Nb, kb)]
-
-        def delay_work(task: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-            k, j0 = task
-            T = float(grid.T[k])
-            A_, B_ = np.meshgrid(grid.alpha, grid.beta[j0 : j0 + kb], indexing="ij")
-            a_flat, b_flat = A_.ravel(), B_.ravel()
-            worst = np.zeros(a_flat.size)
-            thm = np.ones(a_flat.size, dtype=bool)
-            for ti, lam in enumerate(spectra):
-                for d in ds:
-                    for R0, Ra, Rb in pieces[k][ti, d]:
-                        mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
-                        r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
-                        np.maximum(worst, r, out=worst)
-                    thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
-            return worst, thm
-
-        from auvform._threads import single_blas
-
-        workers = 2 if len(tasks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
-        with single_blas(), ThreadPoolExecutor(max_workers=workers) as ex:
-            for (k, j0), (worst, thm) in zip(tasks, ex.map(delay_work, tasks)):
-                nb = min(kb, Nb - j0)
-                ok = worst < 1.0
-                feasible += int(np.count_nonzero(ok))
-                theorem_feasible += int(np.count_nonzero(thm))
-                off = np.abs(worst - 1.0) > BOUNDARY
-                accepts_unstable += int(np.count_nonzero(off & thm & ~ok))
-                rejects_stable += int(np.count_nonzero(off & ~thm & ok))
-                w3 = worst.reshape(Na, nb, 1)
-                _push(heap, w3, limit, top, grid, 0, j0, k)
-                if keep:
-                    assert rho_all is not None and thm_all is not None  # allocated when keep
-                    rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
-                    thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
-                if progress:
-                    progress(worst.size, N)
+        counts, heap = _sweep_delayed(run, fleet, delay, chunk)
+        feasible, theorem_feasible, accepts_unstable, rejects_stable = counts
+        disagreements = 0
         if delay.varying:
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
