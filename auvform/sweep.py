@@ -873,40 +873,46 @@ def _certify_best_direct(
     return ranked, None, notes
 
 
-def _certify_best_switched(
-    fleet: FleetConfig,
-    ranked: list[RankedPoint],
-    top: int,
-    budget: CertifyBudget,
-    clock: Callable[[], float],
-    deadline: float | None,
-) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
-    from auvform.switching import replay_growth
+class _SwitchedSearch:
+    """The state of `_certify_best_switched`'s search (internal, mutable): the candidates'
+    block modes, the certificates found, the reused SDP cache, and the work spent."""
 
-    n = min(len(ranked), budget.candidates)
-    notes: list[str] = []
-    work = [0]  # SDP solves
-    points: dict[int, _Point] = {}
-    certs: dict[int, list[QuadraticCertificate]] = {}
-    cache: list[list[np.ndarray]] | None = None
-    best: int | None = None
-    examined = 0
-    stopped = ""
+    def __init__(
+        self,
+        fleet: FleetConfig,
+        ranked: list[RankedPoint],
+        budget: CertifyBudget,
+        clock: Callable[[], float],
+        deadline: float | None,
+    ) -> None:
+        self.fleet, self.ranked, self.budget = fleet, ranked, budget
+        self.clock, self.deadline = clock, deadline
+        self.work = [0]  # SDP solves
+        self.points: dict[int, _Point] = {}
+        self.certs: dict[int, list[QuadraticCertificate]] = {}
+        self.cache: list[list[np.ndarray]] | None = None
+        self.examined = 0
 
-    def point(i: int) -> _Point:
-        if i not in points:
-            c = ranked[i]
-            points[i] = _block_modes(fleet, _switched_modes(fleet, c["alpha"], c["beta"], c["T"]))
-        return points[i]
+    def point(self, i: int) -> _Point:
+        if i not in self.points:
+            c = self.ranked[i]
+            modes = _switched_modes(self.fleet, c["alpha"], c["beta"], c["T"])
+            self.points[i] = _block_modes(self.fleet, modes)
+        return self.points[i]
 
-    def attempt(i: int) -> bool | None:
+    def out_of_time(self) -> bool:
+        return self.deadline is not None and self.clock() > self.deadline
+
+    def attempt(self, i: int) -> bool | None:
         """Decide candidate i: True certified, False not, None out of budget."""
-        nonlocal cache, examined
-        c = ranked[i]
-        pt = point(i)
-        if cache is None:
-            cache = [[] for _ in pt.blocks]
-        examined += 1
+        from auvform.switching import replay_growth
+
+        fleet = self.fleet
+        c = self.ranked[i]
+        pt = self.point(i)
+        if self.cache is None:
+            self.cache = [[] for _ in pt.blocks]
+        self.examined += 1
         lower, seq = _product_witness(pt.full)
         if lower > 1.0 + TOL:
             from auvform.spectra import lifted_delay_matrix
@@ -923,90 +929,111 @@ def _certify_best_switched(
             c["verdict"] = "rejected" if grows > 1.0 else "inconclusive"
             c["witness"] = {"sequence": list(seq), "growth": lower, "replayed_growth": grows}
             return False
-        got, out = _certify_blocks(pt, cache, work, budget.solves)
+        got, out = _certify_blocks(pt, self.cache, self.work, self.budget.solves)
         if got is None:
             if out:
                 return None
             c["verdict"] = "inconclusive"
             return False
-        certs[i] = got
+        self.certs[i] = got
         c["verdict"] = "certified"
         c["rate"] = float(max(v.gamma for v in got))
         return True
 
-    def out_of_time() -> bool:
-        return deadline is not None and clock() > deadline
+    def first(self, n: int, top: int) -> tuple[int | None, str]:
+        """Rank order for the ``top`` best, then every tenth, until one is certified: the best
+        (or None) and why the search stopped early ("time", "solves" or "")."""
+        for i in _stride_order(n, top):
+            if self.out_of_time():
+                return None, "time"
+            ok = self.attempt(i)
+            if ok is None:
+                return None, "solves"
+            if ok:
+                return i, ""
+        return None, ""
 
-    # 1. rank order for the `top` best, then every tenth, until one is certified
-    for i in _stride_order(n, top):
-        if out_of_time():
-            stopped = "time"
-            break
-        ok = attempt(i)
-        if ok is None:
-            stopped = "solves"
-            break
-        if ok:
-            best = i
-            break
-    # 2. better-ranked untried points, most tightly bounded by the known certificates first
-    if best is not None and not stopped:
+    def improve(self, best: int) -> tuple[int, str]:
+        """Better-ranked untried points, most tightly bounded by the known certificates first,
+        until ``patience`` consecutive candidates fail: the best and why the search stopped."""
         from auvform.switching import verify_quadratic_certificate
 
         proxy: dict[int, float] = {}
         folded: set[int] = set()  # certificates already folded into `proxy`
         failures = 0
-        while failures < budget.patience:
-            if out_of_time():
-                stopped = "time"
-                break
-            todo = [i for i in range(best) if "verdict" not in ranked[i]]
+        while failures < self.budget.patience:
+            if self.out_of_time():
+                return best, "time"
+            todo = [i for i in range(best) if "verdict" not in self.ranked[i]]
             if not todo:
                 break
-            for j in sorted(certs):
+            for j in sorted(self.certs):
                 if j in folded:
                     continue
                 folded.add(j)
                 for i in todo:
                     # the hardest block decides; the others are rarely the obstacle
-                    pt = point(i)
+                    pt = self.point(i)
                     c0 = int(np.argmax(pt.rho))
-                    v = verify_quadratic_certificate(certs[j][c0].P, pt.blocks[c0])
+                    v = verify_quadratic_certificate(self.certs[j][c0].P, pt.blocks[c0])
                     g = math.inf if v is None else v.gamma
                     proxy[i] = min(proxy.get(i, math.inf), g)
             i = min(todo, key=lambda j: (proxy.get(j, math.inf), j))
-            ok = attempt(i)
+            ok = self.attempt(i)
             if ok is None:
-                stopped = "solves"
-                break
+                return best, "solves"
             if ok:
                 best, failures = i, 0
             else:
                 failures += 1
+        return best, ""
+
+
+def _certify_best_switched(
+    fleet: FleetConfig,
+    ranked: list[RankedPoint],
+    top: int,
+    budget: CertifyBudget,
+    clock: Callable[[], float],
+    deadline: float | None,
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
+    search = _SwitchedSearch(fleet, ranked, budget, clock, deadline)
+    best, stopped = search.first(min(len(ranked), budget.candidates), top)
+    if best is not None and not stopped:
+        best, stopped = search.improve(best)
+    notes: list[str] = []
     if stopped == "time":
         notes.append(
-            f"explicit time limit of {budget.time_limit:g} s expired after {examined} "
+            f"explicit time limit of {budget.time_limit:g} s expired after {search.examined} "
             "candidates: this result depends on the machine's speed"
         )
     elif stopped == "solves":
         notes.append(f"work budget of {budget.solves} SDP solves used up")
     notes.append(
-        f"examined {examined} candidates with {work[0]} SDP solves "
+        f"examined {search.examined} candidates with {search.work[0]} SDP solves "
         "(block-triangular SCC cascade, certificates reused across candidates)"
     )
     if best is None:
         notes.append("no candidate tried could be certified; the best ranked point is reported")
         return ranked, None, notes
+    return _confirm_best_switched(search, best, top, notes)
+
+
+def _confirm_best_switched(
+    search: _SwitchedSearch, best: int, top: int, notes: list[str]
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
+    """Tighten the best point's bound by bisection and confirm it by simulation."""
+    ranked, budget = search.ranked, search.budget
     c = ranked[best]
-    pt = points[best]
-    tight = _tighten(pt, certs[best], work, budget.solves + 8)
+    pt = search.points[best]
+    tight = _tighten(pt, search.certs[best], search.work, budget.solves + 8)
     rate = float(max(v.gamma for v in tight))
     c["rate"] = rate
     summary = (
         f"stable under every switching sequence: {len(pt.blocks)} diagonal block"
         f"{'s' if len(pt.blocks) > 1 else ''}, verified quadratic bound max γ = {rate:.6f}"
     )
-    gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
+    gains = search.fleet.with_gains(c["alpha"], c["beta"], c["T"])
     confirmed = _confirm_by_simulation(gains, rate, summary)
     c["verdict"] = confirmed.verdict
     c["settling_time"] = confirmed.settling_seconds
