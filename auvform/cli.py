@@ -90,6 +90,8 @@ PeriodOption = Annotated[
 TextJsonFormat = Annotated[
     str, typer.Option("--format", "-f", metavar="text|json", help="Output format.")
 ]
+FleetFileArgument = Annotated[Path, typer.Argument(help="A fleet file.")]
+GridAxisOption = Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")]
 
 
 def _version(value: bool) -> None:
@@ -623,7 +625,7 @@ class _ResultStream:
 
 @app.command()
 def topology(
-    file: Annotated[Path, typer.Argument(help="A fleet file.")],
+    file: FleetFileArgument,
     format: TextJsonFormat = "text",
 ) -> None:
     """Show each topology: links, reachability, eigenvalues of B + L.
@@ -711,7 +713,7 @@ def main() -> None:
 
 @app.command()
 def simulate(
-    file: Annotated[Path, typer.Argument(help="A fleet file.")],
+    file: FleetFileArgument,
     runs: Annotated[
         str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
     ] = None,
@@ -1171,10 +1173,8 @@ def sweep(
             help="Fleet file (default: the paper's alterable topology of Examples 2–3)."
         ),
     ] = None,
-    alpha: Annotated[
-        str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")
-    ] = None,
-    beta: Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")] = None,
+    alpha: GridAxisOption = None,
+    beta: GridAxisOption = None,
     T: Annotated[
         str | None, typer.Option("--T", help="START:STOP:NUM (inclusive) or a value.")
     ] = None,
