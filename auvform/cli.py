@@ -20,6 +20,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
@@ -89,6 +90,8 @@ PeriodOption = Annotated[
 TextJsonFormat = Annotated[
     str, typer.Option("--format", "-f", metavar="text|json", help="Output format.")
 ]
+FleetFileArgument = Annotated[Path, typer.Argument(help="A fleet file.")]
+GridAxisOption = Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")]
 
 
 def _version(value: bool) -> None:
@@ -341,12 +344,45 @@ def certify(
 
     Example: auvform certify configs/paper-example-3.yaml --format json
     """
+    from auvform.certification import CertifyOptions
+
+    fmt, gains, depth, work, files = _check_certify_options(
+        paths,
+        exclude,
+        format,
+        (alpha, beta, T),
+        (search_depth, product_work),
+        (output, save_certificate, certificates),
+    )
+    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
+    results, fleets = _certify_files(
+        files, fmt, gains, opts, output, certificates, _Progress(quiet, progress)
+    )
+    if save_certificate is not None:
+        _store_certificates(results, fleets, save_certificate)
+    raise typer.Exit(_certify_summary(results, quiet))
+
+
+def _check_certify_options(
+    paths: list[Path],
+    exclude: list[str] | None,
+    format: str | None,
+    gain_texts: tuple[str | None, str | None, str | None],
+    search: tuple[str, str],
+    outputs: tuple[Path | None, Path | None, Path | None],
+) -> tuple[str, tuple[Any, Any, Any], int, float, list[str]]:
+    """``certify``'s options checked (one line and exit 2 on a bad one): the format, the gain
+    overrides, the search depth and work, and the fleet files."""
     from auvform.options import OptionError, parse_integer, parse_number
+
+    alpha, beta, T = gain_texts
+    search_depth, product_work = search
+    output, save_certificate, certificates = outputs
 
     fmt = _format(
         format or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text"), FORMATS_ALL
     )
-    a, b, t = _gains(alpha, beta, T, fmt)
+    gains = _gains(alpha, beta, T, fmt)
     try:
         depth = parse_integer(search_depth, "--search-depth", lo=1, hi=40)
         work = parse_number(product_work, "--product-work", lo=1e6, lo_inclusive=True)
@@ -364,19 +400,30 @@ def certify(
     files = expand_paths(paths, exclude or ())
     if not files:
         _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
-    json_certificate = save_certificate is not None and save_certificate.suffix.lower() == ".json"
-    if json_certificate and len(files) != 1:
+    if _json_certificate(save_certificate) and len(files) != 1:
         _fail("--save-certificate FILE.json takes one fleet file; use --certificates DIR", fmt)
-
-    from auvform.certification import CertifyOptions, internal_error_result, invalid_result
-    from auvform.certification import certify as run_certify
-    from auvform.config import ConfigError
-    from auvform.lint import fleet_warnings
-    from auvform.report.outputs import OutputError, describe_os_error
-
     assert depth is not None and work is not None
-    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
-    bar = _Progress(quiet, progress)
+    return fmt, gains, depth, work, files
+
+
+def _json_certificate(save_certificate: Path | None) -> bool:
+    """Whether ``--save-certificate`` names a ``.json`` certificate (not a ``.npz`` dump)."""
+    return save_certificate is not None and save_certificate.suffix.lower() == ".json"
+
+
+def _certify_files(
+    files: list[str],
+    fmt: str,
+    gains: tuple[Any, Any, Any],
+    opts: Any,
+    output: Path | None,
+    certificates: Path | None,
+    bar: Any,
+) -> tuple[list[Any], dict[int, FleetConfig]]:
+    """Certify each file in order, streaming each result as it is decided: the results, and the
+    fleets by result index (for ``--save-certificate FILE.json``)."""
+    from auvform.report.outputs import describe_os_error
+
     sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
     if output is not None:
         try:
@@ -393,49 +440,82 @@ def certify(
     with _stdout_guard():
         for i, f in enumerate(files, 1):
             t0 = time.perf_counter()
-            status: str | None = None
-            try:
-                with bar.phase(f"certifying {f} ({i}/{len(files)})"):
-                    fleet = _load(f).with_gains(a, b, t)
-                    fleets[i - 1] = fleet
-                    w = fleet_warnings(fleet)
-                    _warn(w)
-                    warnings += w
-                    if certificates is not None:
-                        from auvform.gate import certify_with_store
-
-                        outcome = certify_with_store(fleet, certificates, opts)
-                        r, status = outcome.result, outcome.status
-                    else:
-                        r = run_certify(fleet, opts)
-            except ConfigError as exc:
-                r = invalid_result(exc)
-                _say(f"auvform: error: {exc}")
-            except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
-                r = internal_error_result(f, exc)
-                _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+            with bar.phase(f"certifying {f} ({i}/{len(files)})"):
+                r, status = _certify_one(f, i - 1, gains, opts, certificates, fleets, warnings)
             seconds.append(time.perf_counter() - t0)
             results.append(r)
             if stream.certificate_status is not None:
                 stream.certificate_status.append(status)
             stream.add(r)
         stream.finish(results, seconds, warnings)
-    if json_certificate and save_certificate is not None:
-        _save_json_certificate(results[0], fleets.get(0), save_certificate)
-    elif save_certificate is not None:
-        from auvform.report.writers import save_certificates
+    return results, fleets
 
-        try:
-            n = save_certificates(results, save_certificate, "--save-certificate")
-        except OutputError as exc:
-            _fail(str(exc))
-        if n:
-            _say(f"auvform: wrote {n} arrays to {save_certificate}")
+
+def _certify_one(
+    f: str,
+    index: int,
+    gains: tuple[Any, Any, Any],
+    opts: Any,
+    certificates: Path | None,
+    fleets: dict[int, FleetConfig],
+    warnings: list[str],
+) -> tuple[Any, str | None]:
+    """One file's result and certificate-store status; an invalid file or an internal error
+    becomes its result (told on stderr), never an exception that stops the gate."""
+    from auvform.certification import certify as run_certify
+    from auvform.certification import internal_error_result, invalid_result
+    from auvform.config import ConfigError
+    from auvform.lint import fleet_warnings
+
+    status: str | None = None
+    try:
+        fleet = _load(f).with_gains(*gains)
+        fleets[index] = fleet
+        w = fleet_warnings(fleet)
+        _warn(w)
+        warnings += w
+        if certificates is not None:
+            from auvform.gate import certify_with_store
+
+            outcome = certify_with_store(fleet, certificates, opts)
+            r, status = outcome.result, outcome.status
         else:
-            _say(
-                "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
-                f"function); {save_certificate} not written"
-            )
+            r = run_certify(fleet, opts)
+    except ConfigError as exc:
+        r = invalid_result(exc)
+        _say(f"auvform: error: {exc}")
+    except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
+        r = internal_error_result(f, exc)
+        _say(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
+    return r, status
+
+
+def _store_certificates(
+    results: list[Any], fleets: dict[int, FleetConfig], save_certificate: Path
+) -> None:
+    """``--save-certificate``: one file's JSON certificate, or the ``.npz`` array dump."""
+    if _json_certificate(save_certificate):
+        _save_json_certificate(results[0], fleets.get(0), save_certificate)
+        return
+    from auvform.report.outputs import OutputError
+    from auvform.report.writers import save_certificates
+
+    try:
+        n = save_certificates(results, save_certificate, "--save-certificate")
+    except OutputError as exc:
+        _fail(str(exc))
+    if n:
+        _say(f"auvform: wrote {n} arrays to {save_certificate}")
+    else:
+        _say(
+            "auvform: warning: no certificate to save (nothing was certified by a Lyapunov "
+            f"function); {save_certificate} not written"
+        )
+
+
+def _certify_summary(results: list[Any], quiet: bool) -> int:
+    """The summary line on stderr (unless quiet) and the exit code: 2 some file invalid, 0 every
+    file certified, else 1."""
     counts = {
         v: sum(r.verdict == v for r in results)
         for v in ("certified", "rejected", "inconclusive", "invalid")
@@ -446,8 +526,7 @@ def certify(
             f"{counts['inconclusive']} inconclusive, {counts['invalid']} invalid "
             f"in {len(results)} file{'s' if len(results) != 1 else ''}"
         )
-    code = 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
-    raise typer.Exit(code)
+    return 2 if counts["invalid"] else (0 if counts["certified"] == len(results) else 1)
 
 
 def _save_json_certificate(result: Any, fleet: FleetConfig | None, path: Path) -> None:
@@ -546,7 +625,7 @@ class _ResultStream:
 
 @app.command()
 def topology(
-    file: Annotated[Path, typer.Argument(help="A fleet file.")],
+    file: FleetFileArgument,
     format: TextJsonFormat = "text",
 ) -> None:
     """Show each topology: links, reachability, eigenvalues of B + L.
@@ -634,7 +713,7 @@ def main() -> None:
 
 @app.command()
 def simulate(
-    file: Annotated[Path, typer.Argument(help="A fleet file.")],
+    file: FleetFileArgument,
     runs: Annotated[
         str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
     ] = None,
@@ -726,17 +805,61 @@ def simulate(
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """
+    o = _parse_simulate_options(
+        format,
+        (alpha, beta, T),
+        (runs, duration, seed, tolerance, path),
+        (plant, actuation, params, scheduler, lag, substeps, saturation),
+        (delay_schedule, topology_schedule),
+    )
+    _check_simulate_outputs(plot, save)
+    fleet, warnings = _simulation_fleet(file, o)
+    result = _run_simulation(file, fleet, o, warnings)
+    summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
+    raise typer.Exit(0 if summary["converged"] else 1)
+
+
+@dataclass(frozen=True)
+class _SimulateOptions:
+    """``simulate``'s parsed options: the format, gain overrides, `spec_from_fleet` overrides
+    and the plant choices (``overrides`` gains the schedules once the fleet is loaded)."""
+
+    fmt: str
+    gains: tuple[Any, Any, Any]
+    overrides: dict[str, Any]
+    plant: str
+    actuation: str
+    params: str
+    lag: float | None
+    substeps: int
+    saturation: bool
+    scheduler: str | None
+    delay_schedule: str | None
+    topology_schedule: str | None
+    delay: Any
+
+
+def _parse_simulate_options(
+    format: str,
+    gain_texts: tuple[str | None, str | None, str | None],
+    spec_texts: tuple[str | None, str | None, str | None, str | None, str | None],
+    plant_texts: tuple[str, str, str | None, str | None, str | None, str, bool],
+    schedules: tuple[str | None, str | None],
+) -> _SimulateOptions:
+    """Parse ``simulate``'s options (one line and exit 2 on a bad one)."""
     from auvform.options import (
         OptionError,
         parse_choice,
         parse_delay_schedule,
         parse_integer,
         parse_number,
-        parse_topology_schedule,
     )
 
+    runs, duration, seed, tolerance, path = spec_texts
+    plant, actuation, params, scheduler, lag, substeps, saturation = plant_texts
+    delay_schedule, topology_schedule = schedules
     fmt = _format(format, FORMATS_TEXT_JSON)
-    a, b, t = _gains(alpha, beta, T, fmt)
+    a, b, t = _gains(*gain_texts, fmt)
     try:
         overrides: dict[str, Any] = {
             "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
@@ -764,6 +887,26 @@ def simulate(
         delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
+    assert plant_v is not None and actuation_v is not None
+    return _SimulateOptions(
+        fmt,
+        (a, b, t),
+        overrides,
+        plant_v,
+        actuation_v,
+        params_v,
+        lag_v,
+        substeps_v,
+        saturation,
+        scheduler,
+        delay_schedule,
+        topology_schedule,
+        delay_v,
+    )
+
+
+def _check_simulate_outputs(plot: Path | None, save: Path | None) -> None:
+    """``--plot`` must be a folder that can be created, ``--save`` a writable .npz/.csv."""
     if plot is not None:
         from auvform.report.outputs import OutputError, check_dir_target
 
@@ -773,32 +916,48 @@ def simulate(
             _fail(str(exc))
     _check_output(save, "--save", (".npz", ".csv"))
 
+
+def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, list[str]]:
+    """Load the fleet with the gain overrides, add the schedules to ``o.overrides``, and tell
+    the warnings (returned)."""
     from auvform.config import ConfigError
     from auvform.lint import fleet_warnings, simulate_option_warnings
+    from auvform.options import OptionError, parse_topology_schedule
+
+    try:
+        fleet = _load(str(file)).with_gains(*o.gains)
+    except ConfigError as exc:
+        _fail(str(exc), o.fmt, exc)
+    overrides, delay_v = o.overrides, o.delay
+    try:
+        if delay_v is not None:
+            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
+        if o.topology_schedule is not None:
+            names = [tp.name for tp in fleet.topologies]
+            ts = parse_topology_schedule(o.topology_schedule, names)
+            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
+    except OptionError as exc:
+        _fail(str(exc), o.fmt, exc)
+    warnings = fleet_warnings(fleet) + simulate_option_warnings(
+        fleet, o.delay_schedule, o.topology_schedule, delay_v
+    )
+    _warn(warnings)
+    return fleet, warnings
+
+
+def _run_simulation(
+    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str]
+) -> Any:
+    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2)."""
+    from auvform.config import ConfigError
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
 
     try:
-        fleet = _load(str(file)).with_gains(a, b, t)
-    except ConfigError as exc:
-        _fail(str(exc), fmt, exc)
-    try:
-        if delay_v is not None:
-            overrides["delay_schedule"] = list(delay_v) if isinstance(delay_v, tuple) else delay_v
-        if topology_schedule is not None:
-            ts = parse_topology_schedule(topology_schedule, [tp.name for tp in fleet.topologies])
-            overrides["topology_schedule"] = [list(x) for x in ts] if isinstance(ts, tuple) else ts
-    except OptionError as exc:
-        _fail(str(exc), fmt, exc)
-    warnings = fleet_warnings(fleet) + simulate_option_warnings(
-        fleet, delay_schedule, topology_schedule, delay_v
-    )
-    _warn(warnings)
-    try:
-        if "witness" in (delay_schedule or "", topology_schedule or ""):
-            overrides["witness"] = _witness_for(fleet)
-        spec = spec_from_fleet(fleet, **overrides)
-        if plant_v == "remus100" and actuation_v == "real":
+        if "witness" in (o.delay_schedule or "", o.topology_schedule or ""):
+            o.overrides["witness"] = _witness_for(fleet)
+        spec = spec_from_fleet(fleet, **o.overrides)
+        if o.plant == "remus100" and o.actuation == "real":
             from auvform.plants.bridge import run_guided
 
             with _Progress(False, None).phase(
@@ -807,14 +966,14 @@ def simulate(
                 result = run_guided(
                     fleet,
                     spec,
-                    params_v,
-                    substeps=substeps_v,
-                    lag=lag_v or None,
-                    scheduler=scheduler,
+                    o.params,
+                    substeps=o.substeps,
+                    lag=o.lag or None,
+                    scheduler=o.scheduler,
                 )
             for w in result.meta.get("warnings", []):
                 _say(f"auvform: warning: {w}")
-        elif plant_v == "remus100":
+        elif o.plant == "remus100":
             from auvform.plants.closed_loop import run_plant
 
             if spec.runs > 1:
@@ -825,10 +984,10 @@ def simulate(
                     fleet,
                     spec,
                     "remus100",
-                    params_v,
-                    saturation=saturation,
-                    lag=lag_v or None,
-                    substeps=substeps_v,
+                    o.params,
+                    saturation=o.saturation,
+                    lag=o.lag or None,
+                    substeps=o.substeps,
                 )
             for w in result.meta.get("warnings", []):
                 _say(f"auvform: warning: {w}")
@@ -842,37 +1001,28 @@ def simulate(
                     fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
                 )
     except ConfigError as exc:
-        _fail(str(exc), fmt, exc)
+        _fail(str(exc), o.fmt, exc)
     except ValueError as exc:
-        _fail(f"{file}: {exc}", fmt)
-    summary = result.summary()
+        _fail(f"{file}: {exc}", o.fmt)
+    return result
+
+
+def _write_simulation_outputs(
+    result: Any,
+    fleet: FleetConfig,
+    warnings: list[str],
+    plot: Path | None,
+    save: Path | None,
+    fmt: str,
+) -> dict[str, Any]:
+    """The figures (``--plot``), trajectories (``--save``) and the summary on stdout (returned)."""
+    summary: dict[str, Any] = result.summary()
     summary["file"] = fleet.path
     summary["warnings"] = warnings + [
         w for w in result.meta.get("warnings", []) if w not in warnings
     ]
     if plot is not None:
-        from auvform.plot import plot_actuators, plot_simulation
-
-        rate = None
-        if fleet.gains.complete():
-            from auvform.certification import CertifyOptions
-            from auvform.certification import certify as run_certify
-
-            verdict = run_certify(fleet, CertifyOptions(simulate=False))
-            rate = verdict.rate if verdict.verdict == "certified" else None
-        try:
-            plot.mkdir(exist_ok=True)
-            written = plot_simulation(result, plot, rate=rate, title=fleet.name)
-            if "_inputs" in result.meta:
-                written += plot_actuators(result, plot, title=fleet.name)
-            if "_log0" in result.meta:
-                from auvform.plants.remus_plot import plot_guidance
-
-                written += plot_guidance(result, plot, title=fleet.name)
-        except OSError as exc:
-            from auvform.report.outputs import describe_os_error
-
-            _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
+        written = _simulation_figures(result, fleet, plot)
         summary["figures"] = [str(p) for p in written]
         _say(f"auvform: wrote {len(written)} figures to {plot}")
     if save is not None:
@@ -891,7 +1041,34 @@ def simulate(
             from auvform.report.simulation import render_simulation
 
             render_simulation(summary, _out())
-    raise typer.Exit(0 if summary["converged"] else 1)
+    return summary
+
+
+def _simulation_figures(result: Any, fleet: FleetConfig, plot: Path) -> list[Path]:
+    """Draw the figures into ``plot`` (the certified rate's envelope when certified)."""
+    from auvform.plot import plot_actuators, plot_simulation
+
+    rate = None
+    if fleet.gains.complete():
+        from auvform.certification import CertifyOptions
+        from auvform.certification import certify as run_certify
+
+        verdict = run_certify(fleet, CertifyOptions(simulate=False))
+        rate = verdict.rate if verdict.verdict == "certified" else None
+    try:
+        plot.mkdir(exist_ok=True)
+        written = plot_simulation(result, plot, rate=rate, title=fleet.name)
+        if "_inputs" in result.meta:
+            written += plot_actuators(result, plot, title=fleet.name)
+        if "_log0" in result.meta:
+            from auvform.plants.remus_plot import plot_guidance
+
+            written += plot_guidance(result, plot, title=fleet.name)
+    except OSError as exc:
+        from auvform.report.outputs import describe_os_error
+
+        _fail(f"--plot: cannot write into {str(plot)!r}: {describe_os_error(exc)}")
+    return written
 
 
 @app.command()
@@ -996,10 +1173,8 @@ def sweep(
             help="Fleet file (default: the paper's alterable topology of Examples 2–3)."
         ),
     ] = None,
-    alpha: Annotated[
-        str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")
-    ] = None,
-    beta: Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")] = None,
+    alpha: GridAxisOption = None,
+    beta: GridAxisOption = None,
     T: Annotated[
         str | None, typer.Option("--T", help="START:STOP:NUM (inclusive) or a value.")
     ] = None,
@@ -1046,8 +1221,54 @@ def sweep(
 
     Example: auvform sweep --delay 1:4
     """
+    fmt, top_v, margin_v, budget, delay_v = _parse_sweep_options(
+        format, top, margin, (budget, time_limit), delay, out_file, plot
+    )
+    t_start = time.perf_counter()
+    fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    result = _run_sweep(fleet, grid, top_v, margin_v)
+    from auvform.tuning import sweep_document
+
+    doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    _warn(doc["warnings"])
+    _write_sweep_outputs(result, fleet, doc, out_file, plot)
+    doc["process_seconds"] = time.perf_counter() - t_start
+    _print_sweep(doc, fmt)
+    if not certify_best:
+        raise typer.Exit(0)
+    best = doc["best"]
+    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
+
+
+def _print_sweep(doc: dict[str, Any], fmt: str) -> None:
+    """The sweep document on stdout: indented JSON or the text report."""
+    with _stdout_guard():
+        if fmt == "json":
+            import json
+
+            from auvform.report.json import jsonable
+
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
+        else:
+            from auvform.report.sweep import render_sweep
+
+            render_sweep(doc, _out())
+
+
+def _parse_sweep_options(
+    format: str,
+    top: str,
+    margin: str,
+    budget_texts: tuple[str, str | None],
+    delay: str | None,
+    out_file: Path | None,
+    plot: Path | None,
+) -> tuple[str, int, float, Any, tuple[int, int] | None]:
+    """``sweep``'s options checked (one line and exit 2 on a bad one): the format, top, margin,
+    the certifying budget and the delay range."""
     from auvform.options import OptionError, parse_delay_range, parse_integer, parse_number
 
+    budget, time_limit = budget_texts
     fmt = _format(format, FORMATS_TEXT_JSON)
     try:
         top_v = parse_integer(top, "--top", lo=1, hi=100)
@@ -1060,16 +1281,26 @@ def sweep(
     assert top_v is not None and margin_v is not None and budget_v is not None
     _check_output(out_file, "--out", (".csv", ".npz"))
     _check_output(plot, "--plot", (".png", ".svg", ".pdf"))
+    from auvform.sweep import CertifyBudget
 
+    return fmt, top_v, margin_v, CertifyBudget(solves=budget_v, time_limit=limit_v), delay_v
+
+
+def _sweep_fleet_and_grid(
+    file: Path | None,
+    fmt: str,
+    axes: tuple[str | None, str | None, str | None],
+    delay: str | None,
+    delay_v: tuple[int, int] | None,
+    varying: bool | None,
+) -> tuple[FleetConfig, Any]:
+    """The fleet with the delay overrides, and the (α, β, T) grid (defaults by delay)."""
     import numpy as np
 
     from auvform.config import ConfigError, Delay
     from auvform.report.json import tidy_decimal
     from auvform.sweep import Grid, parse_range
-    from auvform.sweep import sweep as run_sweep
-    from auvform.tuning import sweep_document
 
-    t_start = time.perf_counter()
     path = file if file is not None else _default_fleet()
     try:
         fleet = _load(str(path))
@@ -1092,6 +1323,7 @@ def sweep(
         # certified and reported
         return np.array([tidy_decimal(float(v)) for v in parse_range(text, name)])
 
+    alpha, beta, T = axes
     try:
         grid = Grid(
             axis(alpha or defaults[0], "alpha"),
@@ -1102,25 +1334,31 @@ def sweep(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
+    return fleet, grid
 
+
+def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float) -> Any:
+    """The exact sweep over ``grid`` (progress on a terminal stderr)."""
     from rich.progress import Progress
+
+    from auvform.sweep import sweep as run_sweep
 
     err = _err()
     with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
         task = bar.add_task("sweeping", total=grid.points)
-        result = run_sweep(
+        return run_sweep(
             fleet,
             grid,
-            top=max(top_v, 200),
-            margin=margin_v,
+            top=max(top, 200),
+            margin=margin,
             progress=lambda k, _n: bar.advance(task, k),
         )
-    from auvform.sweep import CertifyBudget
 
-    doc = sweep_document(
-        fleet, result, top_v, certify_best, CertifyBudget(solves=budget_v, time_limit=limit_v)
-    )
-    _warn(doc["warnings"])
+
+def _write_sweep_outputs(
+    result: Any, fleet: FleetConfig, doc: dict[str, Any], out_file: Path | None, plot: Path | None
+) -> None:
+    """The grid (``--out``) and the feasible-region figure (``--plot``)."""
     if out_file is not None:
         from auvform.report.writers import write_grid
 
@@ -1138,22 +1376,6 @@ def sweep(
 
             _fail(f"--plot: cannot write {str(plot)!r}: {describe_os_error(exc)}")
         _say(f"auvform: wrote {plot}")
-    doc["process_seconds"] = time.perf_counter() - t_start
-    with _stdout_guard():
-        if fmt == "json":
-            import json
-
-            from auvform.report.json import jsonable
-
-            _write_stdout(json.dumps(jsonable(doc), indent=2))
-        else:
-            from auvform.report.sweep import render_sweep
-
-            render_sweep(doc, _out())
-    if not certify_best:
-        raise typer.Exit(0)
-    best = doc["best"]
-    raise typer.Exit(0 if best and best.get("verdict") == "certified" else 1)
 
 
 # --------------------------------------------------------------------------- margins

@@ -242,6 +242,192 @@ def _rho2_real_both(
             np.maximum(out, s1, out=out)
 
 
+@dataclass(frozen=True, eq=False)
+class _SweepRun:
+    """What every block of one `sweep` shares: the grid, the spectra, the ranking, and the kept
+    (T-major) arrays, ``None`` unless kept."""
+
+    grid: Grid
+    spectra: list[Any]
+    reduced: bool
+    limit: float
+    top: int
+    rho_all: np.ndarray | None
+    thm_all: np.ndarray | None
+    progress: Callable[[int, int], None] | None
+
+
+def _delay_free_work(
+    run: _SweepRun, sizes: tuple[int, int, int], part: list[tuple[int, int, int]]
+) -> tuple[list[int], list[_HeapItem]]:
+    """One thread's blocks of a delay-free sweep: counts (feasible, theorem_feasible,
+    disagreements) and its best points."""
+    grid, spectra, reduced, limit, top = run.grid, run.spectra, run.reduced, run.limit, run.top
+    rho_all, thm_all, progress, N = run.rho_all, run.thm_all, run.progress, grid.points
+    kt, ka, kb = sizes
+    counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
+    local: list[_HeapItem] = []
+    full = (kt, ka, kb)
+    # scratch arrays reused by every block: no allocation (and no page faults) per block
+    f = [np.empty(full) for _ in range(4)]
+    m = [np.empty(full, dtype=bool) for _ in range(4)]
+    for k0, i0, j0 in part:
+        t = grid.T[k0 : k0 + kt, None, None]
+        a = grid.alpha[None, i0 : i0 + ka, None]
+        b = grid.beta[None, None, j0 : j0 + kb]
+        shape = (t.shape[0], a.shape[1], b.shape[2])
+        sl = tuple(slice(0, x) for x in shape)
+        worst, tmp, s1, s2 = (x[sl] for x in f)
+        thm, th, m1, m2 = (x[sl] for x in m)
+        single = len(spectra) == 1
+        if not single:
+            worst.fill(0.0)
+            thm.fill(True)
+        for lam in spectra:
+            r = worst if single else tmp
+            if reduced:
+                lo, hi = lam[0].real, lam[-1].real
+                _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
+                np.sqrt(r, out=r)
+                # Θ1(λ)/λ = T(αT − 2β)λ + 4 is linear in λ > 0: (11) holds at every
+                # λ ∈ [λ_min, λ_max] iff it holds at λ_max (property-tested)
+                theorem1_holds_real((hi,), a, b, t, thm if single else th, (s1, s2, m1))
+            else:
+                np.copyto(r, quadratic_root_moduli(lam, a, b, t).max(axis=-1))
+                np.copyto(thm if single else th, theorem1_holds(lam, a, b, t))
+            verdict = thm if single else th
+            # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
+            # (Theorem 1 is exact: almost always none, so the boundary test is rare)
+            np.less(r, 1.0, out=m1)
+            if single:
+                counts[0] += int(np.count_nonzero(m1))
+            np.not_equal(verdict, m1, out=m2)
+            if np.count_nonzero(m2):
+                np.subtract(r, 1.0, out=s1)
+                np.abs(s1, out=s1)
+                np.greater(s1, BOUNDARY, out=m1)
+                m2 &= m1
+                counts[2] += int(np.count_nonzero(m2))
+            if not single:
+                np.maximum(worst, r, out=worst)
+                thm &= th
+        if not single:
+            np.less(worst, 1.0, out=m1)
+            counts[0] += int(np.count_nonzero(m1))
+        counts[1] += int(np.count_nonzero(thm))
+        _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
+        if rho_all is not None and thm_all is not None:  # allocated when the arrays are kept
+            rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
+            thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
+        if progress:
+            progress(worst.size, N)
+    return counts, local
+
+
+def _sweep_delay_free(run: _SweepRun, chunk: int) -> tuple[list[int], list[_HeapItem]]:
+    """The delay-free sweep in blocks on up to two threads: the summed counts (feasible,
+    theorem_feasible, disagreements) and the best ``top`` points (a heap)."""
+    Na, Nb, Nt = run.grid.shape
+    # blocks of T × α × β with at most `chunk` points, β innermost (long, contiguous inner
+    # loops); the α-only and β-only parts of the formulas are computed on small slices
+    kb = min(Nb, max(1, chunk))
+    ka = min(Na, max(1, chunk // kb))
+    kt = min(Nt, max(1, chunk // (kb * ka)))
+    blocks = [
+        (k0, i0, j0)
+        for k0 in range(0, Nt, kt)
+        for i0 in range(0, Na, ka)
+        for j0 in range(0, Nb, kb)
+    ]
+
+    def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list[_HeapItem]]:
+        return _delay_free_work(run, (kt, ka, kb), part)
+
+    # NumPy releases the GIL inside each array operation: two threads use both cores
+    workers = 2 if len(blocks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+    parts = [blocks[w::workers] for w in range(workers)]
+    if workers == 1:
+        results = [work(parts[0])]
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            results = list(ex.map(work, parts))
+    totals = [0, 0, 0]
+    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
+    for counts, local in results:
+        totals[0] += counts[0]
+        totals[1] += counts[1]
+        totals[2] += counts[2]
+        for item in local:
+            if len(heap) < run.top:
+                heapq.heappush(heap, item)
+            elif item[0] > heap[0][0]:
+                heapq.heapreplace(heap, item)
+    return totals, heap
+
+
+def _sweep_delayed(
+    run: _SweepRun, fleet: FleetConfig, delay: Delay, chunk: int
+) -> tuple[list[int], list[_HeapItem]]:
+    """The sweep under a delay bound (every constant delay in it, exactly): the counts (feasible,
+    theorem_feasible, theorem accepts unstable, theorem rejects stable) and the best points."""
+    from auvform.delayblocks import delay_pieces
+
+    grid = run.grid
+    Na, Nb, Nt = grid.shape
+    ds = delay.values
+    # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
+    # releases the GIL inside the batched eigenvalue calls
+    kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
+    pieces = [
+        {
+            (ti, d): delay_pieces(tp, d, float(T))
+            for ti, tp in enumerate(fleet.topologies)
+            for d in ds
+        }
+        for T in grid.T
+    ]
+    tasks = [(k, j0) for k in range(Nt) for j0 in range(0, Nb, kb)]
+
+    def delay_work(task: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        k, j0 = task
+        T = float(grid.T[k])
+        A_, B_ = np.meshgrid(grid.alpha, grid.beta[j0 : j0 + kb], indexing="ij")
+        a_flat, b_flat = A_.ravel(), B_.ravel()
+        worst = np.zeros(a_flat.size)
+        thm = np.ones(a_flat.size, dtype=bool)
+        for ti, lam in enumerate(run.spectra):
+            for d in ds:
+                for R0, Ra, Rb in pieces[k][ti, d]:
+                    mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
+                    r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
+                    np.maximum(worst, r, out=worst)
+                thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
+        return worst, thm
+
+    from auvform._threads import single_blas
+
+    counts = [0, 0, 0, 0]
+    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
+    workers = 2 if len(tasks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
+    with single_blas(), ThreadPoolExecutor(max_workers=workers) as ex:
+        for (k, j0), (worst, thm) in zip(tasks, ex.map(delay_work, tasks)):
+            nb = min(kb, Nb - j0)
+            ok = worst < 1.0
+            counts[0] += int(np.count_nonzero(ok))
+            counts[1] += int(np.count_nonzero(thm))
+            off = np.abs(worst - 1.0) > BOUNDARY
+            counts[2] += int(np.count_nonzero(off & thm & ~ok))
+            counts[3] += int(np.count_nonzero(off & ~thm & ok))
+            w3 = worst.reshape(Na, nb, 1)
+            _push(heap, w3, run.limit, run.top, grid, 0, j0, k)
+            if run.rho_all is not None and run.thm_all is not None:  # allocated when kept
+                run.rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
+                run.thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
+            if run.progress:
+                run.progress(worst.size, grid.points)
+    return counts, heap
+
+
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -267,154 +453,16 @@ def sweep(
     rho_all = np.empty((Nt, Na, Nb), dtype=np.float32) if keep else None
     thm_all = np.empty((Nt, Na, Nb), dtype=bool) if keep else None
     spectra, reduced = _spectra(fleet.topologies)
-    feasible = theorem_feasible = disagreements = accepts_unstable = rejects_stable = 0
-    heap: list[_HeapItem] = []  # max-heap of the best (−ρ, …)
-    limit = 1.0 - margin
+    run = _SweepRun(grid, spectra, reduced, 1.0 - margin, top, rho_all, thm_all, progress)
     notes: list[str] = []
     t0 = time.perf_counter()
     if delay is None:
-        # blocks of T × α × β with at most `chunk` points, β innermost (long, contiguous inner
-        # loops); the α-only and β-only parts of the formulas are computed on small slices
-        kb = min(Nb, max(1, chunk))
-        ka = min(Na, max(1, chunk // kb))
-        kt = min(Nt, max(1, chunk // (kb * ka)))
-        blocks = [
-            (k0, i0, j0)
-            for k0 in range(0, Nt, kt)
-            for i0 in range(0, Na, ka)
-            for j0 in range(0, Nb, kb)
-        ]
-
-        def work(part: list[tuple[int, int, int]]) -> tuple[list[int], list[_HeapItem]]:
-            counts = [0, 0, 0]  # feasible, theorem_feasible, disagreements
-            local: list[_HeapItem] = []
-            full = (kt, ka, kb)
-            # scratch arrays reused by every block: no allocation (and no page faults) per block
-            f = [np.empty(full) for _ in range(4)]
-            m = [np.empty(full, dtype=bool) for _ in range(4)]
-            for k0, i0, j0 in part:
-                t = grid.T[k0 : k0 + kt, None, None]
-                a = grid.alpha[None, i0 : i0 + ka, None]
-                b = grid.beta[None, None, j0 : j0 + kb]
-                shape = (t.shape[0], a.shape[1], b.shape[2])
-                sl = tuple(slice(0, x) for x in shape)
-                worst, tmp, s1, s2 = (x[sl] for x in f)
-                thm, th, m1, m2 = (x[sl] for x in m)
-                single = len(spectra) == 1
-                if not single:
-                    worst.fill(0.0)
-                    thm.fill(True)
-                for lam in spectra:
-                    r = worst if single else tmp
-                    if reduced:
-                        lo, hi = lam[0].real, lam[-1].real
-                        _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
-                        np.sqrt(r, out=r)
-                        # Θ1(λ)/λ = T(αT − 2β)λ + 4 is linear in λ > 0: (11) holds at every
-                        # λ ∈ [λ_min, λ_max] iff it holds at λ_max (property-tested)
-                        theorem1_holds_real((hi,), a, b, t, thm if single else th, (s1, s2, m1))
-                    else:
-                        np.copyto(r, quadratic_root_moduli(lam, a, b, t).max(axis=-1))
-                        np.copyto(thm if single else th, theorem1_holds(lam, a, b, t))
-                    verdict = thm if single else th
-                    # disagreements away from the boundary: theorem ≠ (ρ < 1) and |ρ − 1| > 1e-6
-                    # (Theorem 1 is exact: almost always none, so the boundary test is rare)
-                    np.less(r, 1.0, out=m1)
-                    if single:
-                        counts[0] += int(np.count_nonzero(m1))
-                    np.not_equal(verdict, m1, out=m2)
-                    if np.count_nonzero(m2):
-                        np.subtract(r, 1.0, out=s1)
-                        np.abs(s1, out=s1)
-                        np.greater(s1, BOUNDARY, out=m1)
-                        m2 &= m1
-                        counts[2] += int(np.count_nonzero(m2))
-                    if not single:
-                        np.maximum(worst, r, out=worst)
-                        thm &= th
-                if not single:
-                    np.less(worst, 1.0, out=m1)
-                    counts[0] += int(np.count_nonzero(m1))
-                counts[1] += int(np.count_nonzero(thm))
-                _push(local, worst, limit, top, grid, i0, j0, k0, t_major=True)
-                if keep:
-                    assert rho_all is not None and thm_all is not None  # allocated when keep
-                    rho_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = worst
-                    thm_all[k0 : k0 + kt, i0 : i0 + ka, j0 : j0 + kb] = thm
-                if progress:
-                    progress(worst.size, N)
-            return counts, local
-
-        # NumPy releases the GIL inside each array operation: two threads use both cores
-        workers = 2 if len(blocks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
-        parts = [blocks[w::workers] for w in range(workers)]
-        if workers == 1:
-            results = [work(parts[0])]
-        else:
-            with ThreadPoolExecutor(max_workers=workers) as ex:
-                results = list(ex.map(work, parts))
-        for counts, local in results:
-            feasible += counts[0]
-            theorem_feasible += counts[1]
-            disagreements += counts[2]
-            for item in local:
-                if len(heap) < top:
-                    heapq.heappush(heap, item)
-                elif item[0] > heap[0][0]:
-                    heapq.heapreplace(heap, item)
+        (feasible, theorem_feasible, disagreements), heap = _sweep_delay_free(run, chunk)
+        accepts_unstable = rejects_stable = 0
     else:
-        from auvform.delayblocks import delay_pieces
-
-        ds = delay.values
-        # tasks of about a thousand points (α × a slice of β at one T), two threads: LAPACK
-        # releases the GIL inside the batched eigenvalue calls
-        kb = max(1, min(Nb, min(chunk, 1024) // max(1, Na)))
-        pieces = [
-            {
-                (ti, d): delay_pieces(tp, d, float(T))
-                for ti, tp in enumerate(fleet.topologies)
-                for d in ds
-            }
-            for T in grid.T
-        ]
-        tasks = [(k, j0) for k in range(Nt) for j0 in range(0, Nb, kb)]
-
-        def delay_work(task: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-            k, j0 = task
-            T = float(grid.T[k])
-            A_, B_ = np.meshgrid(grid.alpha, grid.beta[j0 : j0 + kb], indexing="ij")
-            a_flat, b_flat = A_.ravel(), B_.ravel()
-            worst = np.zeros(a_flat.size)
-            thm = np.ones(a_flat.size, dtype=bool)
-            for ti, lam in enumerate(spectra):
-                for d in ds:
-                    for R0, Ra, Rb in pieces[k][ti, d]:
-                        mats = R0 + a_flat[:, None, None] * Ra + b_flat[:, None, None] * Rb
-                        r = np.abs(np.linalg.eigvals(mats)).max(axis=-1)
-                        np.maximum(worst, r, out=worst)
-                    thm &= theorem2_holds(lam, a_flat, b_flat, T, d)
-            return worst, thm
-
-        from auvform._threads import single_blas
-
-        workers = 2 if len(tasks) >= 2 and (os.cpu_count() or 1) >= 2 else 1
-        with single_blas(), ThreadPoolExecutor(max_workers=workers) as ex:
-            for (k, j0), (worst, thm) in zip(tasks, ex.map(delay_work, tasks)):
-                nb = min(kb, Nb - j0)
-                ok = worst < 1.0
-                feasible += int(np.count_nonzero(ok))
-                theorem_feasible += int(np.count_nonzero(thm))
-                off = np.abs(worst - 1.0) > BOUNDARY
-                accepts_unstable += int(np.count_nonzero(off & thm & ~ok))
-                rejects_stable += int(np.count_nonzero(off & ~thm & ok))
-                w3 = worst.reshape(Na, nb, 1)
-                _push(heap, w3, limit, top, grid, 0, j0, k)
-                if keep:
-                    assert rho_all is not None and thm_all is not None  # allocated when keep
-                    rho_all[k, :, j0 : j0 + nb] = w3[:, :, 0]
-                    thm_all[k, :, j0 : j0 + nb] = thm.reshape(Na, nb)
-                if progress:
-                    progress(worst.size, N)
+        counts, heap = _sweep_delayed(run, fleet, delay, chunk)
+        feasible, theorem_feasible, accepts_unstable, rejects_stable = counts
+        disagreements = 0
         if delay.varying:
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
@@ -825,40 +873,46 @@ def _certify_best_direct(
     return ranked, None, notes
 
 
-def _certify_best_switched(
-    fleet: FleetConfig,
-    ranked: list[RankedPoint],
-    top: int,
-    budget: CertifyBudget,
-    clock: Callable[[], float],
-    deadline: float | None,
-) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
-    from auvform.switching import replay_growth
+class _SwitchedSearch:
+    """The state of `_certify_best_switched`'s search (internal, mutable): the candidates'
+    block modes, the certificates found, the reused SDP cache, and the work spent."""
 
-    n = min(len(ranked), budget.candidates)
-    notes: list[str] = []
-    work = [0]  # SDP solves
-    points: dict[int, _Point] = {}
-    certs: dict[int, list[QuadraticCertificate]] = {}
-    cache: list[list[np.ndarray]] | None = None
-    best: int | None = None
-    examined = 0
-    stopped = ""
+    def __init__(
+        self,
+        fleet: FleetConfig,
+        ranked: list[RankedPoint],
+        budget: CertifyBudget,
+        clock: Callable[[], float],
+        deadline: float | None,
+    ) -> None:
+        self.fleet, self.ranked, self.budget = fleet, ranked, budget
+        self.clock, self.deadline = clock, deadline
+        self.work = [0]  # SDP solves
+        self.points: dict[int, _Point] = {}
+        self.certs: dict[int, list[QuadraticCertificate]] = {}
+        self.cache: list[list[np.ndarray]] | None = None
+        self.examined = 0
 
-    def point(i: int) -> _Point:
-        if i not in points:
-            c = ranked[i]
-            points[i] = _block_modes(fleet, _switched_modes(fleet, c["alpha"], c["beta"], c["T"]))
-        return points[i]
+    def point(self, i: int) -> _Point:
+        if i not in self.points:
+            c = self.ranked[i]
+            modes = _switched_modes(self.fleet, c["alpha"], c["beta"], c["T"])
+            self.points[i] = _block_modes(self.fleet, modes)
+        return self.points[i]
 
-    def attempt(i: int) -> bool | None:
+    def out_of_time(self) -> bool:
+        return self.deadline is not None and self.clock() > self.deadline
+
+    def attempt(self, i: int) -> bool | None:
         """Decide candidate i: True certified, False not, None out of budget."""
-        nonlocal cache, examined
-        c = ranked[i]
-        pt = point(i)
-        if cache is None:
-            cache = [[] for _ in pt.blocks]
-        examined += 1
+        from auvform.switching import replay_growth
+
+        fleet = self.fleet
+        c = self.ranked[i]
+        pt = self.point(i)
+        if self.cache is None:
+            self.cache = [[] for _ in pt.blocks]
+        self.examined += 1
         lower, seq = _product_witness(pt.full)
         if lower > 1.0 + TOL:
             from auvform.spectra import lifted_delay_matrix
@@ -875,90 +929,111 @@ def _certify_best_switched(
             c["verdict"] = "rejected" if grows > 1.0 else "inconclusive"
             c["witness"] = {"sequence": list(seq), "growth": lower, "replayed_growth": grows}
             return False
-        got, out = _certify_blocks(pt, cache, work, budget.solves)
+        got, out = _certify_blocks(pt, self.cache, self.work, self.budget.solves)
         if got is None:
             if out:
                 return None
             c["verdict"] = "inconclusive"
             return False
-        certs[i] = got
+        self.certs[i] = got
         c["verdict"] = "certified"
         c["rate"] = float(max(v.gamma for v in got))
         return True
 
-    def out_of_time() -> bool:
-        return deadline is not None and clock() > deadline
+    def first(self, n: int, top: int) -> tuple[int | None, str]:
+        """Rank order for the ``top`` best, then every tenth, until one is certified: the best
+        (or None) and why the search stopped early ("time", "solves" or "")."""
+        for i in _stride_order(n, top):
+            if self.out_of_time():
+                return None, "time"
+            ok = self.attempt(i)
+            if ok is None:
+                return None, "solves"
+            if ok:
+                return i, ""
+        return None, ""
 
-    # 1. rank order for the `top` best, then every tenth, until one is certified
-    for i in _stride_order(n, top):
-        if out_of_time():
-            stopped = "time"
-            break
-        ok = attempt(i)
-        if ok is None:
-            stopped = "solves"
-            break
-        if ok:
-            best = i
-            break
-    # 2. better-ranked untried points, most tightly bounded by the known certificates first
-    if best is not None and not stopped:
+    def improve(self, best: int) -> tuple[int, str]:
+        """Better-ranked untried points, most tightly bounded by the known certificates first,
+        until ``patience`` consecutive candidates fail: the best and why the search stopped."""
         from auvform.switching import verify_quadratic_certificate
 
         proxy: dict[int, float] = {}
         folded: set[int] = set()  # certificates already folded into `proxy`
         failures = 0
-        while failures < budget.patience:
-            if out_of_time():
-                stopped = "time"
-                break
-            todo = [i for i in range(best) if "verdict" not in ranked[i]]
+        while failures < self.budget.patience:
+            if self.out_of_time():
+                return best, "time"
+            todo = [i for i in range(best) if "verdict" not in self.ranked[i]]
             if not todo:
                 break
-            for j in sorted(certs):
+            for j in sorted(self.certs):
                 if j in folded:
                     continue
                 folded.add(j)
                 for i in todo:
                     # the hardest block decides; the others are rarely the obstacle
-                    pt = point(i)
+                    pt = self.point(i)
                     c0 = int(np.argmax(pt.rho))
-                    v = verify_quadratic_certificate(certs[j][c0].P, pt.blocks[c0])
+                    v = verify_quadratic_certificate(self.certs[j][c0].P, pt.blocks[c0])
                     g = math.inf if v is None else v.gamma
                     proxy[i] = min(proxy.get(i, math.inf), g)
             i = min(todo, key=lambda j: (proxy.get(j, math.inf), j))
-            ok = attempt(i)
+            ok = self.attempt(i)
             if ok is None:
-                stopped = "solves"
-                break
+                return best, "solves"
             if ok:
                 best, failures = i, 0
             else:
                 failures += 1
+        return best, ""
+
+
+def _certify_best_switched(
+    fleet: FleetConfig,
+    ranked: list[RankedPoint],
+    top: int,
+    budget: CertifyBudget,
+    clock: Callable[[], float],
+    deadline: float | None,
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
+    search = _SwitchedSearch(fleet, ranked, budget, clock, deadline)
+    best, stopped = search.first(min(len(ranked), budget.candidates), top)
+    if best is not None and not stopped:
+        best, stopped = search.improve(best)
+    notes: list[str] = []
     if stopped == "time":
         notes.append(
-            f"explicit time limit of {budget.time_limit:g} s expired after {examined} "
+            f"explicit time limit of {budget.time_limit:g} s expired after {search.examined} "
             "candidates: this result depends on the machine's speed"
         )
     elif stopped == "solves":
         notes.append(f"work budget of {budget.solves} SDP solves used up")
     notes.append(
-        f"examined {examined} candidates with {work[0]} SDP solves "
+        f"examined {search.examined} candidates with {search.work[0]} SDP solves "
         "(block-triangular SCC cascade, certificates reused across candidates)"
     )
     if best is None:
         notes.append("no candidate tried could be certified; the best ranked point is reported")
         return ranked, None, notes
+    return _confirm_best_switched(search, best, top, notes)
+
+
+def _confirm_best_switched(
+    search: _SwitchedSearch, best: int, top: int, notes: list[str]
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
+    """Tighten the best point's bound by bisection and confirm it by simulation."""
+    ranked, budget = search.ranked, search.budget
     c = ranked[best]
-    pt = points[best]
-    tight = _tighten(pt, certs[best], work, budget.solves + 8)
+    pt = search.points[best]
+    tight = _tighten(pt, search.certs[best], search.work, budget.solves + 8)
     rate = float(max(v.gamma for v in tight))
     c["rate"] = rate
     summary = (
         f"stable under every switching sequence: {len(pt.blocks)} diagonal block"
         f"{'s' if len(pt.blocks) > 1 else ''}, verified quadratic bound max γ = {rate:.6f}"
     )
-    gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
+    gains = search.fleet.with_gains(c["alpha"], c["beta"], c["T"])
     confirmed = _confirm_by_simulation(gains, rate, summary)
     c["verdict"] = confirmed.verdict
     c["settling_time"] = confirmed.settling_seconds
