@@ -59,6 +59,7 @@ from auvform.switching import (
     prove_spectral_radius_above,
     replay_growth,
 )
+from auvform.switching import Witness as SwitchingWitnessRaw
 from auvform.theorems import failed_inequalities, theorem1, theorem2
 from auvform.topology import Topology, eigenvalues, unreachable_followers
 
@@ -642,6 +643,18 @@ def per_mode(ctx: Context) -> Step:
     )
 
 
+def _delay_witness(w: SwitchingWitnessRaw) -> DelayWitness:
+    """A switched-system witness over the delay modes of one topology, as a delay sequence."""
+    return DelayWitness(
+        tuple(int(s.delay or 0) for s in w.sequence if isinstance(s, ModeRef)),
+        w.growth,
+        "lyapunov",
+        None,
+        w.proven_growth,
+        w.replayed_growth,
+    )
+
+
 def component_families(ctx: Context) -> Step:
     """Time-varying delay on one topology with several strongly connected components: the
     family {R_d} is block triangular for one follower order, so its JSR is the largest JSR of
@@ -685,14 +698,7 @@ def component_families(ctx: Context) -> Step:
         label = "followers " + ",".join(map(str, c.followers[:6])) + ("…" if c.size > 6 else "")
         if sa.verdict == "unstable" and sa.witness is not None:
             w = sa.witness
-            dw = DelayWitness(
-                tuple(int(s.delay or 0) for s in w.sequence if isinstance(s, ModeRef)),
-                w.growth,
-                "lyapunov",
-                None,
-                w.proven_growth,
-                w.replayed_growth,
-            )
+            dw = _delay_witness(w)
             text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
             check = Check(
                 "components",
@@ -938,14 +944,7 @@ def switched_reject(ctx: Context) -> Step:
                 decision=Decision("rejected", text, "switched system", witness=sw, key="topologies")
             )
         if not ctx.switches_topology:
-            dw = DelayWitness(
-                tuple(int(s.delay or 0) for s in seq),
-                w.growth,
-                "lyapunov",
-                None,
-                w.proven_growth,
-                w.replayed_growth,
-            )
+            dw = _delay_witness(w)
             text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
             return Step(
                 decision=Decision("rejected", text, "switched system", witness=dw, key="delay")
