@@ -24,7 +24,7 @@ from functools import cached_property
 
 import numpy as np
 
-from auvform.certification import messages as msg
+import auvform.certification.messages as msg
 from auvform.certification.evidence import (
     CertificateEvidence,
     CertifyOptions,
