@@ -165,10 +165,10 @@ def test_save_certificate(tmp_path):
         "certify", CONFIGS / "paper-example-3.yaml", "--no-simulate", "--save-certificate", out
     )
     assert r.exit_code == 0
-    data = np.load(out)
-    P = data["all.P"]
+    with np.load(out) as data:
+        P = data["all.P"]
+        mats = [data[f"all.mode{j}"] for j in range(4)]
     from auvform.switching import verify_quadratic_certificate
 
-    mats = [data[f"all.mode{j}"] for j in range(4)]
     c = verify_quadratic_certificate(P, mats)
     assert c is not None and c.gamma < 1

@@ -71,7 +71,8 @@ def test_save_npz_writes_the_name_given(tmp_path):
     p = tmp_path / "cert.bin"
     save_npz(p, {"P": np.eye(2)}, "--x")
     assert os.listdir(tmp_path) == ["cert.bin"]
-    assert np.array_equal(np.load(p)["P"], np.eye(2))
+    with np.load(p) as data:
+        assert np.array_equal(data["P"], np.eye(2))
 
 
 def _sim(error, tol=1.0, T=1.0):
