@@ -26,7 +26,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
-NOT_BENCHMARKS = {"fuzz"}  # a fuzzer: long by design, no timing
+NOT_BENCHMARKS = {"fuzz", "fuzz_cli"}  # fuzzers: long by design, no timing
+SCRIPT_ARGS = {"remus": ["configs/paper-example-1.yaml", "--runs", "10"]}  # scripts needing a file
 sys.path.insert(0, str(ROOT))
 
 
@@ -97,7 +98,11 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             t1 = time.perf_counter()
             r = subprocess.run(
-                [sys.executable, str(path)], capture_output=True, text=True, cwd=ROOT, timeout=1800
+                [sys.executable, str(path), *SCRIPT_ARGS.get(path.stem, [])],
+                capture_output=True,
+                text=True,
+                cwd=ROOT,
+                timeout=1800,
             )
             if r.returncode != 0:
                 failed.append(path.stem)
