@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from auvform.limits import (  # the bounds, in one place (numpy-free: the schema shares them)
+from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, shared with the schema)
     MAX_COORDINATE,
     MAX_DELAY,
     MAX_DWELL,
@@ -77,24 +77,6 @@ from auvform.paths import PATHS, leader_path
 from auvform.topology import Topology
 
 __all__ = [
-    "MAX_COORDINATE",
-    "MAX_DELAY",
-    "MAX_DWELL",
-    "MAX_FILE_BYTES",
-    "MAX_FOLLOWERS",
-    "MAX_GAIN",
-    "MAX_LIFTED",
-    "MAX_NAME",
-    "MAX_NODES",
-    "MAX_PERIOD",
-    "MAX_RUNS",
-    "MAX_SCHEDULE",
-    "MAX_SEED",
-    "MAX_SIM_BYTES",
-    "MAX_SIM_WORK",
-    "MAX_SPEED",
-    "MAX_STEPS",
-    "MAX_TOPOLOGIES",
     "ConfigError",
     "Delay",
     "FleetConfig",
