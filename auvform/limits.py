@@ -41,8 +41,10 @@ MAX_DELAY = 50
 """Largest delay in samples: the delay bound, and every delay of a simulation schedule."""
 MAX_TOPOLOGIES = 16
 """Largest number of topologies in one alterable-topology file."""
-MAX_LIFTED = 1200
-"""Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
+MAX_LIFTED = 4096
+"""Largest dimension 2 n (d_max + 1) of the lifted delay loop: one such matrix is 128 MiB.
+Whether the analysis of all its modes fits is estimated per command, in work units
+(`auvform.certification.modes.eig_work`, `auvform.sweep.grid_work`)."""
 MAX_NAME = 200
 """Longest fleet or topology name, in characters."""
 MAX_STEPS = 250_000

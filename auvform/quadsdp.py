@@ -29,10 +29,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from auvform.switching import (
+    MAX_SDP_COST,
     QuadraticCertificate,
     _pnorm_factor,
     _precondition,
     _transform,
+    sdp_cost,
     verify_quadratic_certificate,
 )
 
@@ -119,6 +121,9 @@ def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
     settings.verbose = False
     settings.max_threads = 1
     settings.max_iter = 100
+    # the supernodal LDLᵀ factors the dense cone blocks about three times faster than QDLDL;
+    # single-threaded it is as deterministic
+    settings.direct_solve_method = "faer"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solver = clarabel.DefaultSolver(Pq, q, Amat, b, cones, settings)
@@ -138,11 +143,14 @@ def quadratic_certificate(
     """The best verified common quadratic Lyapunov function found for the targets γ, in order.
 
     One Clarabel solve per target, counted in ``work``; no solve is started once
-    ``work.solves`` reaches ``max_solves``. Stops at the first target whose candidate verifies
+    ``work.solves`` reaches ``max_solves``, and none at all when one would cost more than
+    `auvform.switching.MAX_SDP_COST`. Stops at the first target whose candidate verifies
     below 1. Returns None when nothing verifies (positive definite P); the caller compares
     ``gamma`` with its own tolerance.
     """
     mats = [np.asarray(A, dtype=float) for A in matrices]
+    if sdp_cost(mats[0].shape[0], len(mats)) > MAX_SDP_COST:
+        return None
     P0 = _precondition(mats)
     L0 = _pnorm_factor(P0)
     if L0 is None:  # pragma: no cover - the average of PD matrices is PD

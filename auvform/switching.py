@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg as sla
 
 __all__ = [
+    "MAX_SDP_COST",
     "DwellResult",
     "QuadraticCertificate",
     "SwitchingAnalysis",
@@ -47,11 +48,33 @@ __all__ = [
     "product",
     "replay_growth",
     "sdp_certificate",
+    "sdp_cost",
     "verify_quadratic_certificate",
 ]
 
 EPS = np.finfo(float).eps
-MAX_SDP_DIMENSION = 80  # larger P make the interior-point solve take minutes
+MAX_SDP_COST = 1.5e9
+"""Largest work of one SDP solve, in the units of `sdp_cost` (about 5 s of Clarabel with its
+supernodal factorization on one core of a 2-core machine; a 40-dimensional lift with four modes
+costs 3.3e9 and takes half a minute to several minutes). A count, never a clock."""
+
+
+def sdp_cost(N: int, lmis: int) -> float:
+    """Work of one interior-point iteration of an SDP with ``lmis`` N × N LMIs (plus the two
+    bounds on P), in floating-point operations up to a constant.
+
+    Clarabel's KKT system holds one dense block of the cone's svec size m = N(N + 1)/2 per
+    PSD constraint, and factoring it costs m³: the work is (lmis + 2)·m³, whatever the number
+    of unknowns. This is why a common quadratic function on a lift of dimension N costs
+    like N⁶ (docs/theory.md §3).
+
+    >>> sdp_cost(24, 4) < MAX_SDP_COST < sdp_cost(40, 4)
+    True
+    """
+    m = N * (N + 1) // 2
+    return float(lmis + 2) * float(m) ** 3
+
+
 MODE_REL_ERROR = 64 * EPS
 """Entrywise relative distance between a mode built in floating point and the exact rational
 mode of the same decimal gains (a few roundings per entry, padded): certificates cover it."""
@@ -61,6 +84,9 @@ point (in a P-norm whose Cholesky factor is itself rounded), so a product bound 
 joint spectral radius closer to 1 than this."""
 DEFAULT_PRODUCT_WORK = 4e9
 """Default work budget of a product search, in N³ units (about 2 s of BLAS on one core)."""
+EIG_UNITS = 10.0
+"""Work of the eigenvalues of one N × N matrix, in N³ units (the QR algorithm: about 10 N³
+floating-point operations once reduced to Hessenberg form)."""
 
 
 # --------------------------------------------------------------------------- certificates
@@ -321,6 +347,7 @@ def search_products(
     norm_matrices: Sequence[np.ndarray] | None = None,
     theta: float | None = None,
     max_width: int = 4096,
+    rhos: Sequence[float] | None = None,
 ) -> ProductSearch:
     """Branch and bound over products in time order (Gripenberg, Linear Algebra Appl. 1996).
 
@@ -333,6 +360,8 @@ def search_products(
 
     ``norm_matrices`` are the modes in coordinates where the chosen norm is Euclidean (e.g. the
     P-norm of a quadratic certificate); by default the spectral norm of the matrices themselves.
+    ``rhos``, the modes' own spectral radii when the caller has them, spare the first level's
+    eigenvalues.
 
     The budget ``max_work`` counts work, not seconds: each product evaluated costs N³ for
     N × N matrices, so the result depends only on the inputs (never on the machine's speed).
@@ -370,7 +399,10 @@ def search_products(
         count += prods.shape[0]
         canon = np.nonzero(_canonical(seqs, m))[0]
         rho = np.zeros(prods.shape[0])
-        rho[canon] = _batched_rho(prods[canon])
+        if k == 1 and rhos is not None:
+            rho[:] = np.asarray(rhos, dtype=float)
+        else:
+            rho[canon] = _batched_rho(prods[canon])
         grow = rho ** (1.0 / k)
         i = int(np.argmax(grow))
         if grow[i] > lower:
@@ -511,6 +543,8 @@ def beam_search(
         return -1.0, ()
     stp = np.asarray(steps, dtype=float)
     unit = float(N) ** 3
+    if nb * EIG_UNITS * unit > max_work:  # not even the first level's eigenvalues
+        return -1.0, ()
     seqs: list[tuple[int, ...]] = [(b,) for b in range(nb)]
     prods = mats.copy()
     nrm = np.linalg.norm(prods, axis=(1, 2))
@@ -520,7 +554,7 @@ def beam_search(
     lens = stp.copy()
     best = -1.0
     best_seq: tuple[int, ...] = ()
-    work = 0.0
+    work = nb * EIG_UNITS * unit
     for level in range(depth):
         rho = np.max(np.abs(np.linalg.eigvals(prods)), axis=-1)
         with np.errstate(divide="ignore"):
@@ -542,7 +576,7 @@ def beam_search(
             kept.append(int(j))
             if len(kept) >= width:
                 break
-        cost = len(kept) * nb * unit * 2.0
+        cost = len(kept) * nb * unit * (2.0 + EIG_UNITS)
         if work + cost > max_work:
             break
         work += cost
@@ -587,6 +621,13 @@ def run_witness(
         lengths = [1, 2, 3, 4, 5, 6, 8, 11, 16]
     else:  # runs of τ … 2τ − 1 samples make every dwell-respecting signal
         lengths = _run_lengths(min_run, 2 * min_run - 1, 10)
+    count = sum(len(g) for g in groups) * len(lengths)
+    N = groups[0][0].shape[0]
+    # the powers (≤ 2 log₂ t products each) and one eigenvalue round must fit the budget, and
+    # one beam level must fit in memory (`beam_search`): decided from sizes, before any work
+    power_work = count * 2.0 * math.log2(max(lengths) + 1) * float(N) ** 3
+    if count * N * N > 2e7 or power_work + count * EIG_UNITS * float(N) ** 3 > max_work:
+        return None
     for gi, group in enumerate(groups):
         for mi, A in enumerate(group):
             for t in lengths:
@@ -755,7 +796,7 @@ def _gc_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> DwellCertific
     mats = [g[0] for g in groups]
     N = mats[0].shape[0]
     m = len(mats)
-    if N * m > 2 * MAX_SDP_DIMENSION:
+    if sdp_cost(N, m * (m + 1)) > MAX_SDP_COST:
         return None
     powers = [np.linalg.matrix_power(A, tau) for A in mats]
     Pv = [cp.Variable((N, N), symmetric=True) for _ in range(m)]
@@ -794,11 +835,13 @@ def _lifted_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> bool:
         for _ in range(tau, 2 * tau):
             blocks.append(Ak)
             Ak = g[0] @ Ak
-    if len(blocks) > 400 or blocks[0].shape[0] > MAX_SDP_DIMENSION:
+    if len(blocks) > 400:
         return False
     s = search_products(blocks, max_depth=4, max_width=2048)
     if s.complete and s.upper < 1.0:
         return True
+    if sdp_cost(blocks[0].shape[0], len(blocks)) > MAX_SDP_COST:
+        return False
     cert, _ = sdp_certificate(blocks, [0.999, 1 - 1e-6])
     return bool(cert is not None and cert.gamma < 1.0)
 
@@ -950,6 +993,7 @@ def _quadratic_upper(
 
 def _deep_bounds(
     mats: Sequence[np.ndarray],
+    rhos: Sequence[float],
     cert: QuadraticCertificate | None,
     lower: float,
     upper: float,
@@ -971,6 +1015,7 @@ def _deep_bounds(
         max_work=max_work,
         norm_matrices=norm_mats,
         theta=1 - PRODUCT_SLACK * 10 if norm_mats is not None else None,
+        rhos=rhos,
     )
     lower = max(lower, deep.lower)
     margin = (0.0 if cert is None else cert.margin * deep.depth) + PRODUCT_SLACK
@@ -994,34 +1039,43 @@ def analyze_switching(
     replay_matrices: Sequence[np.ndarray] | None = None,
     use_sdp: bool = True,
     quick: bool = False,
+    rhos: Sequence[float] | None = None,
 ) -> SwitchingAnalysis:
     """Decide stability under arbitrary switching among ``matrices`` where the mathematics allows.
 
     ``stable`` needs a verified upper bound below 1 − tol; ``unstable`` a product whose growth
     above one is *proven* (`proven_growth`), replayed on ``replay_matrices`` (default: the same
     matrices). ``quick`` asks the SDP one permissive question (is there any γ < 1?) instead of
-    also tightening γ. All budgets are work counts: the answer is the same on any machine.
+    also tightening γ. ``rhos``, the modes' spectral radii when the caller has them (from
+    smaller matrices with the same nonzero spectrum), spare their eigenvalues. All budgets are
+    work counts: the answer is the same on any machine.
     """
     import time
 
     t0 = time.monotonic()  # reported, never used in a decision
     mats = [np.asarray(A, dtype=float) for A in matrices]
-    rhos = tuple(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in mats)
+    rhos = (
+        tuple(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in mats)
+        if rhos is None
+        else tuple(float(r) for r in rhos)
+    )
     notes: list[str] = []
     solves = 0
     # 1. a quick exhaustive look at short products: lower bound, maybe a witness
     quick_depth = max(1, min(max_depth, int(math.log(4096) / math.log(max(2, len(mats))))))
-    search = search_products(mats, max_depth=quick_depth, max_work=max_work * 0.2)
+    search = search_products(mats, max_depth=quick_depth, max_work=max_work * 0.2, rhos=rhos)
     cert: QuadraticCertificate | None = None
     upper, upper_method = search.upper, "products in the spectral norm"
     lower = search.lower
     # 2. a common quadratic Lyapunov function
     N = mats[0].shape[0]
-    if use_sdp and N > MAX_SDP_DIMENSION:
+    cost = sdp_cost(N, len(mats))
+    if use_sdp and cost > MAX_SDP_COST:
         use_sdp = False
         notes.append(
-            f"the state dimension {N} is too large for the SDP certificate (at most "
-            f"{MAX_SDP_DIMENSION}); only product bounds were used"
+            f"a common quadratic Lyapunov function on the {N}-dimensional state with "
+            f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at most "
+            f"{MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
         )
     if lower <= 1 + tol and use_sdp:
         cert, solves = _quadratic_upper(mats, rhos, lower, quick)
@@ -1030,7 +1084,7 @@ def analyze_switching(
     # 3. stronger bound / deeper witness search, in the certificate's norm if there is one
     if not upper < 1 - tol and not lower > 1 + tol:
         deep, lower, upper, upper_method = _deep_bounds(
-            mats, cert, lower, upper, upper_method, max_depth, max_work, tol
+            mats, rhos, cert, lower, upper, upper_method, max_depth, max_work, tol
         )
         if deep.lower >= lower:
             search = deep if deep.depth >= search.depth or deep.lower > search.lower else search

@@ -392,11 +392,11 @@ def test_with_delay_goes_through_the_loader_checks():
     for bad in (Delay(3, 1), Delay(-1, 2), Delay(0, MAX_DELAY + 1), Delay(1, 2, "yes")):  # type: ignore[arg-type]
         with pytest.raises(OptionError, match=r"^--delay: "):
             fleet.with_delay(bad)
-    big = loads("version: 1\nfollowers: 20\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\n")
+    big = loads("version: 1\nfollowers: 64\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\n")
     with pytest.raises(OptionError, match="lifted delay loop") as info:
         big.with_delay(Delay(1, 40))
     assert info.value.source == "--delay"
-    assert big.with_delay(Delay(1, 29)).delay.max == 29  # 2·20·30 = 1200, the cap itself
+    assert big.with_delay(Delay(1, 31)).delay.max == 31  # 2·64·32 = 4096, the cap itself
 
 
 def test_loads_takes_bytes_and_load_refuses_an_empty_name():

@@ -108,10 +108,10 @@ def test_topologies():
 def test_delay_and_lifted_dimension():
     assert loads(fleet(n=4, delay=f"{{min: 0, max: {C.MAX_DELAY}}}")).delay.max == C.MAX_DELAY
     refused(fleet(n=4, delay=f"{{min: 0, max: {C.MAX_DELAY + 1}}}"), "delay.max", "at most 50")
-    # 2 n (d + 1) with n = 20: d = 29 gives 1200 exactly
-    assert 2 * 20 * (29 + 1) == C.MAX_LIFTED
-    loads(fleet(n=20, delay="{min: 0, max: 29}"))
-    refused(fleet(n=20, delay="{min: 0, max: 30}"), "delay.max", "dimension 1240")
+    # 2 n (d + 1) with n = 64: d = 31 gives 4096 exactly
+    assert 2 * 64 * (31 + 1) == C.MAX_LIFTED
+    loads(fleet(n=64, delay="{min: 0, max: 31}"))
+    refused(fleet(n=64, delay="{min: 0, max: 32}"), "delay.max", "dimension 4224")
 
 
 def test_dwell():

@@ -3,11 +3,11 @@
 Each decider looks at the fleet (through a shared, lazily computed `Context`), adds checks, and
 either settles the verdict or passes on. The order puts cheap, exact answers first:
 
-reachability → the paper's theorem (reported, never evidence) → the constant-delay spectral
-radii of (17) (reported) → exact structure (strongly connected components, rational arithmetic)
-→ resource bound → a single unstable mode (proven)
-→ per-mode certificates → the switched system → dwell time → the switched system's witness →
-undecided.
+reachability → the paper's theorem (reported, never evidence) → the work bound on the modes'
+eigenvalues → the constant-delay spectral radii of (17) (reported) → exact structure (strongly
+connected components, rational arithmetic) → the memory bound → a single unstable mode (proven)
+→ per-mode certificates → components → the switched system → dwell time → the switched system's
+witness → undecided. Every bound is estimated from sizes before the work, never timed.
 
 A new certificate kind is one more decider in `DECIDERS`. No decider says "certified" without a
 verified certificate or an exact proof, nor "rejected" without a proven, replayable witness
@@ -39,7 +39,15 @@ from auvform.certification.evidence import (
     Verdict,
     Witness,
 )
-from auvform.certification.modes import MODE_MEMORY, Gains3, Mode, build_modes, mode_memory
+from auvform.certification.modes import (
+    MAX_EIG_WORK,
+    MODE_MEMORY,
+    Gains3,
+    Mode,
+    build_modes,
+    eig_work,
+    mode_memory,
+)
 from auvform.config import FleetConfig
 from auvform.exact import exact_mode_stable
 from auvform.spectra import (
@@ -180,6 +188,7 @@ class Context:
             parts = [(f"delay {d}", [m for m in self.modes if m.delay == d]) for d in delay.values]
         else:
             parts = [("all", list(self.modes))]
+        rho = dict(zip([m.ref for m in self.modes], self.rho))
         out = []
         for name, group in parts:
             sa = analyze_switching(
@@ -190,6 +199,7 @@ class Context:
                 max_work=self.opt.product_work,
                 replay_matrices=[m.full() for m in group],
                 quick=self.opt.quick,
+                rhos=[rho[m.ref] for m in group],
             )
             out.append(_Group(name, tuple(group), sa))
         return out
@@ -455,6 +465,25 @@ def _worst_eigenvalue(top: Topology, g: Gains3) -> tuple[complex, float, tuple[i
         if roots[j] > best[1]:
             best = (lams[j], float(roots[j]), c.followers)
     return best
+
+
+def eigen_budget(ctx: Context) -> Step:
+    """Refuse, before computing them, mode eigenvalues whose work would exceed the bound
+    (estimated from sizes, `eig_work`: the same answer on any machine)."""
+    work = eig_work(ctx.fleet)
+    if work <= MAX_EIG_WORK:
+        return Step()
+    return Step(
+        decision=Decision(
+            "inconclusive",
+            f"the eigenvalues of the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} "
+            f"modes would cost {work:.1e} work units (at most {MAX_EIG_WORK:.1e}: Σ size³ over "
+            "their strongly connected blocks): skipped; lower delay.max or the number of "
+            "topologies",
+            "resources",
+            key="delay" if ctx.fleet.delay else "topologies",
+        )
+    )
 
 
 def resources(ctx: Context) -> Step:
@@ -978,6 +1007,7 @@ Decider = Callable[[Context], Step]
 DECIDERS: tuple[Decider, ...] = (
     reachability,
     paper_theorem,
+    eigen_budget,
     lifted_delay,
     exact_structure,
     resources,

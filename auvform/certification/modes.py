@@ -16,10 +16,22 @@ from auvform.config import FleetConfig
 from auvform.spectra import closed_loop_matrix, lifted_delay_matrix, reduced_delay_matrix
 from auvform.topology import Topology
 
-__all__ = ["MODE_MEMORY", "Gains3", "Mode", "build_modes", "mode_memory"]
+__all__ = [
+    "MAX_EIG_WORK",
+    "MODE_MEMORY",
+    "Gains3",
+    "Mode",
+    "build_modes",
+    "eig_work",
+    "mode_memory",
+]
 
 MODE_MEMORY = 1 << 30
 """Largest memory the analysis matrices of all modes may take together (1 GiB)."""
+
+MAX_EIG_WORK = 2e10
+"""Largest `eig_work` of one certification: about 20–60 s of dense eigenvalues on this 2-core
+machine (64 followers with delay 0..10 cost 1.6e9). A count, never a clock."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +72,31 @@ def mode_memory(fleet: FleetConfig) -> int:
         return len(fleet.topologies) * (2 * n) ** 2 * 8
     N = n * (fleet.delay.max + 2)
     return len(fleet.topologies) * len(fleet.delay.values) * N * N * 8
+
+
+def eig_work(fleet: FleetConfig) -> float:
+    """Work of the dense eigenvalues every mode needs, Σ size³ over the strongly connected
+    blocks (docs/theory.md §4) of every mode, the smallest lift of each delay d being
+    n_c (d + 2) (a block of n_c followers without delay: 2 n_c).
+
+    >>> from auvform.config import loads
+    >>> top = "topologies: [{leader: [1], edges: [[2, 1], [3, 2]]}]"
+    >>> chain = "\\n".join(["version: 1", "followers: 3", top, ""])
+    >>> eig_work(loads(chain + "delay: {min: 0, max: 1}"))  # 3 singletons: 3·2³ + 3·3³
+    105.0
+    >>> eig_work(loads(chain))
+    24.0
+    """
+    from auvform.structure import components
+
+    total = 0.0
+    values = fleet.delay.values if fleet.delay is not None else (None,)
+    for top in fleet.topologies:
+        sizes = [c.size for c in components(top)]
+        for d in values:
+            per = 2 if d is None else d + 2
+            total += sum(float(k * per) ** 3 for k in sizes)
+    return total
 
 
 def build_modes(fleet: FleetConfig, g: Gains3) -> list[Mode]:
