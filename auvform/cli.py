@@ -1334,6 +1334,16 @@ def _sweep_fleet_and_grid(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
+    from auvform.sweep import MAX_SWEEP_WORK, grid_work
+
+    work = grid_work(fleet, grid.points, d)
+    if work > MAX_SWEEP_WORK:
+        _fail(
+            f"--alpha/--beta/--T/--delay: the sweep of {grid.points} points would cost "
+            f"{work:.1e} work units (at most {MAX_SWEEP_WORK:.1e}): use fewer grid points "
+            "or a smaller delay range",
+            fmt,
+        )
     return fleet, grid
 
 

@@ -58,13 +58,18 @@ __all__ = [
     "CertifyBudget",
     "Grid",
     "SweepResult",
+    "MAX_SWEEP_WORK",
     "certify_best",
+    "grid_work",
     "parse_range",
     "ranked_candidates",
     "sweep",
 ]
 
 BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
+MAX_SWEEP_WORK = 1e11
+"""Largest `grid_work` of one sweep (a few minutes of batched eigenvalues on this machine): a
+larger one is refused before it starts, naming the options that shrink it."""
 
 _HeapItem = tuple[float, float, float, float]
 """(−ρ, α, β, T): an entry of the bounded max-heap of the best points."""
@@ -145,6 +150,33 @@ class SweepResult:
     theorem: np.ndarray | None = None  # (Na, Nb, Nt) paper's verdict
     extreme_eigenvalues_only: bool = False
     notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def grid_work(fleet: FleetConfig, points: int, delay: Delay | None) -> float:
+    """Work of the exact sweep, from sizes only: points × Σ over topologies, delays and pieces
+    of 10·size³ (the eigenvalues of each piece of `auvform.delayblocks.delay_pieces`: one
+    reduced mode of n_c(d + 2) per strongly connected component, or n_c companions of d + 2
+    when the component splits into families); without delay, points × the eigenvalues kept.
+
+    >>> from auvform.config import load
+    >>> fleet = load("configs/paper-example-3.yaml")
+    >>> grid_work(fleet, 4800, fleet.delay) < MAX_SWEEP_WORK < grid_work(fleet, 4800 * 10**4, fleet.delay)
+    True
+    """
+    if delay is None:
+        return float(points) * sum(2.0 * len(lam) for lam in _spectra(fleet.topologies)[0])
+    from auvform.delayblocks import _families
+    from auvform.delayblocks import components as delay_components
+
+    per_point = 0.0
+    for top in fleet.topologies:
+        for c in delay_components(top):
+            nc = c.topology.n
+            split = bool(c.scalar_K is not None and nc > 1 and _families(c.topology.adjacency))
+            for d in delay.values:
+                size = (d + 2) if split else nc * (d + 2)
+                per_point += (nc if split else 1) * 10.0 * float(size) ** 3
+    return float(points) * per_point
 
 
 def _spectra(topologies: Sequence[Topology]) -> tuple[list[np.ndarray], bool]:

@@ -380,3 +380,36 @@ def test_branch_free_rho_and_theorem_at_lambda_max(lams, alpha, beta, T):
         == bool(one[0, 0, 0])
         == bool(theorem1(np.array(lams), alpha, beta, T).holds)
     )
+
+
+def _chain(tmp_path, n: int, delay: str) -> str:
+    edges = [[i + 1, i] for i in range(1, n)] + [[i, i + 1] for i in range(1, n)]
+    path = tmp_path / f"chain{n}.yaml"
+    path.write_text(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
+        f"gains: {{alpha: 0.068, beta: 0.272, T: 0.2}}\ndelay: {delay}\n"
+    )
+    return str(path)
+
+
+def test_a_sweep_beyond_the_work_bound_is_refused_before_it_starts(tmp_path):
+    from auvform.sweep import MAX_SWEEP_WORK, grid_work
+
+    fleet = load(_chain(tmp_path, 20, "{min: 0, max: 6, varying: true}"))
+    assert grid_work(fleet, 4800, fleet.delay) > MAX_SWEEP_WORK
+    out = runner.invoke(app, ["sweep", _chain(tmp_path, 20, "{min: 0, max: 6, varying: true}")])
+    assert out.exit_code == 2
+    assert "--alpha/--beta/--T/--delay" in out.stderr and "work units" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    # the same fleet on a grid 100 times smaller is within the bound
+    assert grid_work(fleet, 48, fleet.delay) <= MAX_SWEEP_WORK
+
+
+def test_grid_work_counts_families_and_components(tmp_path):
+    from auvform.sweep import grid_work
+
+    # a directed chain: singletons of size d + 2; an undirected pair with K = I·2: two families
+    directed = load(_chain(tmp_path, 3, "{min: 2, max: 2}").replace("chain3", "chain3"))
+    fleet = directed.with_delay(Delay(2, 2))
+    per = grid_work(fleet, 1, fleet.delay)
+    assert per == pytest.approx(10.0 * (3 * 4) ** 3)  # one SCC of 3 (K = diag(2, 2, 1))
