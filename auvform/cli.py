@@ -234,10 +234,20 @@ def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tupl
         _fail(str(exc), fmt, exc)
 
 
-def _load(file: str) -> FleetConfig:
-    from auvform.config import load
+def _load(file: str, large: bool = False) -> FleetConfig:
+    from auvform.config import ConfigError, load
 
-    return load(file)
+    fleet = load(file)
+    if fleet.sparse and not large:  # a large fleet (auvform.large): only some commands take it
+        raise ConfigError(
+            fleet.path,
+            fleet.line_of("followers"),
+            "followers",
+            f"{fleet.followers} followers: only certify, topology, simulate and sweep take "
+            'fleets above the dense limit (README "Large fleets")',
+            fleet.columns.get("followers"),
+        )
+    return fleet
 
 
 class _Progress:
@@ -469,7 +479,11 @@ def _certify_one(
 
     status: str | None = None
     try:
-        fleet = _load(f).with_gains(*gains)
+        fleet = _load(f, large=True).with_gains(*gains)
+        if fleet.sparse:  # a large fleet: the sparse path of auvform.large
+            from auvform.large import certify_large
+
+            return certify_large(fleet, opts), None
         fleets[index] = fleet
         w = fleet_warnings(fleet)
         _warn(w)
@@ -644,9 +658,13 @@ def topology(
     from auvform.topology import analyze_topology
 
     try:
-        fleet = _load(str(file))
+        fleet = _load(str(file), large=True)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
+    if fleet.sparse:
+        from auvform.report.large import large_topology
+
+        raise typer.Exit(large_topology(fleet, fmt, _out(), _write_stdout))
     analyses = [analyze_topology(t) for t in fleet.topologies]
     with _stdout_guard():
         if fmt == "json":

@@ -48,7 +48,7 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -59,6 +59,7 @@ from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, s
     MAX_DWELL,
     MAX_FILE_BYTES,
     MAX_FOLLOWERS,
+    MAX_FOLLOWERS_SPARSE,
     MAX_GAIN,
     MAX_LIFTED,
     MAX_NAME,
@@ -75,6 +76,9 @@ from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, s
 )
 from auvform.paths import PATHS, leader_path
 from auvform.topology import Topology
+
+if TYPE_CHECKING:
+    from auvform.large import SparseTopology
 
 __all__ = [
     "ConfigError",
@@ -227,6 +231,9 @@ class FleetConfig:
     lines: Mapping[str, int] = field(default_factory=dict)
     columns: Mapping[str, int] = field(default_factory=dict)
     sources: Mapping[str, str] = field(default_factory=dict)
+    # a large fleet (followers > MAX_FOLLOWERS, graphs in edges_file): its topologies, sparse;
+    # ``topologies`` is then empty and only the commands of auvform.large take it
+    sparse: tuple[SparseTopology, ...] = ()
 
     def line_of(self, key: str) -> int | None:
         return self.lines.get(key)
@@ -892,6 +899,8 @@ def _check_fleet(fleet: FleetConfig, simulation: bool = True) -> None:
     file's simulation would be long at one of its points.
     """
     n = fleet.followers
+    if fleet.sparse:  # auvform.large says what it cannot decide (delay); no dense simulation
+        return
     if fleet.delay is not None and 2 * n * (fleet.delay.max + 1) > MAX_LIFTED:
         raise fleet.error(
             "delay.max",
@@ -1232,13 +1241,16 @@ class _Validator:
         if version != 1:
             raise self.fail("version", f"unsupported version {version} (this auvform reads 1)")
         name = self.check(_rule_name(top.get("name", Path(path).stem or "fleet")), "name")
-        n = self.integer(top["followers"], "followers", 1, MAX_FOLLOWERS)
         tops = self.sequence(top["topologies"], "topologies")
+        files = all(isinstance(t, dict) and "edges_file" in t for t in tops)
+        cap = MAX_FOLLOWERS_SPARSE if tops and files else MAX_FOLLOWERS
+        n = self.integer(top["followers"], "followers", 1, cap)
         if not tops:
             raise self.fail("topologies", "at least one topology is required")
         if len(tops) > MAX_TOPOLOGIES:
             raise self.fail("topologies", f"at most {MAX_TOPOLOGIES} topologies")
-        topologies = tuple(self.topology(t, f"topologies[{i}]", n, i) for i, t in enumerate(tops))
+        parsed = [self.topology(t, f"topologies[{i}]", n, i) for i, t in enumerate(tops)]
+        topologies = tuple(t for t in parsed if isinstance(t, Topology))
         seen: dict[str, int] = {}
         for i, t in enumerate(topologies):
             if t.name in seen:
@@ -1264,22 +1276,37 @@ class _Validator:
             simulation=simulation,
             lines=dict(self.doc.lines),
             columns=dict(self.doc.columns),
+            sparse=tuple(t for t in parsed if not isinstance(t, Topology)),
         )
         _check_fleet(fleet)
         return fleet
 
-    def topology(self, value: Any, key: str, n: int, index: int) -> Topology:
+    def topology(self, value: Any, key: str, n: int, index: int) -> Topology | SparseTopology:
         t = self.mapping(
-            value, key, ("name", "leader", "leader_links", "edges", "adjacency", "laplacian")
+            value,
+            key,
+            (
+                "name",
+                "leader",
+                "leader_links",
+                "leader_file",
+                "edges",
+                "edges_file",
+                "adjacency",
+                "laplacian",
+            ),
         )
         name = self.check(_rule_name(t.get("name", f"topology-{index + 1}")), f"{key}.name")
-        given = [k for k in ("leader", "leader_links") if k in t]
+        given = [k for k in ("leader", "leader_links", "leader_file") if k in t]
         if len(given) != 1:
             raise self.fail(
                 key,
-                "give the leader links as exactly one of 'leader' (follower ids) or "
-                "'leader_links' (0/1 vector)" + (", not both" if len(given) > 1 else ""),
+                "give the leader links as exactly one of 'leader' (follower ids), "
+                "'leader_links' (0/1 vector) or 'leader_file'"
+                + (", not both" if len(given) > 1 else ""),
             )
+        if "edges_file" in t or "leader_file" in t or n > MAX_FOLLOWERS:
+            return self.file_topology(t, key, n, name)
         links = np.zeros(n)
         if "leader" in t:
             ids = self.sequence(t["leader"], f"{key}.leader")
@@ -1299,8 +1326,8 @@ class _Validator:
         if len(graph) != 1:
             raise self.fail(
                 key,
-                "give the follower graph as exactly one of 'edges', 'adjacency' or 'laplacian'"
-                + (f" (got {', '.join(graph)})" if graph else ""),
+                "give the follower graph as exactly one of 'edges', 'adjacency', 'laplacian' "
+                "or 'edges_file'" + (f" (got {', '.join(graph)})" if graph else ""),
             )
         kind = graph[0]
         gkey = f"{key}.{kind}"
@@ -1344,6 +1371,77 @@ class _Validator:
             adjacency = -lap
             np.fill_diagonal(adjacency, 0.0)
         return Topology(name=name, leader_links=links, adjacency=adjacency)
+
+    def file_topology(
+        self, t: dict[str, Any], key: str, n: int, name: str
+    ) -> Topology | SparseTopology:
+        """A topology with ``edges_file`` and/or ``leader_file`` (`auvform.edges`): a dense
+        `Topology` up to `MAX_FOLLOWERS` followers, an `auvform.large.SparseTopology` above."""
+        from auvform.edges import EdgeFileError, read_edges, read_leader, resolve_beside
+
+        def beside(k: str) -> Path:
+            value = t[k]
+            if not isinstance(value, str):
+                raise self.fail(f"{key}.{k}", f"expected a file name, got {_kind(value)}")
+            where = resolve_beside(self.doc.file, value)
+            if isinstance(where, str):
+                raise self.fail(f"{key}.{k}", where)
+            return where
+
+        def shown(p: Path) -> str:
+            return p.as_posix()
+
+        graph = [k for k in ("edges", "edges_file", "adjacency", "laplacian") if k in t]
+        if graph != ["edges_file"] and (n > MAX_FOLLOWERS or len(graph) != 1):
+            raise self.fail(
+                key,
+                "give the follower graph as exactly one of 'edges', 'adjacency', 'laplacian' "
+                "or 'edges_file'"
+                + (f" (got {', '.join(graph)})" if len(graph) != 1 else "")
+                + (f"; above {MAX_FOLLOWERS} followers only 'edges_file'" if graph else ""),
+            )
+        try:
+            if "leader_file" in t:
+                p = beside("leader_file")
+                leader = read_leader(p, n, shown(p))
+            elif "leader" in t:
+                ids = self.sequence(t["leader"], f"{key}.leader")
+                links = np.zeros(n, dtype=bool)
+                for i, v in enumerate(ids):
+                    f = self.follower(v, f"{key}.leader[{i}]", n)
+                    if links[f - 1]:
+                        raise self.fail(f"{key}.leader[{i}]", f"follower {f} listed twice")
+                    links[f - 1] = True
+                leader = np.flatnonzero(links).astype(np.int32)
+            else:
+                vec = self.sequence(t["leader_links"], f"{key}.leader_links", n)
+                for i, v in enumerate(vec):
+                    if self.number(v, f"{key}.leader_links[{i}]") not in (0.0, 1.0):
+                        raise self.fail(f"{key}.leader_links[{i}]", f"must be 0 or 1, got {v}")
+                leader = np.flatnonzero(np.array(vec, dtype=float)).astype(np.int32)
+            if "edges_file" in t:
+                p = beside("edges_file")
+                edges = read_edges(p, n, shown(p))
+                ei, ej = edges.i, edges.j
+        except EdgeFileError as exc:
+            raise ConfigError(exc.file, exc.line, exc.key, exc.message) from None
+        if "edges_file" not in t:  # a leader_file beside an inline graph (n <= MAX_FOLLOWERS)
+            dense = self.topology(
+                {k: v for k, v in t.items() if k != "leader_file"} | {"leader": [1]}, key, n, 0
+            )
+            assert isinstance(dense, Topology)
+            b = np.zeros(n)
+            b[leader] = 1.0
+            return Topology(name=name, leader_links=b, adjacency=dense.adjacency)
+        if n <= MAX_FOLLOWERS:
+            b = np.zeros(n)
+            b[leader] = 1.0
+            a = np.zeros((n, n))
+            a[ei, ej] = 1.0
+            return Topology(name=name, leader_links=b, adjacency=a)
+        from auvform.large import SparseTopology
+
+        return SparseTopology.from_arrays(name, n, leader, ei, ej)
 
     def gains(self, value: Any) -> Gains:
         g = self.mapping(value, "gains", ("alpha", "beta", "T"))

@@ -10,8 +10,11 @@ __all__ = [
     "MAX_COORDINATE",
     "MAX_DELAY",
     "MAX_DWELL",
+    "MAX_EDGES",
+    "MAX_EDGE_FILE_BYTES",
     "MAX_FILE_BYTES",
     "MAX_FOLLOWERS",
+    "MAX_FOLLOWERS_SPARSE",
     "MAX_GAIN",
     "MAX_LIFTED",
     "MAX_NAME",
@@ -63,3 +66,9 @@ MAX_SEED = 2**63 - 1
 """Largest simulation seed."""
 MAX_DWELL = 100_000
 """Largest ``switching.dwell``, in samples."""
+MAX_FOLLOWERS_SPARSE = 1_000_000
+"""Largest fleet whose every topology gives ``edges_file`` (the sparse path, auvform.large)."""
+MAX_EDGES = 10_000_000
+"""Most receive edges (or leader links) in one ``edges_file`` / ``leader_file``."""
+MAX_EDGE_FILE_BYTES = 1 << 30
+"""Largest ``edges_file`` / ``leader_file`` read (1 GiB)."""

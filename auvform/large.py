@@ -1,0 +1,770 @@
+"""Large fleets on sparse matrices: topology, sound eigenvalue enclosures of M and the verdict.
+
+Fleets above `auvform.limits.MAX_FOLLOWERS` followers give their graphs in ``edges_file``
+(`auvform.edges`); the loader gives them as `SparseTopology` (CSR adjacency, no n × n matrix
+anywhere) and the commands dispatch here. The mathematics is docs/theory.md §8:
+
+* Reachability by breadth-first search from a virtual leader node; SCCs by
+  `scipy.sparse.csgraph.connected_components` (M is block triangular over them, §4).
+* Singleton SCCs give the eigenvalue K_ii of M exactly: decided by the rational Schur–Cohn test
+  of `auvform.structure` (a directed tree is decided exactly, either way).
+* SCC blocks whose edges are all two-way are symmetric M-matrices: their eigenvalues lie in
+  [ℓ, u] with u = max_i (|M|w)_i / w_i (Gershgorin is w = 1) and ℓ = min_i (Mv)_i / v_i
+  (Collatz–Wielandt) for positive integer vectors w, v, evaluated exactly (§8.2). With every
+  follower reachable the blocks are nonsingular, so their eigenvalues are in (0, u]; for real λ
+  the stable set of Q_λ is the interval (0, λ*), λ* = 4 / (T(2β − αT)) when αT < β (§8.1),
+  so u < λ* certifies them, and a Rayleigh quotient ≥ λ* (exact, integer vector) rejects.
+* Other blocks: Gershgorin discs D(K_ii, R_i), R_i the in-block in-degree, each shown inside the
+  stable set by exact interval arithmetic on the Schur–Cohn conditions over a box cover (§8.3);
+  certified only when every disc is, never rejected on a disc.
+* The rate: the smallest r on a fixed ladder for which every piece of the enclosure is shown
+  inside {λ : ρ(Q_λ) < r} by the same exact tests — a proven upper bound on ρ(P).
+
+Every budget counts work (iterations, boxes), so a verdict does not depend on the machine.
+
+Example
+-------
+>>> import numpy as np
+>>> ring = SparseTopology.from_arrays(
+...     "ring", 6, np.array([0, 3]), np.array([0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]),
+...     np.array([1, 5, 0, 2, 1, 3, 2, 4, 3, 5, 4, 0]))
+>>> a = analyze(ring, 0.25, 0.92, 0.2)
+>>> a.verdict, a.undirected, a.components
+('certified', True, 1)
+>>> bool(a.real is not None and a.real.lo <= 2 - 2 * np.cos(np.pi / 3) and a.real.hi >= 5)
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Literal
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = [
+    "Disc",
+    "LargeAnalysis",
+    "RealEnclosure",
+    "SparseTopology",
+    "analyze",
+    "certify_large",
+    "disc_stable",
+    "enclose",
+    "lambda_star",
+    "point_stable",
+    "reachable_mask",
+    "strong_components",
+    "topology_summary",
+]
+
+_SCALE = float(1 << 24)  # integer weights ≤ 2^24 keep every sum below 2^53: exact in doubles
+
+
+@dataclass(frozen=True, eq=False)
+class SparseTopology:
+    """One topology of a large fleet: the leader links and the receive graph in CSR form.
+
+    ``leader_links`` is the 0/1 vector b_i0 (int8), ``adjacency`` the CSR matrix A (float64
+    ones; a_ij = 1 when follower i receives from follower j, row = receiver).
+    """
+
+    name: str
+    n: int
+    leader_links: np.ndarray
+    adjacency: sp.csr_matrix
+
+    @classmethod
+    def from_arrays(
+        cls, name: str, n: int, leader: np.ndarray, i: np.ndarray, j: np.ndarray
+    ) -> SparseTopology:
+        """From 0-based leader followers and receive edges (i ← j), checked elsewhere."""
+        b = np.zeros(n, dtype=np.int8)
+        b[np.asarray(leader, dtype=np.int64)] = 1
+        b.setflags(write=False)
+        i = np.asarray(i, dtype=np.int32)
+        j = np.asarray(j, dtype=np.int32)
+        a = sp.csr_matrix((np.ones(i.size), (i, j)), shape=(n, n))
+        a.sum_duplicates()
+        return cls(name, n, b, a)
+
+    @property
+    def edges(self) -> int:
+        """Number of receive edges."""
+        return int(self.adjacency.nnz)
+
+    @property
+    def K(self) -> np.ndarray:
+        """Diagonal of K = B + D (integers, as float64)."""
+        return np.asarray(self.leader_links, dtype=float) + np.diff(self.adjacency.indptr)
+
+
+def reachable_mask(top: SparseTopology) -> np.ndarray:
+    """Followers informed by the leader: BFS from a virtual node n along j → i when a_ij = 1."""
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = top.n
+    a = top.adjacency.tocoo()
+    lead = np.flatnonzero(top.leader_links).astype(np.int32)
+    rows = np.concatenate([a.col.astype(np.int32), np.full(lead.size, n, dtype=np.int32)])
+    cols = np.concatenate([a.row.astype(np.int32), lead])
+    g = sp.csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(n + 1, n + 1))
+    order = breadth_first_order(g, n, directed=True, return_predecessors=False)
+    mask = np.zeros(n + 1, dtype=bool)
+    mask[np.asarray(order)] = True
+    return mask[:n]
+
+
+def strong_components(top: SparseTopology) -> tuple[int, np.ndarray]:
+    """(count, label per follower) of the strongly connected components of the receive graph."""
+    from scipy.sparse.csgraph import connected_components
+
+    count, labels = connected_components(top.adjacency, directed=True, connection="strong")
+    return int(count), np.asarray(labels)
+
+
+# --------------------------------------------------------------------------- exact tests
+
+
+def _q(x: float | Fraction) -> Fraction:
+    """A gain as the exact decimal it prints as (as `auvform.structure.q`)."""
+    return x if isinstance(x, Fraction) else Fraction(repr(float(x)))
+
+
+def lambda_star(alpha: float, beta: float, T: float) -> Fraction | None:
+    """The right end of the real stable set (0, λ*) of Q_λ, or None if it is empty (αT ≥ β).
+
+    docs/theory.md §8.1: for real λ > 0 the Jury conditions of Q_λ reduce to αT < β and
+    λ T (2β − αT) < 4.
+    """
+    a, b, t = _q(alpha), _q(beta), _q(T)
+    if not a * t < b:
+        return None
+    return 4 / (t * (2 * b - a * t))
+
+
+Interval = tuple[Fraction, Fraction]
+
+
+def _mul(x: Interval, y: Interval) -> Interval:
+    p = (x[0] * y[0], x[0] * y[1], x[1] * y[0], x[1] * y[1])
+    return min(p), max(p)
+
+
+def _sq(x: Interval) -> Interval:
+    lo, hi = x
+    if lo >= 0:
+        return lo * lo, hi * hi
+    if hi <= 0:
+        return hi * hi, lo * lo
+    return Fraction(0), max(lo * lo, hi * hi)
+
+
+def _affine(c0: Fraction, cx: Fraction, cy: Fraction, x: Interval, y: Interval) -> Interval:
+    """Exact range of c0 + cx·x + cy·y over the box x × y."""
+    xs = sorted((cx * x[0], cx * x[1]))
+    ys = sorted((cy * y[0], cy * y[1]))
+    return c0 + xs[0] + ys[0], c0 + xs[1] + ys[1]
+
+
+def _box_stable(
+    x: Interval, y: Interval, g: tuple[Fraction, Fraction, Fraction], r: Fraction
+) -> bool:
+    """Sufficient: every λ = x + iy in the box has both roots of Q_λ in |s| < r.
+
+    Schur–Cohn for s² + b1 s + b0 (b1 = a1/r, b0 = a0/r², the roots of Q_λ(rs)/r²):
+    |b0| < 1 and |b1 − b0·conj(b1)| < 1 − |b0|², evaluated in exact interval arithmetic
+    (natural extension; every bound encloses the true range, docs/theory.md §8.3).
+    """
+    a, b, t = g
+    bt, qq = b * t, b * t - a * t * t  # a1 = βTλ − 2, a0 = 1 − qλ
+    b1r = _affine(Fraction(-2) / r, bt / r, Fraction(0), x, y)
+    b1i = _affine(Fraction(0), Fraction(0), bt / r, x, y)
+    r2 = r * r
+    b0r = _affine(1 / r2, -qq / r2, Fraction(0), x, y)
+    b0i = _affine(Fraction(0), Fraction(0), -qq / r2, x, y)
+    m0 = _sq(b0r)[0] + _sq(b0i)[0], _sq(b0r)[1] + _sq(b0i)[1]
+    if not m0[1] < 1:
+        return False
+    rhs = 1 - m0[1]  # lower bound of 1 − |b0|², positive here
+    p1, p2 = _mul(b0r, b1r), _mul(b0i, b1i)
+    p3, p4 = _mul(b0i, b1r), _mul(b0r, b1i)
+    cr = b1r[0] - (p1[1] + p2[1]), b1r[1] - (p1[0] + p2[0])
+    ci = b1i[0] - (p3[1] - p4[0]), b1i[1] - (p3[0] - p4[1])
+    mc = _sq(cr)[1] + _sq(ci)[1]
+    return mc < rhs * rhs
+
+
+def point_stable(lam: Fraction, alpha: float, beta: float, T: float, r: Fraction) -> bool:
+    """Both roots of Q_λ in |s| < r, for a real rational λ, decided exactly."""
+    g = (_q(alpha), _q(beta), _q(T))
+    z = (lam, lam)
+    return _box_stable(z, (Fraction(0), Fraction(0)), g, r)
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A Gershgorin disc of M: centre K_ii (real), radius R_i, and how many rows share it."""
+
+    centre: int
+    radius: int
+    rows: int
+
+
+def disc_stable(
+    d: Disc, alpha: float, beta: float, T: float, r: Fraction, budget: int = 4000
+) -> bool:
+    """Every λ of the closed disc d has ρ(Q_λ) < r: shown by a cover of boxes (sufficient).
+
+    Only the upper half (y ≥ 0) is covered: Q of conj(λ) has the conjugate roots. A box that
+    misses the disc is skipped; a box that fails is split in four, at most ``budget`` boxes
+    (work units, not seconds). A centre point of a box inside the disc that fails exactly
+    ends the search at once (the disc is then not inside).
+    """
+    g = (_q(alpha), _q(beta), _q(T))
+    c, R = Fraction(d.centre), Fraction(d.radius)
+    if R == 0:
+        return _box_stable((c, c), (Fraction(0), Fraction(0)), g, r)
+    stack: list[tuple[Interval, Interval]] = [((c - R, c + R), (Fraction(0), R))]
+    used = 0
+    while stack:
+        x, y = stack.pop()
+        dx = max(Fraction(0), x[0] - c, c - x[1])
+        dy = y[0]
+        if dx * dx + dy * dy > R * R:
+            continue  # the box misses the disc
+        used += 1
+        if used > budget:
+            return False
+        if _box_stable(x, y, g, r):
+            continue
+        mx, my = (x[0] + x[1]) / 2, (y[0] + y[1]) / 2
+        if (mx - c) ** 2 + my * my <= R * R and not _box_stable((mx, mx), (my, my), g, r):
+            return False
+        stack += [((x[0], mx), (y[0], my)), ((mx, x[1]), (y[0], my))]
+        stack += [((x[0], mx), (my, y[1])), ((mx, x[1]), (my, y[1]))]
+    return True
+
+
+# --------------------------------------------------------------------------- enclosures
+
+
+def _integer_weights(x: np.ndarray) -> np.ndarray:
+    """Positive integer-valued weights ≤ 2^24 proportional to |x| (any positive vector is valid)."""
+    x = np.abs(np.nan_to_num(np.asarray(x, dtype=float), nan=0.0, posinf=0.0))
+    top = float(x.max()) if x.size else 0.0
+    if not top > 0:
+        return np.ones_like(x)
+    return np.maximum(np.rint(x * (_SCALE / top)), 1.0)
+
+
+@dataclass(frozen=True)
+class RealEnclosure:
+    """Every eigenvalue of the symmetric blocks lies in [lo, hi] (lo = 0: no positive bound)."""
+
+    lo: float
+    hi: float
+    hi_method: str
+    lo_method: str
+    rows: int
+
+
+def _ratio_bounds(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rigorous lower and upper bounds of num/den (exact integers below 2^53 in doubles): the
+    correctly rounded quotient moved one ulp down or up (docs/theory.md §8.2)."""
+    q = num / den
+    return np.nextafter(q, -np.inf), np.nextafter(q, np.inf)
+
+
+def _real_enclosure(
+    Kd: np.ndarray, Ain: sp.csr_matrix, rows: np.ndarray, iterations: int
+) -> RealEnclosure:
+    """Bounds on the spectrum of M_bd = diag(K) − A_in restricted to the (symmetric, block-
+    diagonal) rows ``rows``: the rows only see columns of their own blocks."""
+    from scipy.sparse.linalg import cg
+
+    sub = Ain[rows][:, rows].tocsr()
+    k = Kd[rows]
+    # upper: Gershgorin (w = 1), then w from power iterations of |M| + I (work: iterations·nnz)
+    rowsum = np.asarray(sub.sum(axis=1)).ravel()
+    hi = float(np.max(_ratio_bounds(k + rowsum, np.ones_like(k))[1]))
+    hi_method = "gershgorin"
+    w = np.ones_like(k)
+    for _ in range(iterations):
+        w = k * w + sub @ w + w
+        w /= w.max()
+    wi = _integer_weights(w)
+    hw = float(np.max(_ratio_bounds(k * wi + sub @ wi, wi)[1]))
+    if hw < hi:
+        hi, hi_method = hw, "weighted-gershgorin"
+    # lower: Collatz–Wielandt with v ≈ M⁻¹1 (conjugate gradients, fixed iteration count)
+    m = sp.diags(k).tocsr() - sub
+    lo, lo_method = 0.0, "none"
+    gersh_lo = float(np.min(_ratio_bounds(k - rowsum, np.ones_like(k))[0]))
+    if gersh_lo > 0:
+        lo, lo_method = gersh_lo, "gershgorin"
+    pre = sp.diags(1.0 / np.maximum(k, 1.0))
+    v, _ = cg(m, np.ones_like(k), rtol=1e-10, maxiter=max(50, 20 * iterations), M=pre)
+    for _ in range(2):  # two steps of inverse iteration sharpen v towards the Perron vector
+        v = np.maximum(v, 0.0)
+        if not v.max() > 0:
+            break
+        v, _ = cg(m, v / v.max(), rtol=1e-10, maxiter=max(50, 20 * iterations), M=pre)
+    vi = _integer_weights(np.maximum(v, 0.0))
+    cw = float(np.min(_ratio_bounds(k * vi - sub @ vi, vi)[0]))
+    if cw > lo:
+        lo, lo_method = cw, "collatz-wielandt"
+    return RealEnclosure(max(lo, 0.0), hi, hi_method, lo_method, int(rows.size))
+
+
+def _rayleigh(Kd: np.ndarray, Ain: sp.csr_matrix, rows: np.ndarray, iterations: int) -> Fraction:
+    """An exact lower bound on λ_max of the symmetric rows: xᵀMx / xᵀx for an integer x
+    from power iterations of M (the Rayleigh quotient of a symmetric matrix is ≤ λ_max)."""
+    sub = Ain[rows][:, rows].tocsr()
+    k = Kd[rows]
+    x = np.where(np.arange(k.size) % 2 == 0, 1.0, -1.0)
+    for _ in range(iterations):
+        x = k * x - sub @ x
+        x /= np.abs(x).max()
+    xi = np.sign(x) * _integer_weights(x)
+    mx = k * xi - sub @ xi  # exact: integers below 2^53
+    num = int(np.dot(mx.astype(np.int64).astype(object), xi.astype(np.int64).astype(object)))
+    den = int(np.dot(xi.astype(np.int64).astype(object), xi.astype(np.int64).astype(object)))
+    return Fraction(num, den)
+
+
+# --------------------------------------------------------------------------- analysis
+
+
+@dataclass(frozen=True)
+class LargeAnalysis:
+    """What the sparse path found for one topology (no delay)."""
+
+    name: str
+    n: int
+    edges: int
+    leader_links: int
+    undirected: bool
+    components: int
+    largest_component: int
+    unreachable: int
+    first_unreachable: tuple[int, ...]
+    singleton_values: tuple[int, ...]  # distinct K_ii of singleton SCCs
+    real: RealEnclosure | None
+    discs: tuple[Disc, ...]
+    verdict: Literal["certified", "rejected", "inconclusive"] = "inconclusive"
+    rate: float | None = None
+    reason: str = ""
+    witness_lambda: float | None = None
+    witness_proof: str | None = None
+    witness_component: tuple[int, ...] | None = None
+    checks: tuple[tuple[str, bool | None, str, str], ...] = field(default=())
+
+
+_LADDER = (Fraction(1, 10**6), Fraction(1, 10**4), Fraction(1, 10**3), Fraction(1, 100))
+
+
+def _rho(lam: float, alpha: float, beta: float, T: float) -> float:
+    from auvform.spectra import quadratic_root_moduli
+
+    return float(quadratic_root_moduli(np.array([lam]), alpha, beta, T).ravel()[0])
+
+
+@dataclass(frozen=True, eq=False)
+class _Structure:
+    base: dict[str, Any]
+    Kd: np.ndarray
+    ain: sp.csr_matrix
+    single: np.ndarray
+    real_rows: np.ndarray
+    disc_rows: np.ndarray
+
+
+def _structure(top: SparseTopology, iterations: int) -> _Structure:
+    """Reachability, SCCs, the block split and the enclosures (no gains needed)."""
+    n = top.n
+    Kd = top.K
+    reach = reachable_mask(top)
+    unreachable = np.flatnonzero(~reach)
+    ncomp, label = strong_components(top)
+    sizes = np.bincount(label, minlength=ncomp)
+    coo = top.adjacency.tocoo()
+    inblock = label[coo.row] == label[coo.col]
+    ri, ci = coo.row[inblock], coo.col[inblock]
+    del coo
+    ain = sp.csr_matrix((np.ones(ri.size), (ri, ci)), shape=(n, n))
+    # symmetric blocks: every in-block edge has its reverse
+    skeys = np.sort(ri.astype(np.int64) * n + ci)
+    rev = ci.astype(np.int64) * n + ri
+    pos = np.searchsorted(skeys, rev)
+    has_rev = (pos < skeys.size) & (skeys[np.minimum(pos, max(skeys.size - 1, 0))] == rev)
+    asym_blocks = np.unique(label[ri[~has_rev]])
+    undirected = bool(inblock.all() and has_rev.all())
+    del skeys, rev, pos
+    single = sizes[label] == 1
+    disc_rows = np.isin(label, asym_blocks) & ~single
+    real_rows = ~single & ~disc_rows
+    singles = np.flatnonzero(single)
+    svals = tuple(int(x) for x in np.unique(Kd[singles]))
+    real = (
+        _real_enclosure(Kd, ain, np.flatnonzero(real_rows), iterations) if real_rows.any() else None
+    )
+    discs: tuple[Disc, ...] = ()
+    if disc_rows.any():
+        rs = np.diff(ain.indptr)[disc_rows].astype(np.int64)
+        ks = Kd[disc_rows].astype(np.int64)
+        pairs, counts = np.unique(np.stack([ks, rs], axis=1), axis=0, return_counts=True)
+        discs = tuple(Disc(int(p[0]), int(p[1]), int(c)) for p, c in zip(pairs, counts))
+    base: dict[str, Any] = {
+        "name": top.name,
+        "n": n,
+        "edges": top.edges,
+        "leader_links": int(np.count_nonzero(top.leader_links)),
+        "undirected": undirected,
+        "components": ncomp,
+        "largest_component": int(sizes.max()) if ncomp else 0,
+        "unreachable": int(unreachable.size),
+        "first_unreachable": tuple(int(i) + 1 for i in unreachable[:20]),
+        "singleton_values": svals,
+        "real": real,
+        "discs": discs,
+    }
+    return _Structure(base, Kd, ain, single, real_rows, disc_rows)
+
+
+def enclose(top: SparseTopology, *, iterations: int = 30) -> LargeAnalysis:
+    """Reachability, components and the spectrum enclosure of one topology (no verdict)."""
+    from auvform._threads import single_blas
+
+    with single_blas():
+        return LargeAnalysis(**_structure(top, iterations).base)
+
+
+def analyze(
+    top: SparseTopology,
+    alpha: float,
+    beta: float,
+    T: float,
+    *,
+    iterations: int = 30,
+    disc_budget: int = 4000,
+) -> LargeAnalysis:
+    """Reachability, components, the enclosure and the no-delay verdict of one topology.
+
+    ``iterations`` bounds the power and inverse iterations (each O(edges)), ``disc_budget`` the
+    boxes per disc: work, never seconds.
+    """
+    from auvform._threads import single_blas
+    from auvform.exact import schur_stable
+    from auvform.structure import scalar_delay_charpoly
+
+    with single_blas():  # fixed summation order, no waiting on a busy second core
+        st = _structure(top, iterations)
+    base, Kd, ain, single, real_rows, disc_rows = (
+        st.base,
+        st.Kd,
+        st.ain,
+        st.single,
+        st.real_rows,
+        st.disc_rows,
+    )
+    unreachable_count = base["unreachable"]
+    first = base["first_unreachable"]
+    svals, real, discs = base["singleton_values"], base["real"], base["discs"]
+    singles = np.flatnonzero(single)
+    checks: list[tuple[str, bool | None, str, str]] = []
+    checks.append(
+        (
+            "reachability",
+            not unreachable_count,
+            "every follower reaches the leader"
+            if not unreachable_count
+            else f"{unreachable_count} followers cannot reach the leader (first: "
+            + ", ".join(map(str, first[:6]))
+            + ")",
+            "graph search",
+        )
+    )
+    if unreachable_count:
+        return LargeAnalysis(
+            **base,
+            verdict="rejected",
+            reason="unreachable",
+            checks=tuple(checks),
+        )
+    star = lambda_star(alpha, beta, T)
+    one = Fraction(1)
+    # singletons: exact (rational Schur–Cohn of Q_λ with λ = K_ii)
+    bad_single = None
+    for kv in svals:
+        if not schur_stable(scalar_delay_charpoly(kv, alpha, beta, T, 0)):
+            bad_single = kv
+            break
+    if svals:
+        checks.append(
+            (
+                "singleton components",
+                bad_single is None,
+                f"{int(single.sum())} followers, λ = K_ii ∈ {{{', '.join(map(str, svals[:8]))}"
+                + (", …" if len(svals) > 8 else "")
+                + "}: "
+                + ("all stable" if bad_single is None else f"λ = {bad_single} unstable"),
+                "scc-exact",
+            )
+        )
+    if bad_single is not None:
+        i = int(singles[np.flatnonzero(Kd[singles] == bad_single)[0]])
+        return LargeAnalysis(
+            **base,
+            verdict="rejected",
+            reason="singleton",
+            witness_lambda=float(bad_single),
+            witness_proof="exact",
+            witness_component=(i + 1,),
+            checks=tuple(checks),
+        )
+    real_ok: bool | None = True
+    if real is not None:
+        hi = Fraction(real.hi)
+        real_ok = star is not None and hi < star
+        witness = None
+        if not real_ok:
+            rq = _rayleigh(Kd, ain, np.flatnonzero(real_rows), iterations)
+            if rq > 0 and (star is None or rq >= star):
+                witness = rq
+            else:
+                real_ok = None
+        lam_text = "none" if star is None else f"{float(star):.6g}"
+        checks.append(
+            (
+                "symmetric blocks",
+                real_ok,
+                f"{real.rows} followers, eigenvalues in [{real.lo:.6g}, {real.hi:.6g}] "
+                f"({real.lo_method} / {real.hi_method}); stable set (0, {lam_text})"
+                + (f"; Rayleigh quotient {float(witness):.6g} is outside" if witness else ""),
+                real.hi_method if real_ok else ("rayleigh" if witness else real.hi_method),
+            )
+        )
+        if witness is not None:
+            return LargeAnalysis(
+                **base,
+                verdict="rejected",
+                reason="rayleigh",
+                witness_lambda=float(witness),
+                witness_proof="rayleigh",
+                checks=tuple(checks),
+            )
+    discs_ok: bool | None = True
+    if discs:
+        discs_ok = all(disc_stable(d, alpha, beta, T, one, disc_budget) for d in discs)
+        checks.append(
+            (
+                "directed blocks",
+                True if discs_ok else None,
+                f"{int(disc_rows.sum())} followers in {len(discs)} distinct Gershgorin discs "
+                + ("inside the stable set" if discs_ok else "not all shown inside the stable set"),
+                "gershgorin",
+            )
+        )
+    if not (real_ok and discs_ok):
+        return LargeAnalysis(
+            **base,
+            verdict="inconclusive",
+            reason="enclosure",
+            checks=tuple(checks),
+        )
+    rate = _rate(svals, real, discs, alpha, beta, T, disc_budget)
+    return LargeAnalysis(
+        **base, verdict="certified", rate=rate, reason="enclosure", checks=tuple(checks)
+    )
+
+
+def _rate(
+    svals: tuple[int, ...],
+    real: RealEnclosure | None,
+    discs: tuple[Disc, ...],
+    alpha: float,
+    beta: float,
+    T: float,
+    budget: int,
+) -> float | None:
+    """A proven upper bound on ρ(P): the first r of a ladder above the floating-point estimate
+    for which every piece is shown inside {ρ(Q_λ) < r}; None if none below 1 is shown."""
+    points = [Fraction(k) for k in svals]
+    if real is not None:
+        if not real.lo > 0:
+            return None  # eigenvalues may approach 0, where ρ(Q_λ) → 1
+        points += [Fraction(real.lo), Fraction(real.hi)]
+    est = max([_rho(float(p), alpha, beta, T) for p in points] + [0.0])
+    if discs:
+        from auvform.spectra import quadratic_root_moduli
+
+        th = np.linspace(0.0, math.pi, 257)
+        for d in discs:  # log ρ(Q_λ) is subharmonic in λ: the estimate looks at the boundary
+            lam = d.centre + d.radius * np.exp(1j * th)
+            est = max(est, float(np.max(quadratic_root_moduli(lam, alpha, beta, T))))
+    base = Fraction(est)
+    for step in _LADDER:
+        r = base + (1 - base) * step if base < 1 else Fraction(1)
+        if r >= 1:
+            return None
+        if all(point_stable(p, alpha, beta, T, r) for p in points) and all(
+            disc_stable(d, alpha, beta, T, r, budget) for d in discs
+        ):
+            return float(r)
+    return None
+
+
+# --------------------------------------------------------------------------- results
+
+
+def topology_summary(a: LargeAnalysis) -> dict[str, Any]:
+    """The JSON form of `auvform topology` for one large topology."""
+    enclosure: dict[str, Any] = {
+        "singleton_eigenvalues": list(a.singleton_values),
+        "real": None
+        if a.real is None
+        else {
+            "lo": a.real.lo,
+            "hi": a.real.hi,
+            "followers": a.real.rows,
+            "method": [a.real.lo_method, a.real.hi_method],
+        },
+        "discs": [{"centre": d.centre, "radius": d.radius, "rows": d.rows} for d in a.discs],
+    }
+    return {
+        "name": a.name,
+        "followers": a.n,
+        "edges": a.edges,
+        "leader_links": a.leader_links,
+        "undirected": a.undirected,
+        "components": a.components,
+        "largest_component": a.largest_component,
+        "reachable": a.unreachable == 0,
+        "unreachable_count": a.unreachable,
+        "unreachable": list(a.first_unreachable),
+        "enclosure": enclosure,
+    }
+
+
+def certify_large(fleet: Any, options: Any = None) -> Any:
+    """The `CertifyResult` of a large fleet (``fleet.sparse``): the checks of `analyze`.
+
+    Delay and switching among several topologies are not supported on this path: the result
+    is then inconclusive (saying so), unless some topology alone is rejected (unreachable
+    followers fail under any delay; without delay, an unstable topology fails when the fleet
+    stays in it).
+    """
+    from auvform.certification import (
+        CertifyResult,
+        Check,
+        EigenvalueWitness,
+        UnreachableWitness,
+        complete_gains,
+    )
+
+    g = complete_gains(fleet)
+    checks: list[Any] = []
+    witness: Any = None
+    message = ""
+    method: str | None = None
+    rates: list[float | None] = []
+    delayed = fleet.delay is not None and fleet.delay.max > 0
+    verdict: str = "certified"
+    for top in fleet.sparse:
+        a = analyze(top, g.alpha, g.beta, g.T)
+        many = len(fleet.sparse) > 1
+        for name, holds, summary, how in a.checks:
+            if delayed and name != "reachability":
+                holds = None if holds else holds
+            checks.append(
+                Check(
+                    f"{top.name}: {name}" if many else name,
+                    holds,
+                    summary,
+                    {"method": how},
+                    method=how,
+                )
+            )
+        if (
+            a.verdict == "rejected"
+            and witness is None
+            and (a.reason == "unreachable" or not delayed)
+        ):
+            verdict = "rejected"
+            if a.reason == "unreachable":
+                witness = UnreachableWitness(top.name, a.first_unreachable)
+                message = (
+                    f"{a.unreachable} followers of topology {top.name!r} (first "
+                    f"{', '.join(map(str, a.first_unreachable[:6]))}) receive nothing that leads "
+                    "back to the leader, so their error never decays"
+                )
+                method = "graph search"
+            else:
+                lam = float(a.witness_lambda or 0.0)
+                witness = EigenvalueWitness(
+                    top.name,
+                    complex(lam),
+                    _rho(lam, g.alpha, g.beta, g.T),
+                    a.witness_proof or "exact",
+                    a.witness_component,
+                )
+                how = (
+                    f"follower {a.witness_component[0]} is a strongly connected component on "
+                    "its own, so λ is an eigenvalue exactly"
+                    if a.witness_component
+                    else "the Rayleigh quotient of an integer vector (exact) bounds λ_max below"
+                )
+                message = (
+                    f"topology {top.name!r} is unstable: λ = {lam:.6g} of B + L has "
+                    f"ρ(Q_λ) ≥ 1 ({how})"
+                )
+                method = "scc-exact" if a.witness_component else "rayleigh"
+        elif a.verdict == "inconclusive" and verdict == "certified":
+            verdict = "inconclusive"
+        rates.append(a.rate)
+    if verdict == "certified" and delayed:
+        verdict = "inconclusive"
+    if verdict == "certified" and len(fleet.sparse) > 1:
+        verdict = "inconclusive"
+    if verdict == "inconclusive" and not message:
+        if delayed:
+            message = (
+                "delay on a large fleet is not supported yet: the sparse path decides the loop "
+                "without delay (the checks below) but has no certificate for controller (17) "
+                f"with delay {fleet.delay.min}..{fleet.delay.max}"
+            )
+            method = None
+        elif len(fleet.sparse) > 1:
+            message = (
+                "switching among the topologies of a large fleet is not supported: each "
+                "topology is decided on its own below, not the switched system"
+            )
+        else:
+            message = (
+                "no sparse enclosure of the spectrum of B + L proves stability, and none proves "
+                "instability (see the checks)"
+            )
+    rate = rates[0] if verdict == "certified" and rates else None
+    if verdict == "certified":
+        parts = sorted({c.method for c in checks if c.method and c.holds})
+        method = "sparse " + "+".join(parts)
+        message = (
+            f"every eigenvalue of B + L ({fleet.followers} followers) is enclosed in the stable "
+            "set of Theorem 1's Q_λ by the sparse bounds (" + ", ".join(parts) + ")"
+        )
+    return CertifyResult(
+        file=fleet.path,
+        name=fleet.name,
+        verdict=verdict,  # type: ignore[arg-type]
+        checks=tuple(checks),
+        witness=witness,
+        message=message,
+        line=fleet.line_of("gains") if verdict != "rejected" else None,
+        rate=rate,
+        T=g.T,
+        method=method,
+    )
