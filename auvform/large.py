@@ -14,13 +14,15 @@ anywhere) and the commands dispatch here. The mathematics is docs/theory.md §8:
   follower reachable the blocks are nonsingular, so their eigenvalues are in (0, u]; for real λ
   the stable set of Q_λ is the interval (0, λ*), λ* = 4 / (T(2β − αT)) when αT < β (§8.1),
   so u < λ* certifies them, and a Rayleigh quotient ≥ λ* (exact, integer vector) rejects.
-* Other blocks: Gershgorin discs D(K_ii, R_i), R_i the in-block in-degree, each shown inside the
-  stable set by exact interval arithmetic on the Schur–Cohn conditions over a box cover (§8.3);
-  certified only when every disc is, never rejected on a disc.
+* Other blocks: Gershgorin discs D(K_ii, R_i), R_i the in-block in-degree; whether a disc lies
+  inside the stable set is decided exactly (its centre is stable and no λ of it puts a root of
+  Q_λ on the unit circle: a quadratic in cos θ, §8.3). Certified when every disc is inside,
+  never rejected on a disc.
 * The rate: the smallest r on a fixed ladder for which every piece of the enclosure is shown
   inside {λ : ρ(Q_λ) < r} by the same exact tests — a proven upper bound on ρ(P).
 
-Every budget counts work (iterations, boxes), so a verdict does not depend on the machine.
+Every budget counts work (iterations of O(edges) each), so a verdict does not depend on the
+machine or its load.
 
 Example
 -------
@@ -38,6 +40,7 @@ True
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Literal
@@ -146,63 +149,30 @@ def lambda_star(alpha: float, beta: float, T: float) -> Fraction | None:
     return 4 / (t * (2 * b - a * t))
 
 
-Interval = tuple[Fraction, Fraction]
-
-
-def _mul(x: Interval, y: Interval) -> Interval:
-    p = (x[0] * y[0], x[0] * y[1], x[1] * y[0], x[1] * y[1])
-    return min(p), max(p)
-
-
-def _sq(x: Interval) -> Interval:
-    lo, hi = x
-    if lo >= 0:
-        return lo * lo, hi * hi
-    if hi <= 0:
-        return hi * hi, lo * lo
-    return Fraction(0), max(lo * lo, hi * hi)
-
-
-def _affine(c0: Fraction, cx: Fraction, cy: Fraction, x: Interval, y: Interval) -> Interval:
-    """Exact range of c0 + cx·x + cy·y over the box x × y."""
-    xs = sorted((cx * x[0], cx * x[1]))
-    ys = sorted((cy * y[0], cy * y[1]))
-    return c0 + xs[0] + ys[0], c0 + xs[1] + ys[1]
-
-
-def _box_stable(
-    x: Interval, y: Interval, g: tuple[Fraction, Fraction, Fraction], r: Fraction
+def _point_test(
+    x: Fraction, y: Fraction, g: tuple[Fraction, Fraction, Fraction], r: Fraction
 ) -> bool:
-    """Sufficient: every λ = x + iy in the box has both roots of Q_λ in |s| < r.
+    """Both roots of Q_λ, λ = x + iy, in |s| < r: Schur–Cohn, exactly (docs/theory.md §8.1).
 
-    Schur–Cohn for s² + b1 s + b0 (b1 = a1/r, b0 = a0/r², the roots of Q_λ(rs)/r²):
-    |b0| < 1 and |b1 − b0·conj(b1)| < 1 − |b0|², evaluated in exact interval arithmetic
-    (natural extension; every bound encloses the true range, docs/theory.md §8.3).
+    For the monic s² + b1 s + b0 with b1 = a1/r, b0 = a0/r² (the roots of Q_λ(rs)/r²), stable
+    ⇔ |b0| < 1 and |b1 − b0·conj(b1)| < 1 − |b0|². With u = βT, q = βT − αT²
+    (a1 = uλ − 2, a0 = 1 − qλ) these read N > 0 and r²(P² + Q²) < N² for
+    N = r⁴ − (1 − qx)² − q²y², P = (r² − 1)(ux − 2) + qu(x² + y²) − 2qx, Q = y(u(r² + 1) − 2q).
     """
     a, b, t = g
-    bt, qq = b * t, b * t - a * t * t  # a1 = βTλ − 2, a0 = 1 − qλ
-    b1r = _affine(Fraction(-2) / r, bt / r, Fraction(0), x, y)
-    b1i = _affine(Fraction(0), Fraction(0), bt / r, x, y)
+    u, q = b * t, b * t - a * t * t
     r2 = r * r
-    b0r = _affine(1 / r2, -qq / r2, Fraction(0), x, y)
-    b0i = _affine(Fraction(0), Fraction(0), -qq / r2, x, y)
-    m0 = _sq(b0r)[0] + _sq(b0i)[0], _sq(b0r)[1] + _sq(b0i)[1]
-    if not m0[1] < 1:
+    n = r2 * r2 - (1 - q * x) ** 2 - q * q * y * y
+    if not n > 0:
         return False
-    rhs = 1 - m0[1]  # lower bound of 1 − |b0|², positive here
-    p1, p2 = _mul(b0r, b1r), _mul(b0i, b1i)
-    p3, p4 = _mul(b0i, b1r), _mul(b0r, b1i)
-    cr = b1r[0] - (p1[1] + p2[1]), b1r[1] - (p1[0] + p2[0])
-    ci = b1i[0] - (p3[1] - p4[0]), b1i[1] - (p3[0] - p4[1])
-    mc = _sq(cr)[1] + _sq(ci)[1]
-    return mc < rhs * rhs
+    p = (r2 - 1) * (u * x - 2) + q * u * (x * x + y * y) - 2 * q * x
+    qq = y * (u * (r2 + 1) - 2 * q)
+    return r2 * (p * p + qq * qq) < n * n
 
 
 def point_stable(lam: Fraction, alpha: float, beta: float, T: float, r: Fraction) -> bool:
     """Both roots of Q_λ in |s| < r, for a real rational λ, decided exactly."""
-    g = (_q(alpha), _q(beta), _q(T))
-    z = (lam, lam)
-    return _box_stable(z, (Fraction(0), Fraction(0)), g, r)
+    return _point_test(lam, Fraction(0), (_q(alpha), _q(beta), _q(T)), r)
 
 
 @dataclass(frozen=True)
@@ -214,39 +184,31 @@ class Disc:
     rows: int
 
 
-def disc_stable(
-    d: Disc, alpha: float, beta: float, T: float, r: Fraction, budget: int = 4000
-) -> bool:
-    """Every λ of the closed disc d has ρ(Q_λ) < r: shown by a cover of boxes (sufficient).
+def disc_stable(d: Disc, alpha: float, beta: float, T: float, r: Fraction) -> bool:
+    """Every λ of the closed disc d has ρ(Q_λ) < r, decided exactly (docs/theory.md §8.3).
 
-    Only the upper half (y ≥ 0) is covered: Q of conj(λ) has the conjugate roots. A box that
-    misses the disc is skipped; a box that fails is split in four, at most ``budget`` boxes
-    (work units, not seconds). A centre point of a box inside the disc that fails exactly
-    ends the search at once (the disc is then not inside).
+    The centre must pass `point_stable`, and no λ of the disc may put a root of Q_λ on the
+    circle |s| = r: with s = r·e^{iθ}, that is f(z) = A z² + B z + C > 0 on z = cos θ ∈ [−1, 1],
+    where f = |p(s)|² − R²|u s + αT² − u|², p(s) = s² + (cu − 2)s + 1 − cu + cαT², u = βT.
+    The roots move continuously with λ and the disc is connected, so together these are
+    equivalent to the disc lying inside the stable set.
     """
-    g = (_q(alpha), _q(beta), _q(T))
+    a, b, t = _q(alpha), _q(beta), _q(T)
     c, R = Fraction(d.centre), Fraction(d.radius)
+    if not _point_test(c, Fraction(0), (a, b, t), r):
+        return False
     if R == 0:
-        return _box_stable((c, c), (Fraction(0), Fraction(0)), g, r)
-    stack: list[tuple[Interval, Interval]] = [((c - R, c + R), (Fraction(0), R))]
-    used = 0
-    while stack:
-        x, y = stack.pop()
-        dx = max(Fraction(0), x[0] - c, c - x[1])
-        dy = y[0]
-        if dx * dx + dy * dy > R * R:
-            continue  # the box misses the disc
-        used += 1
-        if used > budget:
-            return False
-        if _box_stable(x, y, g, r):
-            continue
-        mx, my = (x[0] + x[1]) / 2, (y[0] + y[1]) / 2
-        if (mx - c) ** 2 + my * my <= R * R and not _box_stable((mx, mx), (my, my), g, r):
-            return False
-        stack += [((x[0], mx), (y[0], my)), ((mx, x[1]), (y[0], my))]
-        stack += [((x[0], mx), (my, y[1])), ((mx, x[1]), (my, y[1]))]
-    return True
+        return True
+    u, e = b * t, a * t * t
+    p1, p0 = c * u - 2, 1 - c * u + c * e
+    d0 = e - u
+    A = 4 * p0 * r * r
+    B = 2 * p1 * r**3 + 2 * p1 * p0 * r - 2 * R * R * u * d0 * r
+    C = r**4 + p1 * p1 * r * r + p0 * p0 - 2 * p0 * r * r - R * R * (u * u * r * r + d0 * d0)
+    candidates = [Fraction(-1), Fraction(1)]
+    if A > 0 and -2 * A < -B < 2 * A:
+        candidates.append(-B / (2 * A))
+    return all(A * z * z + B * z + C > 0 for z in candidates)
 
 
 # --------------------------------------------------------------------------- enclosures
@@ -280,7 +242,7 @@ def _ratio_bounds(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def _real_enclosure(
-    Kd: np.ndarray, Ain: sp.csr_matrix, rows: np.ndarray, iterations: int
+    Kd: np.ndarray, Ain: sp.csr_matrix, rows: np.ndarray, iterations: int, solve: bool
 ) -> RealEnclosure:
     """Bounds on the spectrum of M_bd = diag(K) − A_in restricted to the (symmetric, block-
     diagonal) rows ``rows``: the rows only see columns of their own blocks."""
@@ -307,12 +269,15 @@ def _real_enclosure(
     if gersh_lo > 0:
         lo, lo_method = gersh_lo, "gershgorin"
     pre = sp.diags(1.0 / np.maximum(k, 1.0))
-    v, _ = cg(m, np.ones_like(k), rtol=1e-10, maxiter=max(50, 20 * iterations), M=pre)
-    for _ in range(2):  # two steps of inverse iteration sharpen v towards the Perron vector
-        v = np.maximum(v, 0.0)
-        if not v.max() > 0:
-            break
-        v, _ = cg(m, v / v.max(), rtol=1e-10, maxiter=max(50, 20 * iterations), M=pre)
+    v = np.ones_like(k)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a singular block (unreachable followers) breaks CG
+        for _ in range(3 if solve else 0):  # M⁻¹1, then two steps of inverse iteration
+            v, _ = cg(m, v / v.max(), rtol=1e-10, maxiter=max(50, 20 * iterations), M=pre)
+            v = np.maximum(np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), 0.0)
+            if not v.max() > 0:
+                v = np.ones_like(k)
+                break
     vi = _integer_weights(np.maximum(v, 0.0))
     cw = float(np.min(_ratio_bounds(k * vi - sub @ vi, vi)[0]))
     if cw > lo:
@@ -410,7 +375,9 @@ def _structure(top: SparseTopology, iterations: int) -> _Structure:
     singles = np.flatnonzero(single)
     svals = tuple(int(x) for x in np.unique(Kd[singles]))
     real = (
-        _real_enclosure(Kd, ain, np.flatnonzero(real_rows), iterations) if real_rows.any() else None
+        _real_enclosure(Kd, ain, np.flatnonzero(real_rows), iterations, not unreachable.size)
+        if real_rows.any()
+        else None
     )
     discs: tuple[Disc, ...] = ()
     if disc_rows.any():
@@ -450,12 +417,10 @@ def analyze(
     T: float,
     *,
     iterations: int = 30,
-    disc_budget: int = 4000,
 ) -> LargeAnalysis:
     """Reachability, components, the enclosure and the no-delay verdict of one topology.
 
-    ``iterations`` bounds the power and inverse iterations (each O(edges)), ``disc_budget`` the
-    boxes per disc: work, never seconds.
+    ``iterations`` bounds the power and inverse iterations (each O(edges)): work, never seconds.
     """
     from auvform._threads import single_blas
     from auvform.exact import schur_stable
@@ -559,7 +524,7 @@ def analyze(
             )
     discs_ok: bool | None = True
     if discs:
-        discs_ok = all(disc_stable(d, alpha, beta, T, one, disc_budget) for d in discs)
+        discs_ok = all(disc_stable(d, alpha, beta, T, one) for d in discs)
         checks.append(
             (
                 "directed blocks",
@@ -576,7 +541,7 @@ def analyze(
             reason="enclosure",
             checks=tuple(checks),
         )
-    rate = _rate(svals, real, discs, alpha, beta, T, disc_budget)
+    rate = _rate(svals, real, discs, alpha, beta, T)
     return LargeAnalysis(
         **base, verdict="certified", rate=rate, reason="enclosure", checks=tuple(checks)
     )
@@ -589,7 +554,6 @@ def _rate(
     alpha: float,
     beta: float,
     T: float,
-    budget: int,
 ) -> float | None:
     """A proven upper bound on ρ(P): the first r of a ladder above the floating-point estimate
     for which every piece is shown inside {ρ(Q_λ) < r}; None if none below 1 is shown."""
@@ -612,7 +576,7 @@ def _rate(
         if r >= 1:
             return None
         if all(point_stable(p, alpha, beta, T, r) for p in points) and all(
-            disc_stable(d, alpha, beta, T, r, budget) for d in discs
+            disc_stable(d, alpha, beta, T, r) for d in discs
         ):
             return float(r)
     return None

@@ -15,6 +15,7 @@ from auvform.limits import (
     MAX_DELAY,
     MAX_DWELL,
     MAX_FOLLOWERS,
+    MAX_FOLLOWERS_SPARSE,
     MAX_GAIN,
     MAX_NAME,
     MAX_PERIOD,
@@ -41,7 +42,7 @@ def _matrix(entry: dict[str, Any]) -> dict[str, Any]:
 
 def fleet_schema() -> dict[str, Any]:
     """The schema as a dict (``auvform schema`` prints it as JSON)."""
-    follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS}
+    follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS_SPARSE}
     binary = {"enum": [0, 1]}
     positive = {"type": "number", "exclusiveMinimum": 0}
     coordinate = {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
@@ -79,19 +80,36 @@ def fleet_schema() -> dict[str, Any]:
                 "items": {"type": "array", "items": follower_id, "minItems": 2, "maxItems": 2},
                 "uniqueItems": True,
             },
+            "edges_file": {
+                "description": "File beside the fleet file with the edges: CSV 'i,j' (i receives "
+                "from j, 1-based), .npz arrays i and j, or a .mtx adjacency (row = receiver).",
+                "type": "string",
+                "minLength": 1,
+            },
+            "leader_file": {
+                "description": "File beside the fleet file: one follower id per line "
+                "(or an .npz array i) receiving the leader.",
+                "type": "string",
+                "minLength": 1,
+            },
             "adjacency": {**_matrix(binary), "description": "A, n x n 0/1, row = receiver."},
             "laplacian": {
                 **_matrix({"type": "number"}),
                 "description": "L = D - A: zero row sums, off-diagonal 0 or -1.",
             },
         },
-        "oneOf": [{"required": ["leader"]}, {"required": ["leader_links"]}],
+        "oneOf": [
+            {"required": ["leader"]},
+            {"required": ["leader_links"]},
+            {"required": ["leader_file"]},
+        ],
         "allOf": [
             {
                 "oneOf": [
                     {"required": ["edges"]},
                     {"required": ["adjacency"]},
                     {"required": ["laplacian"]},
+                    {"required": ["edges_file"]},
                 ]
             }
         ],
@@ -104,10 +122,13 @@ def fleet_schema() -> dict[str, Any]:
         "type": "object",
         "additionalProperties": False,
         "required": ["version", "followers", "topologies"],
+        # above MAX_FOLLOWERS followers only when every topology gives an edges_file
+        "if": {"properties": {"topologies": {"items": {"required": ["edges_file"]}}}},
+        "else": {"properties": {"followers": {"maximum": MAX_FOLLOWERS}}},
         "properties": {
             "version": {"const": 1},
             "name": name,
-            "followers": {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS},
+            "followers": {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS_SPARSE},
             "topologies": {
                 "type": "array",
                 "minItems": 1,

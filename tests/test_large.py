@@ -1,0 +1,313 @@
+"""The sparse large-fleet path (auvform.large) against the dense computation on small fleets."""
+
+from __future__ import annotations
+
+import json
+import math
+import tracemalloc
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from auvform.certification import CertifyOptions, certify
+from auvform.cli import app
+from auvform.config import loads
+from auvform.large import (
+    Disc,
+    SparseTopology,
+    analyze,
+    disc_stable,
+    enclose,
+    lambda_star,
+    point_stable,
+)
+from auvform.spectra import quadratic_root_moduli, schur_cohn_stable
+from auvform.topology import Topology, eigenvalues
+
+runner = CliRunner()
+
+
+def sparse_of(t: Topology) -> SparseTopology:
+    i, j = np.nonzero(t.adjacency)
+    return SparseTopology.from_arrays(t.name, t.n, np.flatnonzero(t.leader_links), i, j)
+
+
+@st.composite
+def fleets(draw: st.DrawFn, symmetric: bool) -> Topology:
+    n = draw(st.integers(2, 8))
+    pairs = [(i, j) for i in range(n) for j in range(n) if (i < j if symmetric else i != j)]
+    chosen = draw(st.lists(st.sampled_from(pairs), unique=True, max_size=len(pairs)))
+    a = np.zeros((n, n))
+    for i, j in chosen:
+        a[i, j] = 1
+        if symmetric:
+            a[j, i] = 1
+    b = np.array(draw(st.lists(st.integers(0, 1), min_size=n, max_size=n)), dtype=float)
+    return Topology("t", b, a)
+
+
+gains = st.tuples(
+    st.sampled_from([0.05, 0.1, 0.25, 0.5, 1.0, 2.0]),
+    st.sampled_from([0.3, 0.6, 0.92, 1.5, 2.5]),
+    st.sampled_from([0.05, 0.1, 0.2, 0.5]),
+)
+
+
+# ----------------------------------------------------------------------------- enclosures
+
+
+def in_enclosure(a, mu: complex) -> bool:
+    if any(abs(mu - s) < 1e-7 for s in a.singleton_values):
+        return True
+    if (
+        a.real is not None
+        and abs(mu.imag) < 1e-9
+        and a.real.lo - 1e-9 <= mu.real <= a.real.hi + 1e-9
+    ):
+        return True
+    return any(abs(mu - d.centre) <= d.radius + 1e-9 for d in a.discs)
+
+
+@settings(max_examples=60, deadline=None)
+@given(fleets(symmetric=True))
+def test_symmetric_enclosure_contains_every_eigenvalue(t: Topology) -> None:
+    a = enclose(sparse_of(t))
+    lam = np.linalg.eigvalsh(t.M)
+    assert a.undirected
+    for mu in lam:
+        assert in_enclosure(a, complex(mu)), (mu, a)
+    if a.real is not None:  # the bounds are rigorous: never inside the true spectrum's hull
+        rows = [i for i in range(t.n)]  # symmetric blocks: every non-singleton follower
+        assert a.real.rows <= len(rows)
+        assert a.real.hi >= lam.max() - 1e-12 or a.singleton_values
+
+
+@settings(max_examples=60, deadline=None)
+@given(fleets(symmetric=False))
+def test_directed_enclosure_contains_every_eigenvalue(t: Topology) -> None:
+    a = enclose(sparse_of(t))
+    for mu in eigenvalues(t):  # block-wise: exact on singletons
+        assert in_enclosure(a, complex(mu)), (mu, a)
+    assert a.components == len(__import__("auvform.structure").structure.components(t))
+
+
+def fleet_yaml(t: Topology, g: tuple[float, float, float]) -> str:
+    leader = [int(i) + 1 for i in np.flatnonzero(t.leader_links)]
+    edges = [[int(i) + 1, int(j) + 1] for i, j in zip(*np.nonzero(t.adjacency))]
+    lt = f"leader: {leader}" if leader else "leader_links: " + str([0] * t.n)
+    return (
+        f"version: 1\nfollowers: {t.n}\ntopologies:\n  - {lt}\n    edges: {edges}\n"
+        f"gains: {{alpha: {g[0]}, beta: {g[1]}, T: {g[2]}}}\n"
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.booleans().flatmap(fleets), gains)
+def test_verdict_agrees_with_the_dense_path(t: Topology, g: tuple[float, float, float]) -> None:
+    a = analyze(sparse_of(t), *g)
+    if a.verdict == "inconclusive":
+        return
+    dense = certify(loads(fleet_yaml(t, g), "t.yaml"), CertifyOptions(simulate=False))
+    assert dense.verdict == a.verdict, (a, dense.message)
+    if a.verdict == "certified":
+        true_rate = float(np.max(quadratic_root_moduli(eigenvalues(t), *g)))
+        assert a.rate is None or true_rate <= a.rate + 1e-12
+        assert a.rate is None or a.rate < 1
+
+
+def test_most_random_fleets_are_decided() -> None:
+    """The enclosure is not vacuous: on symmetric fleets with leaders everywhere it decides."""
+    rng = np.random.default_rng(1)
+    decided = 0
+    for _ in range(30):
+        n = 6
+        a = np.triu((rng.random((n, n)) < 0.4).astype(float), 1)
+        t = Topology("t", np.ones(n), a + a.T)
+        decided += analyze(sparse_of(t), 0.25, 0.92, 0.2).verdict != "inconclusive"
+    assert decided == 30
+
+
+def ring(n: int, leader_every: int = 1) -> SparseTopology:
+    i = np.arange(n)
+    rows = np.concatenate([i, i])
+    cols = np.concatenate([(i + 1) % n, (i - 1) % n])
+    return SparseTopology.from_arrays("ring", n, np.arange(0, n, leader_every), rows, cols)
+
+
+def beta_for(lam: float, alpha: float = 0.25, T: float = 0.2) -> float:
+    """β with λ* = 4 / (T(2β − αT)) close to ``lam``."""
+    return round((4 / (T * lam) + alpha * T) / 2, 9)
+
+
+def test_boundary_of_the_real_enclosure_is_tight() -> None:
+    """An even ring with a leader link everywhere: M = 3I − A, spectrum [1, 5] with 5 attained
+    and Gershgorin exact, so λ* just above 5 certifies and just below rejects (Rayleigh)."""
+    top = ring(16)
+    above, below = beta_for(5.000001), beta_for(4.999999)
+    assert 5 < lambda_star(0.25, above, 0.2) < 5.00001
+    assert 4.99999 < lambda_star(0.25, below, 0.2) < 5
+    up = analyze(top, 0.25, above, 0.2)
+    down = analyze(top, 0.25, below, 0.2)
+    assert up.verdict == "certified" and up.real is not None
+    assert up.real.hi == pytest.approx(5.0, abs=1e-12) and up.real.lo == pytest.approx(
+        1.0, abs=1e-12
+    )
+    assert down.verdict == "rejected" and down.witness_proof == "rayleigh"
+    assert down.witness_lambda == pytest.approx(5.0)
+    # the rate is the larger endpoint's ρ, proven from above and tight
+    rho = max(quadratic_root_moduli([1.0, 5.0], 0.25, above, 0.2).ravel())
+    assert up.rate is not None and rho <= up.rate <= rho + 1e-5
+
+
+def test_singleton_boundary_is_exact() -> None:
+    """A directed chain: every eigenvalue is K_ii = 1 (a Jordan block); λ* just above or below
+    1 flips the verdict, which floating-point eigenvalues could not decide."""
+    n = 50
+    top = SparseTopology.from_arrays("chain", n, np.array([0]), np.arange(1, n), np.arange(n - 1))
+    assert analyze(top, 0.25, beta_for(1.000001), 0.2).verdict == "certified"
+    down = analyze(top, 0.25, beta_for(0.999999), 0.2)
+    assert down.verdict == "rejected" and down.witness_component == (1,)
+
+
+def test_lambda_star_matches_schur_cohn() -> None:
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        a, b, t = (float(f"{x:.3g}") for x in rng.uniform(0.01, 3, 3))
+        star = lambda_star(a, b, t)
+        for lam in rng.uniform(0.001, 30, 5):
+            lam = float(f"{lam:.4g}")
+            if star is not None and abs(lam - float(star)) < 1e-6:
+                continue
+            inside = star is not None and lam < star
+            assert inside == bool(schur_cohn_stable([lam], a, b, t).ravel()[0])
+            assert inside == point_stable(Fraction(repr(lam)), a, b, t, Fraction(1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 4), gains, st.sampled_from([1.0, 0.99, 0.95]))
+def test_disc_test_is_sound(c: int, R: int, g: tuple, r: float) -> None:
+    d = Disc(c, R, 1)
+    if not disc_stable(d, *g, Fraction(r)):
+        return
+    th = np.linspace(0, 2 * np.pi, 181)
+    pts = np.concatenate([c + rad * np.exp(1j * th) for rad in np.linspace(0, R, 7)])
+    assert np.max(quadratic_root_moduli(pts, *g)) < r + 1e-12
+
+
+def test_disc_test_is_not_vacuous() -> None:
+    g = (0.25, 0.92, 0.2)
+    th = np.linspace(0, 2 * np.pi, 721)
+    assert np.max(quadratic_root_moduli(3 + 1.0 * np.exp(1j * th), *g)) < 0.99
+    assert disc_stable(Disc(3, 1, 1), *g, Fraction(1))
+    assert disc_stable(Disc(3, 1, 1), *g, Fraction(99, 100))
+    assert not disc_stable(Disc(1, 1, 1), *g, Fraction(1))  # touches λ = 0
+
+
+def test_directed_ring_with_discs() -> None:
+    """A directed 3-ring where every follower also hears the leader: discs |λ − 2| ≤ 1."""
+    top = SparseTopology.from_arrays(
+        "r3", 3, np.arange(3), np.array([0, 1, 2]), np.array([2, 0, 1])
+    )
+    a = analyze(top, 0.25, 0.92, 0.2)
+    assert a.discs == (Disc(2, 1, 3),)
+    assert a.verdict == "certified"
+    true = float(
+        np.max(quadratic_root_moduli(2 - np.exp(2j * np.pi * np.arange(3) / 3), 0.25, 0.92, 0.2))
+    )
+    assert a.rate is not None and true <= a.rate < 1
+
+
+# ----------------------------------------------------------------------------- scale
+
+
+def test_no_dense_matrix_on_the_sparse_path() -> None:
+    n = 100_000
+    top = ring(n, 100)
+    tracemalloc.start()
+    a = analyze(top, 0.25, 0.92, 0.2)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert a.verdict == "certified" and a.n == n
+    assert peak < 150e6, peak  # a dense M would be 80 GB; this is O(edges)
+
+
+def write_ring(d: Path, n: int, every: int, delay: str = "") -> Path:
+    i = np.arange(n)
+    rows = np.concatenate([i, i]) + 1
+    cols = np.concatenate([(i + 1) % n, (i - 1) % n]) + 1
+    np.savez(d / "ring.npz", i=rows, j=cols)
+    (d / "leader.txt").write_text("".join(f"{k + 1}\n" for k in range(0, n, every)))
+    f = d / "ring.yaml"
+    f.write_text(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader_file: leader.txt\n"
+        f"    edges_file: ring.npz\ngains: {{alpha: 0.25, beta: 0.92, T: 0.2}}\n{delay}"
+    )
+    return f
+
+
+def test_cli_certify_and_topology_on_a_100k_ring(tmp_path: Path) -> None:
+    f = write_ring(tmp_path, 100_000, 100)
+    r = runner.invoke(app, ["certify", str(f), "--format", "json", "-q"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)["results"][0]
+    assert doc["verdict"] == "certified" and doc["method"].startswith("sparse")
+    assert {c["method"] for c in doc["checks"]} >= {"graph search"}
+    assert 0.99 < doc["convergence"]["rate"] < 1
+    r = runner.invoke(app, ["topology", str(f), "--format", "json"])
+    assert r.exit_code == 0
+    t = json.loads(r.stdout)["topologies"][0]
+    assert t["followers"] == 100_000 and t["edges"] == 200_000 and t["components"] == 1
+    assert t["leader_links"] == 1000 and t["reachable"] and t["undirected"]
+    lo, hi = t["enclosure"]["real"]["lo"], t["enclosure"]["real"]["hi"]
+    assert 0 < lo <= 2 - 2 * math.cos(math.pi / 100) + 1e-12 and 4 <= hi <= 5
+    r = runner.invoke(app, ["topology", str(f)])
+    assert r.exit_code == 0 and "100000" in r.stdout
+
+
+def test_cli_large_fleet_delay_unreachable_and_other_commands(tmp_path: Path) -> None:
+    f = write_ring(tmp_path, 500, 100, "delay: {min: 0, max: 3, varying: true}\n")
+    r = runner.invoke(app, ["certify", str(f), "--format", "json", "-q"])
+    doc = json.loads(r.stdout)["results"][0]
+    assert r.exit_code == 1 and doc["verdict"] == "inconclusive"
+    assert "delay on a large fleet is not supported" in doc["message"]
+    # a directed chain cut in two: followers 251.. cannot reach the leader
+    n = 500
+    d = tmp_path / "cut"
+    d.mkdir()
+    (d / "e.csv").write_text("".join(f"{k + 1},{k}\n" for k in range(1, n) if k != 250))
+    (d / "f.yaml").write_text(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges_file: e.csv\n"
+        "gains: {alpha: 0.25, beta: 0.92, T: 0.2}\n"
+    )
+    r = runner.invoke(app, ["certify", str(d / "f.yaml"), "--format", "json", "-q"])
+    doc = json.loads(r.stdout)["results"][0]
+    assert doc["verdict"] == "rejected" and doc["witness"]["kind"] == "unreachable"
+    assert doc["witness"]["followers"][0] == 251
+    r = runner.invoke(app, ["margins", str(f)])
+    assert r.exit_code == 2 and "only certify, topology" in r.output
+    assert len(r.output.strip().splitlines()) == 1
+
+
+def test_edges_file_fleet_gives_the_same_json_as_inline(tmp_path: Path) -> None:
+    inline = tmp_path / "inline.yaml"
+    text = (
+        "version: 1\nname: ex2\nfollowers: 4\ntopologies:\n  - leader: [1]\n"
+        "    EDGES\ngains: {alpha: 0.25, beta: 0.92, T: 0.2}\n"
+    )
+    inline.write_text(text.replace("EDGES", "edges: [[1, 2], [2, 1], [3, 1], [4, 3]]"))
+    (tmp_path / "e.csv").write_text("i,j\n1,2\n2,1\n3,1\n4,3\n")
+    filed = tmp_path / "filed.yaml"
+    filed.write_text(text.replace("EDGES", "edges_file: e.csv"))
+    for cmd in (["certify", "--format", "json", "-q"], ["topology", "--format", "json"]):
+        a = runner.invoke(app, [cmd[0], str(inline), *cmd[1:]])
+        b = runner.invoke(app, [cmd[0], str(filed), *cmd[1:]])
+        assert a.exit_code == b.exit_code == 0
+        da, db = json.loads(a.stdout), json.loads(b.stdout)
+        text_a = json.dumps(da).replace(str(inline), "F")
+        text_b = json.dumps(db).replace(str(filed), "F")
+        assert text_a == text_b
