@@ -642,8 +642,8 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
         a = analyze(top, g.alpha, g.beta, g.T)
         many = len(fleet.sparse) > 1
         for name, holds, summary, how in a.checks:
-            if delayed and name != "reachability":
-                holds = None if holds else holds
+            if delayed and name != "reachability":  # the no-delay loop only: says nothing here
+                holds, summary = None, "without delay: " + summary
             checks.append(
                 Check(
                     f"{top.name}: {name}" if many else name,
@@ -731,4 +731,8 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
         rate=rate,
         T=g.T,
         method=method,
+        notes=(
+            "large fleet: decided on the sparse path (docs/theory.md §8), without a confirming "
+            "simulation",
+        ),
     )
