@@ -832,6 +832,17 @@ def simulate(
     )
     _check_simulate_outputs(plot, save)
     fleet, warnings = _simulation_fleet(file, o)
+    if fleet.sparse:  # a large fleet: sampled sparse simulation (auvform.large)
+        from auvform.report.large import large_simulation
+
+        if plot is not None or save is not None or o.plant != "double-integrator":
+            _fail("--plot, --save and --plant remus100 are not supported for large fleets", o.fmt)
+        try:
+            with _stdout_guard():
+                code = large_simulation(fleet, o.overrides, o.fmt, _out(), _write_stdout)
+        except ValueError as exc:
+            _fail(str(exc), o.fmt)
+        raise typer.Exit(code)
     result = _run_simulation(file, fleet, o, warnings)
     summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
     raise typer.Exit(0 if summary["converged"] else 1)
@@ -943,9 +954,11 @@ def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, lis
     from auvform.options import OptionError, parse_topology_schedule
 
     try:
-        fleet = _load(str(file)).with_gains(*o.gains)
+        fleet = _load(str(file), large=True).with_gains(*o.gains)
     except ConfigError as exc:
         _fail(str(exc), o.fmt, exc)
+    if fleet.sparse:
+        return fleet, []
     overrides, delay_v = o.overrides, o.delay
     try:
         if delay_v is not None:

@@ -736,3 +736,123 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
             "simulation",
         ),
     )
+
+
+# --------------------------------------------------------------------------- simulation
+
+
+@dataclass(frozen=True, eq=False)
+class LargeSimulation:
+    """A sampled simulation of one axis of the error system (§2) on a sparse topology.
+
+    Only samples are kept: every ``stride``-th step the largest and RMS position error over
+    all followers, and the errors of the ``followers`` watched (1-based), never the whole
+    n × steps array.
+    """
+
+    n: int
+    steps: int
+    T: float
+    delay: str
+    stride: int
+    times: np.ndarray
+    max_error: np.ndarray
+    rms_error: np.ndarray
+    followers: tuple[int, ...]
+    trajectories: np.ndarray  # (len(times), len(followers))
+    tolerance: float
+    diverged: bool
+
+    @property
+    def final_error(self) -> float:
+        return float(self.max_error[-1])
+
+    @property
+    def growing(self) -> bool:
+        """The largest error at the end is above its value at 90 % of the run."""
+        k = int(0.9 * (self.max_error.size - 1))
+        return bool(self.max_error[-1] > self.max_error[k] * (1 + 1e-9))
+
+    @property
+    def converged(self) -> bool:
+        return not self.diverged and self.final_error <= self.tolerance and not self.growing
+
+
+def simulate_large(
+    top: SparseTopology,
+    alpha: float,
+    beta: float,
+    T: float,
+    steps: int,
+    *,
+    seed: int = 0,
+    delay: tuple[int, int, bool] = (0, 0, False),
+    samples: int = 200,
+    watch: int = 8,
+    tolerance: float | None = None,
+) -> LargeSimulation:
+    """Simulate E, F of controller (9), or (17) with delay, by CSR products: O(edges) per step.
+
+    E(k+1) = E + T F; F(k+1) = F + T[−αK E − βK F + αA E(k−d) + (βA + αdT K) F(k−d)]
+    (docs/theory.md §2; d = 0 is (10)). Initial position errors uniform in [−10, 10] m (seeded),
+    velocity errors 0, the history before k = 0 equal to the initial state. ``delay`` is
+    (min, max, varying): a fresh delay in min..max each sample when varying (seeded), else the
+    constant max. The tolerance defaults to 2 % of the initial largest error.
+    """
+    n = top.n
+    rng = np.random.default_rng(seed)
+    E = rng.uniform(-10.0, 10.0, n)
+    F = np.zeros(n)
+    K = top.K
+    A = top.adjacency
+    dmin, dmax, varying = delay
+    hist_e = np.repeat(E[None, :], dmax + 1, axis=0) if dmax else None
+    hist_f = np.zeros((dmax + 1, n)) if dmax else None
+    stride = max(1, steps // max(1, samples))
+    idx = np.unique(np.linspace(0, n - 1, min(watch, n)).round().astype(np.int64))
+    times, mx, rms, traj = (
+        [0.0],
+        [float(np.abs(E).max())],
+        [float(np.sqrt(np.mean(E * E)))],
+        [E[idx]],
+    )
+    tol = 0.02 * mx[0] if tolerance is None else tolerance
+    diverged = False
+    for k in range(steps):
+        if dmax:
+            assert hist_e is not None and hist_f is not None
+            d = int(rng.integers(dmin, dmax + 1)) if varying else dmax
+            slot = k % (dmax + 1)
+            hist_e[slot], hist_f[slot] = E, F
+            old = (k - d) % (dmax + 1)
+            Ed, Fd = hist_e[old], hist_f[old]
+            dF = -alpha * K * E - beta * K * F + alpha * (A @ Ed)
+            dF += beta * (A @ Fd) + alpha * d * T * K * Fd
+        else:
+            dF = -alpha * (K * E - A @ E) - beta * (K * F - A @ F)
+        E = E + T * F
+        F = F + T * dF
+        if (k + 1) % stride == 0 or k + 1 == steps:
+            m = float(np.abs(E).max())
+            times.append((k + 1) * T)
+            mx.append(m)
+            rms.append(float(np.sqrt(np.mean(E * E))))
+            traj.append(E[idx])
+            if not m < 1e8:
+                diverged = True
+                break
+    what = "none" if not dmax else (f"random {dmin}..{dmax}" if varying else f"constant {dmax}")
+    return LargeSimulation(
+        n,
+        steps,
+        T,
+        what,
+        stride,
+        np.array(times),
+        np.array(mx),
+        np.array(rms),
+        tuple(int(i) + 1 for i in idx),
+        np.array(traj),
+        tol,
+        diverged,
+    )

@@ -1,4 +1,4 @@
-"""`auvform topology` for large fleets: counts, components, reachability and the enclosure."""
+"""`auvform topology`, `simulate` and `sweep` output for large fleets (auvform.large)."""
 
 from __future__ import annotations
 
@@ -6,13 +6,14 @@ import json
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
 from auvform.report.escape import escape
 
-__all__ = ["large_topology"]
+__all__ = ["LARGE_SIM_WORK", "large_simulation", "large_topology"]
 
 
 def large_topology(fleet: Any, fmt: str, console: Console, write: Callable[[str], None]) -> int:
@@ -86,3 +87,95 @@ def large_topology(fleet: Any, fmt: str, console: Console, write: Callable[[str]
             console.print(table)
             console.print()
     return 0 if all(d["reachable"] for d in docs) else 1
+
+
+LARGE_SIM_WORK = 5_000_000_000
+"""Largest steps × (edges + followers) of one large-fleet simulation (a few tens of seconds)."""
+
+
+def large_simulation(
+    fleet: Any, overrides: dict[str, Any], fmt: str, console: Console, write: Callable[[str], None]
+) -> int:
+    """`auvform simulate` on a large fleet: one axis of the error system by CSR products, sampled
+    (`auvform.large.simulate_large`); the exit code (0 converged). Raises ValueError with a
+    one-line message for what the sparse path does not do."""
+    from auvform.certification import complete_gains
+    from auvform.large import simulate_large
+    from auvform.limits import MAX_STEPS
+    from auvform.report.json import jsonable
+
+    if len(fleet.sparse) != 1:
+        raise ValueError("simulating several topologies of a large fleet is not supported")
+    if overrides.get("runs") not in (None, 1):
+        raise ValueError("--runs: a large fleet is simulated once (one run)")
+    g = complete_gains(fleet)
+    sim = dict(fleet.simulation or {})
+    duration = overrides.get("duration") or sim.get("duration") or 300.0
+    seed = overrides.get("seed")
+    seed = int(sim.get("seed", 0) if seed is None else seed)
+    steps = max(1, round(float(duration) / g.T))
+    top = fleet.sparse[0]
+    work = steps * (top.edges + top.n) * (2 if fleet.delay is not None else 1)
+    if steps > MAX_STEPS or work > LARGE_SIM_WORK:
+        raise ValueError(
+            f"--duration: {float(duration):g} s at T = {g.T:g} s is {steps} steps on "
+            f"{top.n} followers and {top.edges} edges ({work:.3g} work units, at most "
+            f"{LARGE_SIM_WORK:.3g}; at most {MAX_STEPS} steps): lower the duration or raise T"
+        )
+    d = fleet.delay
+    delay = (0, 0, False) if d is None else (d.min, d.max, bool(d.varying))
+    r = simulate_large(
+        top,
+        g.alpha,
+        g.beta,
+        g.T,
+        steps,
+        seed=seed,
+        delay=delay,
+        tolerance=overrides.get("tolerance"),
+    )
+    status = "DIVERGED" if r.diverged else ("converged" if r.converged else "not converged")
+    doc = {
+        "file": fleet.path,
+        "name": fleet.name,
+        "followers": r.n,
+        "edges": top.edges,
+        "steps": r.steps,
+        "T": r.T,
+        "delay": r.delay,
+        "seed": seed,
+        "model": "one axis of the error system (docs/theory.md §2), sparse products",
+        "status": status,
+        "converged": r.converged,
+        "tolerance_m": r.tolerance,
+        "initial_max_error_m": float(r.max_error[0]),
+        "final_max_error_m": r.final_error,
+        "samples": {
+            "every_steps": r.stride,
+            "t": r.times.tolist(),
+            "max_error_m": r.max_error.tolist(),
+            "rms_error_m": r.rms_error.tolist(),
+            "followers": list(r.followers),
+            "errors_m": r.trajectories.tolist(),
+        },
+    }
+    if fmt == "json":
+        write(json.dumps(jsonable(doc), indent=2))
+    else:
+        console.print(Text(f"{escape(fleet.path)}  ({escape(fleet.name)})", style="bold"))
+        console.print(
+            f"  {r.n} followers, {top.edges} edges, {r.steps} steps of T = {r.T:g} s, delay "
+            f"{r.delay}, seed {seed} (one axis of the error system, sampled every {r.stride} steps)"
+        )
+        table = Table(box=None, show_header=True, header_style="bold", pad_edge=False)
+        for col in ("  t (s)", "max |e| (m)", "rms e (m)"):
+            table.add_column(col, justify="right")
+        picks = sorted({int(x) for x in np.linspace(0, r.times.size - 1, min(11, r.times.size))})
+        for k in picks:
+            table.add_row(f"{r.times[k]:.1f}", f"{r.max_error[k]:.4g}", f"{r.rms_error[k]:.4g}")
+        console.print(table)
+        console.print(
+            f"  {status}: largest error {r.max_error[0]:.4g} m → {r.final_error:.4g} m "
+            f"(tolerance {r.tolerance:.4g} m)"
+        )
+    return 0 if r.converged else 1
