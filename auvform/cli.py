@@ -1257,6 +1257,19 @@ def sweep(
     )
     t_start = time.perf_counter()
     fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    if fleet.sparse:  # a large fleet: the grid on the sparse enclosure (auvform.large)
+        from auvform.report.large import large_sweep
+
+        if fleet.delay is not None or out_file is not None or plot is not None:
+            _fail("a large fleet is swept without delay (--delay none), without --out/--plot", fmt)
+        try:
+            with _stdout_guard():
+                code = large_sweep(
+                    fleet, (grid.alpha, grid.beta, grid.T), top_v, fmt, _out(), _write_stdout
+                )
+        except ValueError as exc:
+            _fail(str(exc), fmt)
+        raise typer.Exit(code)
     result = _run_sweep(fleet, grid, top_v, margin_v)
     from auvform.tuning import sweep_document
 
@@ -1334,7 +1347,7 @@ def _sweep_fleet_and_grid(
 
     path = file if file is not None else _default_fleet()
     try:
-        fleet = _load(str(path))
+        fleet = _load(str(path), large=True)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
     d = fleet.delay

@@ -808,7 +808,7 @@ def simulate_large(
     dmin, dmax, varying = delay
     hist_e = np.repeat(E[None, :], dmax + 1, axis=0) if dmax else None
     hist_f = np.zeros((dmax + 1, n)) if dmax else None
-    stride = max(1, steps // max(1, samples))
+    stride = max(1, -(-steps // max(1, samples)))  # ceil: at most ``samples`` + 2 samples
     idx = np.unique(np.linspace(0, n - 1, min(watch, n)).round().astype(np.int64))
     times, mx, rms, traj = (
         [0.0],
@@ -856,3 +856,92 @@ def simulate_large(
         tol,
         diverged,
     )
+
+
+# --------------------------------------------------------------------------- sweep
+
+
+def certify_pieces(
+    a: LargeAnalysis, alpha: float, beta: float, T: float
+) -> tuple[bool, float | None]:
+    """(certified, proven rate) for the enclosure of ``a`` at one gain point, exactly.
+
+    The same tests as `analyze` (singletons by Schur–Cohn, the real interval by its end h < λ*,
+    discs by `disc_stable`), without the structure work: a sweep computes the enclosure once.
+    """
+    from auvform.exact import schur_stable
+    from auvform.structure import scalar_delay_charpoly
+
+    if a.unreachable:
+        return False, None
+    if not all(
+        schur_stable(scalar_delay_charpoly(k, alpha, beta, T, 0)) for k in a.singleton_values
+    ):
+        return False, None
+    if a.real is not None:
+        star = lambda_star(alpha, beta, T)
+        if star is None or not Fraction(a.real.hi) < star:
+            return False, None
+    if not all(disc_stable(d, alpha, beta, T, Fraction(1)) for d in a.discs):
+        return False, None
+    return True, _rate(a.singleton_values, a.real, a.discs, alpha, beta, T)
+
+
+@dataclass(frozen=True, eq=False)
+class LargeSweep:
+    """ρ estimated over the enclosure on an (α, β, T) grid, and the best points certified.
+
+    Without discs the enclosure is a set of points and one interval, and by the quasiconvexity
+    of ρ(Q_λ) in real λ (docs/theory.md §8.1) its largest ρ is attained at the singleton values
+    and the interval's two ends: ``rho`` is then ρ over the enclosure (in floating point), an
+    upper bound on ρ(P). With discs their boundary is sampled (``exact`` False): an estimate that
+    only ranks the points; every reported best point is certified by the exact tests.
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    T: np.ndarray
+    rho: np.ndarray
+    exact: bool
+    best: tuple[dict[str, Any], ...]
+
+
+def sweep_large(
+    a: LargeAnalysis, alpha: np.ndarray, beta: np.ndarray, T: np.ndarray, top: int = 5
+) -> LargeSweep:
+    """Evaluate the enclosure of ``a`` on the grid, then certify the ``top`` best points."""
+    from auvform.spectra import quadratic_root_moduli
+
+    pts: list[complex] = [complex(k) for k in a.singleton_values]
+    if a.real is not None:
+        pts += [complex(max(a.real.lo, 0.0)), complex(a.real.hi)]
+    th = np.linspace(0.0, math.pi, 65)
+    for d in a.discs:
+        pts += list(d.centre + d.radius * np.exp(1j * th))
+    lam = np.array(pts or [0j])
+    rho = np.empty((alpha.size, beta.size, T.size))
+    for i, al in enumerate(alpha):  # one α at a time: memory β·T·points
+        rho[i] = quadratic_root_moduli(
+            lam, np.full((beta.size, T.size), al), beta[:, None], T[None, :]
+        ).max(axis=-1)
+    if a.unreachable:
+        rho[:] = 1.0
+    order = np.argsort(rho, axis=None, kind="stable")
+    best: list[dict[str, Any]] = []
+    for flat in order[: max(top * 4, top)]:
+        if len(best) >= top or not rho.flat[flat] < 1:
+            break
+        i, j, k = np.unravel_index(flat, rho.shape)
+        g = (float(alpha[i]), float(beta[j]), float(T[k]))
+        ok, rate = certify_pieces(a, *g)
+        best.append(
+            {
+                "alpha": g[0],
+                "beta": g[1],
+                "T": g[2],
+                "rho_estimate": float(rho.flat[flat]),
+                "verdict": "certified" if ok else "inconclusive",
+                "rate": rate,
+            }
+        )
+    return LargeSweep(alpha, beta, T, rho, not a.discs, tuple(best))

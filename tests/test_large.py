@@ -311,3 +311,81 @@ def test_edges_file_fleet_gives_the_same_json_as_inline(tmp_path: Path) -> None:
         text_a = json.dumps(da).replace(str(inline), "F")
         text_b = json.dumps(db).replace(str(filed), "F")
         assert text_a == text_b
+
+
+# ----------------------------------------------------------------------------- simulation
+
+
+@pytest.mark.parametrize("d", [0, 2])
+def test_sparse_simulation_matches_the_dense_loop(d: int) -> None:
+    """simulate_large against the dense closed loop P of (10), or the lifted Φ_d of (17)."""
+    from auvform.large import simulate_large
+    from auvform.spectra import closed_loop_matrix, lifted_delay_matrix
+
+    t = Topology.from_edges("t", 5, leader=[1, 4], edges=[(2, 1), (3, 2), (1, 3), (5, 4), (4, 5)])
+    g = (0.3, 0.9, 0.2)
+    steps = 40
+    r = simulate_large(sparse_of(t), *g, steps, seed=3, delay=(d, d, False), samples=steps)
+    E0 = np.random.default_rng(3).uniform(-10.0, 10.0, 5)
+    if d == 0:
+        Phi = closed_loop_matrix(t.M, *g)
+        z = np.concatenate([E0, np.zeros(5)])
+    else:
+        Phi = lifted_delay_matrix(t, *g, d)
+        z = np.tile(np.concatenate([E0, np.zeros(5)]), d + 1)
+    es = [z[:5]]
+    for _ in range(steps):
+        z = Phi @ z
+        es.append(z[:5])
+    want = np.array(es)
+    assert r.followers == (1, 2, 3, 4, 5)
+    assert np.allclose(r.trajectories, want, rtol=1e-9, atol=1e-9)
+    assert np.allclose(r.max_error, np.abs(want).max(axis=1))
+
+
+def test_cli_simulate_large_fleet(tmp_path: Path) -> None:
+    f = write_ring(tmp_path, 300, 3)
+    r = runner.invoke(app, ["simulate", str(f), "--format", "json", "--duration", "60"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["followers"] == 300 and doc["status"] == "converged"
+    assert len(doc["samples"]["t"]) <= 202 and len(doc["samples"]["followers"]) == 8
+    r = runner.invoke(app, ["simulate", str(f), "--duration", "1e6"])
+    assert r.exit_code == 2 and r.output.count("\n") == 1 and "--duration" in r.output
+    r = runner.invoke(app, ["simulate", str(f), "--plant", "remus100"])
+    assert r.exit_code == 2 and "not supported for large fleets" in r.output
+
+
+# ----------------------------------------------------------------------------- sweep
+
+
+def test_sweep_on_the_enclosure_equals_the_dense_rate_where_the_enclosure_is_tight() -> None:
+    """Even ring, leader links everywhere: the enclosure [1, 5] is the spectrum's hull, so the
+    endpoints' ρ (§8.1) must equal ρ(P) from every eigenvalue, at every grid point."""
+    from auvform.large import sweep_large
+
+    top = ring(12)
+    a = enclose(top)
+    al, be, tt = np.array([0.05, 0.25, 1.0]), np.array([0.3, 0.92, 2.0]), np.array([0.05, 0.2])
+    s = sweep_large(a, al, be, tt, top=3)
+    assert s.exact
+    dense = Topology("r", np.ones(12), np.asarray(top.adjacency.todense()))
+    lam = np.linalg.eigvalsh(dense.M)
+    for i, j, k in np.ndindex(s.rho.shape):
+        want = float(np.max(quadratic_root_moduli(lam, al[i], be[j], tt[k])))
+        assert s.rho[i, j, k] == pytest.approx(want, abs=1e-12)
+    assert s.best and all(b["verdict"] == "certified" for b in s.best)
+    assert all(b["rho_estimate"] <= b["rate"] <= b["rho_estimate"] + 1e-5 for b in s.best)
+
+
+def test_cli_sweep_large_fleet(tmp_path: Path) -> None:
+    f = write_ring(tmp_path, 300, 3)
+    r = runner.invoke(
+        app,
+        ["sweep", str(f), "--alpha", "0.1:0.5:5", "--beta", "0.5:2:5", "--T", "0.2", "-f", "json"],
+    )
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["points"] == 25 and doc["best"][0]["verdict"] == "certified"
+    r = runner.invoke(app, ["sweep", str(f), "--delay", "0:2"])
+    assert r.exit_code == 2 and "without delay" in r.output

@@ -13,7 +13,7 @@ from rich.text import Text
 
 from auvform.report.escape import escape
 
-__all__ = ["LARGE_SIM_WORK", "large_simulation", "large_topology"]
+__all__ = ["LARGE_SIM_WORK", "large_simulation", "large_sweep", "large_topology"]
 
 
 def large_topology(fleet: Any, fmt: str, console: Console, write: Callable[[str], None]) -> int:
@@ -179,3 +179,57 @@ def large_simulation(
             f"(tolerance {r.tolerance:.4g} m)"
         )
     return 0 if r.converged else 1
+
+
+def large_sweep(
+    fleet: Any,
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray],
+    top: int,
+    fmt: str,
+    console: Console,
+    write: Callable[[str], None],
+) -> int:
+    """`auvform sweep` on a large fleet without delay: the enclosure computed once, the grid
+    evaluated on it (`auvform.large.sweep_large`); exit 0 if the best point is certified."""
+    from auvform.large import enclose, sweep_large
+    from auvform.report.json import jsonable
+
+    if len(fleet.sparse) != 1:
+        raise ValueError("sweeping several topologies of a large fleet is not supported")
+    a = enclose(fleet.sparse[0])
+    s = sweep_large(a, *axes, top=top)
+    feasible = float(np.mean(s.rho < 1))
+    doc = {
+        "file": fleet.path,
+        "name": fleet.name,
+        "followers": a.n,
+        "edges": a.edges,
+        "grid": {"alpha": s.alpha.tolist(), "beta": s.beta.tolist(), "T": s.T.tolist()},
+        "points": int(s.rho.size),
+        "stable_fraction_estimate": feasible,
+        "rho_over_enclosure": "exact endpoints (§8.1)" if s.exact else "disc boundaries sampled",
+        "best": list(s.best),
+        "method": "sparse enclosure (docs/theory.md §8)",
+    }
+    if fmt == "json":
+        write(json.dumps(jsonable(doc), indent=2))
+    else:
+        console.print(Text(f"{escape(fleet.path)}  ({escape(fleet.name)})", style="bold"))
+        console.print(
+            f"  {a.n} followers: {s.rho.size} grid points evaluated on the sparse enclosure "
+            f"({doc['rho_over_enclosure']}); ρ < 1 at {100 * feasible:.1f} % of them"
+        )
+        table = Table(box=None, show_header=True, header_style="bold", pad_edge=False)
+        for col in ("  α", "β", "T", "ρ estimate", "verdict", "proven rate"):
+            table.add_column(col)
+        for b in s.best:
+            table.add_row(
+                f"  {b['alpha']:g}",
+                f"{b['beta']:g}",
+                f"{b['T']:g}",
+                f"{b['rho_estimate']:.6f}",
+                b["verdict"],
+                "—" if b["rate"] is None else f"{b['rate']:.6f}",
+            )
+        console.print(table)
+    return 0 if s.best and s.best[0]["verdict"] == "certified" else 1
