@@ -57,6 +57,7 @@ from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, s
     MAX_COORDINATE,
     MAX_DELAY,
     MAX_DWELL,
+    MAX_EDGES,
     MAX_FILE_BYTES,
     MAX_FOLLOWERS,
     MAX_FOLLOWERS_SPARSE,
@@ -1250,6 +1251,9 @@ class _Validator:
         if len(tops) > MAX_TOPOLOGIES:
             raise self.fail("topologies", f"at most {MAX_TOPOLOGIES} topologies")
         parsed = [self.topology(t, f"topologies[{i}]", n, i) for i, t in enumerate(tops)]
+        edges = sum(t.edges for t in parsed if not isinstance(t, Topology))
+        if edges > MAX_EDGES:  # memory is linear in the edges of all topologies together
+            raise self.fail("topologies", f"{edges} edges in all (at most {MAX_EDGES})")
         topologies = tuple(t for t in parsed if isinstance(t, Topology))
         seen: dict[str, int] = {}
         for i, t in enumerate(topologies):

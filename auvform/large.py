@@ -248,7 +248,7 @@ def _real_enclosure(
     diagonal) rows ``rows``: the rows only see columns of their own blocks."""
     from scipy.sparse.linalg import cg
 
-    sub = Ain[rows][:, rows].tocsr()
+    sub = Ain if rows.size == Ain.shape[0] else Ain[rows][:, rows].tocsr()
     k = Kd[rows]
     # upper: Gershgorin (w = 1), then w from power iterations of |M| + I (work: iterations·nnz)
     rowsum = np.asarray(sub.sum(axis=1)).ravel()
@@ -288,7 +288,7 @@ def _real_enclosure(
 def _rayleigh(Kd: np.ndarray, Ain: sp.csr_matrix, rows: np.ndarray, iterations: int) -> Fraction:
     """An exact lower bound on λ_max of the symmetric rows: xᵀMx / xᵀx for an integer x
     from power iterations of M (the Rayleigh quotient of a symmetric matrix is ≤ λ_max)."""
-    sub = Ain[rows][:, rows].tocsr()
+    sub = Ain if rows.size == Ain.shape[0] else Ain[rows][:, rows].tocsr()
     k = Kd[rows]
     x = np.where(np.arange(k.size) % 2 == 0, 1.0, -1.0)
     for _ in range(iterations):
@@ -361,14 +361,13 @@ def _structure(top: SparseTopology, iterations: int) -> _Structure:
     ri, ci = coo.row[inblock], coo.col[inblock]
     del coo
     ain = sp.csr_matrix((np.ones(ri.size), (ri, ci)), shape=(n, n))
-    # symmetric blocks: every in-block edge has its reverse
-    skeys = np.sort(ri.astype(np.int64) * n + ci)
-    rev = ci.astype(np.int64) * n + ri
-    pos = np.searchsorted(skeys, rev)
-    has_rev = (pos < skeys.size) & (skeys[np.minimum(pos, max(skeys.size - 1, 0))] == rev)
-    asym_blocks = np.unique(label[ri[~has_rev]])
-    undirected = bool(inblock.all() and has_rev.all())
-    del skeys, rev, pos
+    # symmetric blocks: every in-block edge has its reverse (rows where A_in − A_inᵀ ≠ 0 are
+    # in asymmetric blocks)
+    diff = (ain - ain.T.tocsr()).tocsr()
+    diff.eliminate_zeros()
+    asym_blocks = np.unique(label[np.flatnonzero(np.diff(diff.indptr))])
+    undirected = bool(inblock.all() and diff.nnz == 0)
+    del diff
     single = sizes[label] == 1
     disc_rows = np.isin(label, asym_blocks) & ~single
     real_rows = ~single & ~disc_rows
