@@ -57,6 +57,7 @@ from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, s
     MAX_COORDINATE,
     MAX_DELAY,
     MAX_DWELL,
+    MAX_EDGE_FILE_BYTES,  # noqa: F401  (re-exported with every bound; auvform.edges checks it)
     MAX_EDGES,
     MAX_FILE_BYTES,
     MAX_FOLLOWERS,

@@ -33,7 +33,10 @@ Example
 >>> a = analyze(ring, 0.25, 0.92, 0.2)
 >>> a.verdict, a.undirected, a.components
 ('certified', True, 1)
->>> bool(a.real is not None and a.real.lo <= 2 - 2 * np.cos(np.pi / 3) and a.real.hi >= 5)
+>>> lam = np.linalg.eigvalsh(np.diag(ring.K) - ring.adjacency.toarray())  # dense, small n only
+>>> bool(a.real is not None and a.real.lo <= lam.min() and lam.max() <= a.real.hi)
+True
+>>> a.rate is not None and a.rate < 1
 True
 """
 
