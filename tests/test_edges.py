@@ -246,3 +246,20 @@ def test_large_fleet_loads_sparse(tmp_path: Path) -> None:
     t = fleet.sparse[0]
     assert t.n == n and t.edges == n - 1 and int(t.leader_links.sum()) == 1
     assert fleet.with_gains(0.3).sparse == fleet.sparse
+
+
+def test_leader_file_with_inline_edges_and_leader_links_with_edges_file(tmp_path: Path) -> None:
+    (tmp_path / "l.txt").write_text("1\n3\n")
+    (tmp_path / "e.csv").write_text("2,1\n4,3\n")
+    f = tmp_path / "f.yaml"
+    f.write_text(fleet_text(4, "leader_file: l.txt\n    edges: [[2, 1], [4, 3]]"))
+    a = load(f).topologies[0]
+    f.write_text(fleet_text(4, "leader_links: [1, 0, 1, 0]\n    edges_file: e.csv"))
+    b = load(f).topologies[0]
+    inline = loads(fleet_text(4, "leader: [1, 3]\n    edges: [[2, 1], [4, 3]]")).topologies[0]
+    for t in (a, b):
+        assert np.array_equal(t.adjacency, inline.adjacency)
+        assert np.array_equal(t.leader_links, inline.leader_links)
+    f.write_text(fleet_text(4, "leader_file: l.txt\n    leader: [1]\n    edges_file: e.csv"))
+    with pytest.raises(ConfigError, match="exactly one of 'leader'"):
+        load(f)

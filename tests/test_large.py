@@ -389,3 +389,21 @@ def test_cli_sweep_large_fleet(tmp_path: Path) -> None:
     assert doc["points"] == 25 and doc["best"][0]["verdict"] == "certified"
     r = runner.invoke(app, ["sweep", str(f), "--delay", "0:2"])
     assert r.exit_code == 2 and "without delay" in r.output
+
+
+def test_exact_point_test_agrees_with_root_moduli_off_the_real_axis() -> None:
+    """_point_test (§8.1's N, P, Q) against the roots of Q_λ at complex λ and radii r."""
+    from auvform.large import _point_test, _q
+
+    rng = np.random.default_rng(5)
+    for _ in range(400):
+        g = tuple(float(f"{x:.3g}") for x in rng.uniform(0.02, 2.5, 3))
+        x, y = (float(f"{v:.4g}") for v in (rng.uniform(0, 15), rng.uniform(0, 4)))
+        r = float(rng.choice([1.0, 0.99, 0.9, 0.7]))
+        rho = float(quadratic_root_moduli([complex(x, y)], *g).ravel()[0])
+        if abs(rho - r) < 1e-9:
+            continue
+        got = _point_test(
+            Fraction(repr(x)), Fraction(repr(y)), tuple(_q(v) for v in g), Fraction(r)
+        )
+        assert got == (rho < r), (g, x, y, r, rho)
