@@ -616,17 +616,39 @@ def topology_summary(a: LargeAnalysis) -> dict[str, Any]:
     }
 
 
+def _delay_singletons(
+    values: tuple[int, ...], alpha: float, beta: float, T: float, d_min: int, d_max: int
+) -> tuple[int, int] | None:
+    """The first (K_ii, d) whose constant-delay scalar loop is not Schur stable, or None.
+
+    Exact (`auvform.structure.scalar_delay_charpoly`, rational Schur–Cohn): with every SCC a
+    singleton, every Φ_d is block triangular with these scalar loops on its diagonal
+    (docs/theory.md §4), so a constant unknown delay in d_min..d_max is decided exactly.
+    """
+    from auvform.exact import schur_stable
+    from auvform.structure import scalar_delay_charpoly
+
+    for d in range(d_min, d_max + 1):
+        for k in values:
+            if not schur_stable(scalar_delay_charpoly(k, alpha, beta, T, d)):
+                return k, d
+    return None
+
+
 def certify_large(fleet: Any, options: Any = None) -> Any:
     """The `CertifyResult` of a large fleet (``fleet.sparse``): the checks of `analyze`.
 
-    Delay and switching among several topologies are not supported on this path: the result
-    is then inconclusive (saying so), unless some topology alone is rejected (unreachable
-    followers fail under any delay; without delay, an unstable topology fails when the fleet
-    stays in it).
+    Without delay, one topology: the verdict of `analyze`. A constant unknown delay
+    (``varying: false``) is decided exactly when every SCC is a singleton (a directed tree,
+    `_delay_singletons`). Otherwise delay, and switching among several topologies, are not
+    supported here: the result is inconclusive (saying so) unless some topology alone is
+    rejected (unreachable followers fail under any delay; without delay, an unstable topology
+    fails when the fleet stays in it).
     """
     from auvform.certification import (
         CertifyResult,
         Check,
+        DelayWitness,
         EigenvalueWitness,
         UnreachableWitness,
         complete_gains,
@@ -638,29 +660,51 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
     message = ""
     method: str | None = None
     rates: list[float | None] = []
-    delayed = fleet.delay is not None and fleet.delay.max > 0
-    verdict: str = "certified"
+    dl = fleet.delay
+    delayed = dl is not None and dl.max > 0
+    constant = delayed and not dl.varying
+    many = len(fleet.sparse) > 1
+    status: list[str] = []
     for top in fleet.sparse:
         a = analyze(top, g.alpha, g.beta, g.T)
-        many = len(fleet.sparse) > 1
         for name, holds, summary, how in a.checks:
             if delayed and name != "reachability":  # the no-delay loop only: says nothing here
                 holds, summary = None, "without delay: " + summary
-            checks.append(
-                Check(
-                    f"{top.name}: {name}" if many else name,
-                    holds,
-                    summary,
-                    {"method": how},
-                    method=how,
+            label = f"{top.name}: {name}" if many else name
+            checks.append(Check(label, holds, summary, {"method": how}, method=how))
+        state = a.verdict if not delayed or a.reason == "unreachable" else "inconclusive"
+        if constant and not a.unreachable and a.real is None and not a.discs:
+            bad = _delay_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl.min, dl.max)
+            summary = (
+                f"every follower its own SCC: constant delay {dl.min}..{dl.max} × K_ii ∈ "
+                f"{{{', '.join(map(str, a.singleton_values[:8]))}}} "
+                + (
+                    "all Schur stable (exact)"
+                    if bad is None
+                    else f"unstable at K = {bad[0]}, d = {bad[1]}"
                 )
             )
-        if (
-            a.verdict == "rejected"
-            and witness is None
-            and (a.reason == "unreachable" or not delayed)
-        ):
-            verdict = "rejected"
+            label = f"{top.name}: constant delay" if many else "constant delay"
+            checks.append(
+                Check(label, bad is None, summary, {"method": "scc-exact"}, method="scc-exact")
+            )
+            state = "certified" if bad is None else "rejected"
+            if bad is not None and witness is None:
+                from auvform.structure import scalar_delay_charpoly
+
+                k, d = bad
+                coeffs = [float(c) for c in scalar_delay_charpoly(k, g.alpha, g.beta, g.T, d)]
+                rho = float(np.max(np.abs(np.roots(coeffs))))
+                witness = DelayWitness((d,), rho, "exact", top.name)
+                i = int(np.flatnonzero(top.K == k)[0]) + 1
+                message = (
+                    f"the loop of controller (17) diverges with a constant delay of {d} samples "
+                    f"on topology {top.name!r}: follower {i} is a strongly connected component "
+                    f"on its own with K = {k}, and its scalar loop is unstable (exact "
+                    f"rational Schur–Cohn; ρ ≈ {rho:.6f})"
+                )
+                method = "scc-exact"
+        if state == "rejected" and witness is None:
             if a.reason == "unreachable":
                 witness = UnreachableWitness(top.name, a.first_unreachable)
                 message = (
@@ -689,22 +733,25 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
                     f"ρ(Q_λ) ≥ 1 ({how})"
                 )
                 method = "scc-exact" if a.witness_component else "rayleigh"
-        elif a.verdict == "inconclusive" and verdict == "certified":
-            verdict = "inconclusive"
-        rates.append(a.rate)
-    if verdict == "certified" and delayed:
+        status.append(state)
+        rates.append(a.rate if not delayed else None)
+    if "rejected" in status:
+        verdict = "rejected"
+    elif all(x == "certified" for x in status) and not many:
+        verdict = "certified"
+    else:
         verdict = "inconclusive"
-    if verdict == "certified" and len(fleet.sparse) > 1:
-        verdict = "inconclusive"
-    if verdict == "inconclusive" and not message:
-        if delayed:
+    if verdict == "inconclusive":
+        if delayed and "inconclusive" in status:
             message = (
-                "delay on a large fleet is not supported yet: the sparse path decides the loop "
-                "without delay (the checks below) but has no certificate for controller (17) "
-                f"with delay {fleet.delay.min}..{fleet.delay.max}"
+                "delay on a large fleet is decided only for a constant delay when every "
+                "strongly connected component is a single follower: the sparse path decides "
+                "the loop without delay (the checks below) but has no certificate for "
+                f"controller (17) with delay {dl.min}..{dl.max}"
+                + (" (time-varying)" if dl.varying else "")
             )
             method = None
-        elif len(fleet.sparse) > 1:
+        elif many:
             message = (
                 "switching among the topologies of a large fleet is not supported: each "
                 "topology is decided on its own below, not the switched system"
@@ -714,13 +761,21 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
                 "no sparse enclosure of the spectrum of B + L proves stability, and none proves "
                 "instability (see the checks)"
             )
-    rate = rates[0] if verdict == "certified" and rates else None
+    rate = rates[0] if verdict == "certified" else None
     if verdict == "certified":
         parts = sorted({c.method for c in checks if c.method and c.holds})
         method = "sparse " + "+".join(parts)
         message = (
-            f"every eigenvalue of B + L ({fleet.followers} followers) is enclosed in the stable "
-            "set of Theorem 1's Q_λ by the sparse bounds (" + ", ".join(parts) + ")"
+            (
+                f"every eigenvalue of B + L ({fleet.followers} followers) is enclosed in the "
+                "stable set of Theorem 1's Q_λ by the sparse bounds (" + ", ".join(parts) + ")"
+            )
+            if not delayed
+            else (
+                f"every follower of the {fleet.followers} is its own strongly connected "
+                f"component and every constant delay {dl.min}..{dl.max} gives Schur-stable "
+                "scalar loops (exact)"
+            )
         )
     return CertifyResult(
         file=fleet.path,

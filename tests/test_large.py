@@ -274,7 +274,7 @@ def test_cli_large_fleet_delay_unreachable_and_other_commands(tmp_path: Path) ->
     r = runner.invoke(app, ["certify", str(f), "--format", "json", "-q"])
     doc = json.loads(r.stdout)["results"][0]
     assert r.exit_code == 1 and doc["verdict"] == "inconclusive"
-    assert "delay on a large fleet is not supported" in doc["message"]
+    assert "no certificate for controller (17) with delay 0..3 (time-varying)" in doc["message"]
     # a directed chain cut in two: followers 251.. cannot reach the leader
     n = 500
     d = tmp_path / "cut"
@@ -407,3 +407,57 @@ def test_exact_point_test_agrees_with_root_moduli_off_the_real_axis() -> None:
             Fraction(repr(x)), Fraction(repr(y)), tuple(_q(v) for v in g), Fraction(r)
         )
         assert got == (rho < r), (g, x, y, r, rho)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    st.lists(st.integers(0, 30), min_size=1, max_size=6),
+    gains,
+    st.integers(0, 2),
+    st.integers(0, 4),
+)
+def test_constant_delay_on_a_tree_agrees_with_the_dense_path(
+    parents: list[int], g: tuple[float, float, float], lo: int, span: int
+) -> None:
+    """A directed tree (follower k + 2 hears an earlier one), constant delay lo..lo + span:
+    every SCC is a singleton, so the sparse path decides exactly; the dense path must agree."""
+    from dataclasses import replace
+
+    from auvform.large import certify_large
+
+    n = len(parents) + 1
+    edges = [(k + 2, p % (k + 1) + 1) for k, p in enumerate(parents)]
+    t = Topology.from_edges("t", n, leader=[1], edges=edges)
+    text = fleet_yaml(t, g) + f"delay: {{min: {lo}, max: {lo + span}, varying: false}}\n"
+    fleet = loads(text, "t.yaml")
+    sparse = certify_large(replace(fleet, topologies=(), sparse=(sparse_of(t),)))
+    if lo + span == 0:
+        return
+    assert sparse.verdict in ("certified", "rejected")
+    dense = certify(fleet, CertifyOptions(simulate=False))
+    assert dense.verdict == sparse.verdict, (sparse.message, dense.message)
+    if sparse.verdict == "rejected":
+        d = sparse.witness.sequence[0]
+        assert lo <= d <= lo + span and sparse.witness.growth >= 1 - 1e-9
+
+
+def test_cli_constant_delay_on_a_large_tree_is_decided(tmp_path: Path) -> None:
+    n = 2000
+    k = np.arange(2, n + 1)
+    np.savez(tmp_path / "t.npz", i=k, j=k // 2)
+    f = tmp_path / "t.yaml"
+    base = f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges_file: t.npz\n"
+    f.write_text(
+        base + "gains: {alpha: 0.25, beta: 0.92, T: 0.2}\ndelay: {min: 0, max: 3, varying: false}\n"
+    )
+    doc = json.loads(runner.invoke(app, ["certify", str(f), "-f", "json", "-q"]).stdout)["results"][
+        0
+    ]
+    assert doc["verdict"] == "certified" and doc["method"] == "sparse graph search+scc-exact"
+    f.write_text(
+        base + "gains: {alpha: 0.9, beta: 0.92, T: 0.5}\ndelay: {min: 0, max: 8, varying: false}\n"
+    )
+    doc = json.loads(runner.invoke(app, ["certify", str(f), "-f", "json", "-q"]).stdout)["results"][
+        0
+    ]
+    assert doc["verdict"] == "rejected" and doc["witness"]["kind"] == "delay"
