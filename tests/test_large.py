@@ -233,7 +233,7 @@ def test_no_dense_matrix_on_the_sparse_path() -> None:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert a.verdict == "certified" and a.n == n
-    assert peak < 150e6, peak  # a dense M would be 80 GB; this is O(edges)
+    assert peak < 60e6, peak  # measured 23 MB; a dense M would be 80 GB: this is O(edges)
 
 
 def write_ring(d: Path, n: int, every: int, delay: str = "") -> Path:
