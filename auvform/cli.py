@@ -835,8 +835,13 @@ def simulate(
     if fleet.sparse:  # a large fleet: sampled sparse simulation (auvform.large)
         from auvform.report.large import large_simulation
 
-        if plot is not None or save is not None or o.plant != "double-integrator":
-            _fail("--plot, --save and --plant remus100 are not supported for large fleets", o.fmt)
+        unsupported = (plot, save, o.delay_schedule, o.topology_schedule, o.overrides.get("path"))
+        if any(x is not None for x in unsupported) or o.plant != "double-integrator":
+            _fail(
+                "--plot, --save, --path, the schedules and --plant remus100 are not supported "
+                "for large fleets",
+                o.fmt,
+            )
         try:
             with _stdout_guard():
                 code = large_simulation(fleet, o.overrides, o.fmt, _out(), _write_stdout)

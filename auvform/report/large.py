@@ -144,7 +144,8 @@ def large_simulation(
         "T": r.T,
         "delay": r.delay,
         "seed": seed,
-        "model": "one axis of the error system (docs/theory.md §2), sparse products",
+        "model": "one axis of the error system (docs/theory.md §2), leader at constant "
+        "velocity (8), sparse products",
         "status": status,
         "converged": r.converged,
         "tolerance_m": r.tolerance,
