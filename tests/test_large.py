@@ -27,6 +27,7 @@ from auvform.large import (
     point_stable,
 )
 from auvform.spectra import quadratic_root_moduli, schur_cohn_stable
+from auvform.structure import components
 from auvform.topology import Topology, eigenvalues
 
 runner = CliRunner()
@@ -93,7 +94,7 @@ def test_directed_enclosure_contains_every_eigenvalue(t: Topology) -> None:
     a = enclose(sparse_of(t))
     for mu in eigenvalues(t):  # block-wise: exact on singletons
         assert in_enclosure(a, complex(mu)), (mu, a)
-    assert a.components == len(__import__("auvform.structure").structure.components(t))
+    assert a.components == len(components(t))
 
 
 def fleet_yaml(t: Topology, g: tuple[float, float, float]) -> str:
