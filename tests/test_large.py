@@ -462,3 +462,11 @@ def test_cli_constant_delay_on_a_large_tree_is_decided(tmp_path: Path) -> None:
         0
     ]
     assert doc["verdict"] == "rejected" and doc["witness"]["kind"] == "delay"
+
+
+def test_library_certify_dispatches_large_fleets(tmp_path: Path) -> None:
+    from auvform.config import load
+
+    fleet = load(write_ring(tmp_path, 400, 4))
+    r = certify(fleet, CertifyOptions(simulate=False))
+    assert r.verdict == "certified" and r.method is not None and r.method.startswith("sparse")

@@ -120,6 +120,10 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
         If the gains are incomplete.
     """
     opt = options or CertifyOptions()
+    if fleet.sparse:  # a large fleet (edges_file, above MAX_FOLLOWERS): the sparse path
+        from auvform.large import certify_large
+
+        return certify_large(fleet, opt)  # type: ignore[no-any-return]
     g = complete_gains(fleet)
     out = decide(Context(fleet, g, opt))
     d = out.decision
