@@ -55,10 +55,10 @@ if TYPE_CHECKING:
     from auvform.switching import QuadraticCertificate
 
 __all__ = [
+    "MAX_SWEEP_WORK",
     "CertifyBudget",
     "Grid",
     "SweepResult",
-    "MAX_SWEEP_WORK",
     "certify_best",
     "grid_work",
     "parse_range",
