@@ -245,7 +245,7 @@ def test_gains_partial_then_override():
 def test_lifted_dimension_is_capped():
     text = GOOD.replace("followers: 4", "followers: 4") + "delay: {min: 1, max: 50}\n"
     assert loads(text).delay.max == 50  # 2·4·51 = 408
-    big = "version: 1\nfollowers: 20\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\ndelay: {min: 1, max: 40}\n"
+    big = "version: 1\nfollowers: 64\ntopologies:\n  - leader: [1]\n    edges: [[2, 1]]\ndelay: {min: 1, max: 40}\n"
     e = err(big)
     assert e.key == "delay.max" and "dimension" in e.message
 
