@@ -119,3 +119,30 @@ def test_error_axis_spans_the_useful_range():
     assert 20.0 < hi <= 40.0
     lo, hi = error_axis_limits(np.array([5.0, 3.0, 2.0]), tolerance=0.4)  # never reaches it
     assert lo <= 0.2 and hi == 10.0
+
+
+def test_each_check_says_its_method_in_json_and_text():
+    from auvform.report.json import result_to_dict
+
+    r = CertifyResult(
+        file="f.yaml",
+        name="n",
+        verdict="certified",
+        checks=(
+            Check("switching", True, "JSR ≤ 0.99", method="common quadratic Lyapunov function"),
+            Check("exact", True, "Schur stable", method="exact [rational]"),
+            Check("paper", True, "holds"),
+        ),
+        witness=None,
+        message="m",
+    )
+    doc = result_to_dict(r)
+    assert [c["method"] for c in doc["checks"]] == [
+        "common quadratic Lyapunov function",
+        "exact [rational]",
+        None,
+    ]
+    buf = io.StringIO()
+    render_result(r, Console(file=buf, width=200))
+    text = buf.getvalue()
+    assert "[common quadratic Lyapunov function]" in text and "[exact [rational]]" in text

@@ -44,7 +44,14 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
         "line": r.line,
         "key": r.key,
         "checks": [
-            {"name": c.name, "holds": c.holds, "paper": c.paper, "summary": c.summary, **c.data}
+            {
+                "name": c.name,
+                "holds": c.holds,
+                "paper": c.paper,
+                "summary": c.summary,
+                "method": c.method,
+                **c.data,
+            }
             for c in r.checks
         ],
         "witness": witness_to_dict(r.witness),

@@ -53,7 +53,10 @@ def render_result(r: CertifyResult, console: Console) -> None:
         table.add_column("detail")
         for c in r.checks:
             name = f"  {c.name}" + (" (paper)" if c.paper else "")
-            table.add_row(Text(name), _mark(c.holds), Text(escape(c.summary)))
+            detail = Text(escape(c.summary))
+            if c.method and c.method.lower() not in c.summary.lower():
+                detail.append(f" [{escape(c.method)}]", style="dim")
+            table.add_row(Text(name), _mark(c.holds), detail)
         console.print(table)
     if r.rate is not None and r.settling_samples is not None:
         secs = r.settling_seconds
