@@ -105,11 +105,21 @@ class QuadraticCertificate:
     gammas: tuple[float, ...]
     margin: float
     method: str
+    scale: np.ndarray | None = None
+    """Powers of two d with P = D P̂ D (D = diag d) and P̂ well conditioned, or None: P was
+    verified as P̂ against the modes D A D⁻¹ (`verify_quadratic_certificate`)."""
 
     @property
     def condition(self) -> float:
-        w = np.linalg.eigvalsh(self.P)
-        return float(w[-1] / w[0])
+        """cond(P), or for a scaled P = D P̂ D the bound cond(P̂)·(max d / min d)² (from
+        λ_min(P) ≥ λ_min(P̂) min d², λ_max(P) ≤ λ_max(P̂) max d²), so √condition is a valid
+        transient constant κ either way."""
+        if self.scale is None:
+            w = np.linalg.eigvalsh(self.P)
+            return float(w[-1] / w[0])
+        d = self.scale
+        w = np.linalg.eigvalsh(self.P / np.outer(d, d))
+        return float(w[-1] / w[0]) * float(d.max() / d.min()) ** 2
 
 
 def _pnorm_factor(P: np.ndarray) -> np.ndarray | None:
@@ -131,15 +141,42 @@ def _transform(L: np.ndarray, A: np.ndarray) -> np.ndarray:
     return G
 
 
+def _powers_of_two(d: np.ndarray) -> bool:
+    m, e = np.frexp(d)
+    return bool(np.all(m == 0.5) and np.all(np.abs(e) <= 400))
+
+
 def verify_quadratic_certificate(
-    P: np.ndarray, matrices: Sequence[np.ndarray], method: str = "given"
+    P: np.ndarray,
+    matrices: Sequence[np.ndarray],
+    method: str = "given",
+    scale: np.ndarray | None = None,
 ) -> QuadraticCertificate | None:
     """Check a candidate P independently of how it was found.
 
     Returns None if P is not positive definite. The margin accounts for rounding in the
     Cholesky factorization, the triangular solves and the singular values: it grows with the
     dimension and the condition number of P (a first-order backward-error bound, padded ×64).
+
+    ``scale``, powers of two d (|log₂ d| ≤ 400), verifies a badly scaled P = D P̂ D as P̂ against
+    the modes D A D⁻¹: ‖A‖_P = ‖D A D⁻¹‖_P̂, and dividing or multiplying by powers of two is
+    exact in floating point (no entry may come near the subnormal range), so the proof is the
+    same while the margin depends on cond(P̂), not cond(P) (docs/theory.md §3).
     """
+    if scale is not None:
+        d = np.asarray(scale, dtype=float)
+        if d.shape != (P.shape[0],) or not _powers_of_two(d):
+            return None
+        Ph = np.asarray(P, dtype=float) / np.outer(d, d)
+        scaled = [d[:, None] * np.asarray(A, dtype=float) / d[None, :] for A in matrices]
+        tiny = 2.0**-960
+        if any(np.any((X != 0) & (np.abs(X) < tiny)) for X in [Ph, *scaled]):
+            return None
+        cert = verify_quadratic_certificate(Ph, scaled, method)
+        if cert is None:
+            return None
+        S = (P + P.T) / 2.0
+        return QuadraticCertificate(S, cert.gamma, cert.gammas, cert.margin, method, d)
     L = _pnorm_factor(np.asarray(P, dtype=float))
     if L is None:
         return None
@@ -1070,13 +1107,23 @@ def analyze_switching(
     # 2. a common quadratic Lyapunov function
     N = mats[0].shape[0]
     cost = sdp_cost(N, len(mats))
-    if use_sdp and cost > MAX_SDP_COST:
+    if use_sdp and cost > MAX_SDP_COST and lower <= 1 + tol and len(mats) > 1:
+        # the whole SDP is out of reach; a block-triangular family's blocks may not be
+        from auvform.blockcert import block_certificate
+
+        spent = [0]
+        cert = block_certificate(mats, solves=spent)
+        solves += spent[0]
+        if cert is not None and cert.gamma < upper:
+            upper, upper_method = cert.gamma, cert.method
+        else:
+            cert = None
+            notes.append(
+                f"a common quadratic Lyapunov function on the {N}-dimensional state with "
+                f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at "
+                f"most {MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
+            )
         use_sdp = False
-        notes.append(
-            f"a common quadratic Lyapunov function on the {N}-dimensional state with "
-            f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at most "
-            f"{MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
-        )
     if lower <= 1 + tol and use_sdp:
         cert, solves = _quadratic_upper(mats, rhos, lower, quick)
         if cert is not None and cert.gamma < upper:
