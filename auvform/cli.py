@@ -92,6 +92,16 @@ TextJsonFormat = Annotated[
 ]
 FleetFileArgument = Annotated[Path, typer.Argument(help="A fleet file.")]
 GridAxisOption = Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")]
+QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
+]
+ProgressOption = Annotated[
+    bool | None,
+    typer.Option(
+        "--progress/--no-progress",
+        help="Progress on stderr (default: only when stderr is a terminal).",
+    ),
+]
 
 
 def _version(value: bool) -> None:
@@ -240,25 +250,12 @@ def _load(file: str) -> FleetConfig:
     return load(file)
 
 
-class _Progress:
-    """Progress of a long phase on stderr: a spinner on a terminal, plain lines when asked for
-    with --progress elsewhere, nothing with -q or when stderr is not a terminal."""
+def _progress_view(quiet: bool, forced: bool | None) -> Any:
+    """Progress of the long phases on stderr (`auvform.report.progress.ProgressView`): bars on
+    a terminal, plain lines with --progress elsewhere, nothing with -q or --no-progress."""
+    from auvform.report.progress import ProgressView
 
-    def __init__(self, quiet: bool, forced: bool | None) -> None:
-        err = _err()
-        self.on = not quiet and (forced if forced is not None else err.is_terminal)
-        self.live = self.on and err.is_terminal
-
-    @contextlib.contextmanager
-    def phase(self, text: str) -> Iterator[None]:
-        if not self.on:
-            yield
-        elif self.live:
-            with _err().status(text):
-                yield
-        else:
-            _say(f"auvform: {text}")
-            yield
+    return ProgressView(_err(), quiet, forced)
 
 
 # --------------------------------------------------------------------------- certify
@@ -324,16 +321,8 @@ def certify(
             "ones, venv, node_modules and __pycache__ are always skipped.",
         ),
     ] = None,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
-    ] = False,
-    progress: Annotated[
-        bool | None,
-        typer.Option(
-            "--progress/--no-progress",
-            help="Progress on stderr (default: only when stderr is a terminal).",
-        ),
-    ] = None,
+    quiet: QuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Certify that each fleet holds formation: certified, rejected (with a witness) or inconclusive.
 
@@ -356,7 +345,7 @@ def certify(
     )
     opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
     results, fleets = _certify_files(
-        files, fmt, gains, opts, output, certificates, _Progress(quiet, progress)
+        files, fmt, gains, opts, output, certificates, _progress_view(quiet, progress)
     )
     if save_certificate is not None:
         _store_certificates(results, fleets, save_certificate)
@@ -711,86 +700,108 @@ def main() -> None:
 # --------------------------------------------------------------------------- simulate
 
 
+# simulate's options, declared once here so the command stays a short list of names
+RunsOption = Annotated[
+    str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
+]
+PlotDirOption = Annotated[
+    Path | None,
+    typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
+]
+SaveOption = Annotated[
+    Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
+]
+PathOption = Annotated[
+    str | None,
+    typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
+]
+DurationOption = Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")]
+SeedOption = Annotated[
+    str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
+]
+DelayScheduleOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="S",
+        help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
+    ),
+]
+TopologyScheduleOption = Annotated[
+    str | None,
+    typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
+]
+ToleranceOption = Annotated[
+    str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
+]
+PlantOption = Annotated[
+    str,
+    typer.Option(
+        metavar="double-integrator|remus100",
+        help="double-integrator (the paper's model (7)) or remus100.",
+    ),
+]
+ParamsOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="prestero|prestero-neutral|fossen",
+        help="REMUS parameter set (default prestero-neutral with real actuators, prestero "
+        "with --actuation full).",
+    ),
+]
+SaturationOption = Annotated[
+    bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
+]
+LagOption = Annotated[
+    str | None,
+    typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
+]
+SubstepsOption = Annotated[
+    str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
+]
+ActuationOption = Annotated[
+    str,
+    typer.Option(
+        metavar="real|full",
+        help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
+        "or full (the paper's linearization with virtual sway and heave thrusters).",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="ADDRESS",
+        help="Dask distributed scheduler: run the remus100 runs there in chunks "
+        "(needs the 'cluster' extra).",
+    ),
+]
+SimulateQuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress on stderr.")]
+
+
 @app.command()
 def simulate(
     file: FleetFileArgument,
-    runs: Annotated[
-        str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
-    ] = None,
-    plot: Annotated[
-        Path | None,
-        typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
-    ] = None,
-    save: Annotated[
-        Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
-    ] = None,
+    runs: RunsOption = None,
+    plot: PlotDirOption = None,
+    save: SaveOption = None,
     format: TextJsonFormat = "text",
-    path: Annotated[
-        str | None,
-        typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
-    ] = None,
-    duration: Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")] = None,
-    seed: Annotated[
-        str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
-    ] = None,
-    delay_schedule: Annotated[
-        str | None,
-        typer.Option(
-            metavar="S",
-            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
-        ),
-    ] = None,
-    topology_schedule: Annotated[
-        str | None,
-        typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
-    ] = None,
-    tolerance: Annotated[
-        str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
-    ] = None,
+    path: PathOption = None,
+    duration: DurationOption = None,
+    seed: SeedOption = None,
+    delay_schedule: DelayScheduleOption = None,
+    topology_schedule: TopologyScheduleOption = None,
+    tolerance: ToleranceOption = None,
     alpha: AlphaOption = None,
     beta: BetaOption = None,
     T: PeriodOption = None,
-    plant: Annotated[
-        str,
-        typer.Option(
-            metavar="double-integrator|remus100",
-            help="double-integrator (the paper's model (7)) or remus100.",
-        ),
-    ] = "double-integrator",
-    params: Annotated[
-        str | None,
-        typer.Option(
-            metavar="prestero|prestero-neutral|fossen",
-            help="REMUS parameter set (default prestero-neutral with real actuators, prestero "
-            "with --actuation full).",
-        ),
-    ] = None,
-    saturation: Annotated[
-        bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
-    ] = True,
-    lag: Annotated[
-        str | None,
-        typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
-    ] = None,
-    substeps: Annotated[
-        str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
-    ] = "4",
-    actuation: Annotated[
-        str,
-        typer.Option(
-            metavar="real|full",
-            help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
-            "or full (the paper's linearization with virtual sway and heave thrusters).",
-        ),
-    ] = "real",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            metavar="ADDRESS",
-            help="Dask distributed scheduler: run the remus100 runs there in chunks "
-            "(needs the 'cluster' extra).",
-        ),
-    ] = None,
+    plant: PlantOption = "double-integrator",
+    params: ParamsOption = None,
+    saturation: SaturationOption = True,
+    lag: LagOption = None,
+    substeps: SubstepsOption = "4",
+    actuation: ActuationOption = "real",
+    scheduler: SchedulerOption = None,
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
@@ -814,7 +825,7 @@ def simulate(
     )
     _check_simulate_outputs(plot, save)
     fleet, warnings = _simulation_fleet(file, o)
-    result = _run_simulation(file, fleet, o, warnings)
+    result = _run_simulation(file, fleet, o, warnings, _progress_view(quiet, progress))
     summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
     raise typer.Exit(0 if summary["converged"] else 1)
 
@@ -946,9 +957,10 @@ def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, lis
 
 
 def _run_simulation(
-    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str]
+    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str], view: Any
 ) -> Any:
-    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2)."""
+    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2), with
+    progress on stderr as ``view`` decides (`auvform.report.progress`)."""
     from auvform.config import ConfigError
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
@@ -957,53 +969,56 @@ def _run_simulation(
         if "witness" in (o.delay_schedule or "", o.topology_schedule or ""):
             o.overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **o.overrides)
-        if o.plant == "remus100" and o.actuation == "real":
-            from auvform.plants.bridge import run_guided
-
-            with _Progress(False, None).phase(
-                f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"
-            ):
-                result = run_guided(
-                    fleet,
-                    spec,
-                    o.params,
-                    substeps=o.substeps,
-                    lag=o.lag or None,
-                    scheduler=o.scheduler,
-                )
-            for w in result.meta.get("warnings", []):
-                _say(f"auvform: warning: {w}")
-        elif o.plant == "remus100":
-            from auvform.plants.closed_loop import run_plant
-
-            if spec.runs > 1:
-                _say("auvform: warning: --plant remus100 simulates run 0 only")
-                warnings.append("--plant remus100 simulates run 0 only")
-            with _Progress(False, None).phase("simulating through the REMUS 100 plant"):
-                result = run_plant(
-                    fleet,
-                    spec,
-                    "remus100",
-                    o.params,
-                    saturation=o.saturation,
-                    lag=o.lag or None,
-                    substeps=o.substeps,
-                )
-            for w in result.meta.get("warnings", []):
-                _say(f"auvform: warning: {w}")
+        if o.plant == "remus100":
+            result = _run_remus(fleet, spec, o, warnings, view)
         else:
-            from rich.progress import Progress
-
-            err = _err()
-            with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
-                task = bar.add_task(f"simulating {spec.runs} run(s)", total=None)
+            with view.phase(f"simulating {spec.runs} run(s)") as handle:
+                # the callback runs in the simulation's worker thread, where ticks are silent
                 result = run_simulation(
-                    fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
+                    fleet, spec, progress=lambda k, total: handle.add("simulation", k, total)
                 )
     except ConfigError as exc:
         _fail(str(exc), o.fmt, exc)
     except ValueError as exc:
         _fail(f"{file}: {exc}", o.fmt)
+    return result
+
+
+def _run_remus(
+    fleet: FleetConfig, spec: Any, o: _SimulateOptions, warnings: list[str], view: Any
+) -> Any:
+    """``--plant remus100``: the guided runs (real actuators) or run 0 under the paper's
+    linearization (full actuation); the plant's warnings told on stderr."""
+    if o.actuation == "real":
+        from auvform.plants.bridge import run_guided
+
+        with view.phase(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
+            result = run_guided(
+                fleet,
+                spec,
+                o.params,
+                substeps=o.substeps,
+                lag=o.lag or None,
+                scheduler=o.scheduler,
+            )
+    else:
+        from auvform.plants.closed_loop import run_plant
+
+        if spec.runs > 1:
+            _say("auvform: warning: --plant remus100 simulates run 0 only")
+            warnings.append("--plant remus100 simulates run 0 only")
+        with view.phase("simulating through the REMUS 100 plant"):
+            result = run_plant(
+                fleet,
+                spec,
+                "remus100",
+                o.params,
+                saturation=o.saturation,
+                lag=o.lag or None,
+                substeps=o.substeps,
+            )
+    for w in result.meta.get("warnings", []):
+        _say(f"auvform: warning: {w}")
     return result
 
 
@@ -1213,6 +1228,8 @@ def sweep(
             help="Optional wall-clock limit (s) for certifying; its expiry is reported.",
         ),
     ] = None,
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
@@ -1226,10 +1243,12 @@ def sweep(
     )
     t_start = time.perf_counter()
     fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
-    result = _run_sweep(fleet, grid, top_v, margin_v)
+    view = _progress_view(quiet, progress)
+    result = _run_sweep(fleet, grid, top_v, margin_v, view)
     from auvform.tuning import sweep_document
 
-    doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    with view.phase("certifying the best points" if certify_best else "ranking the points"):
+        doc = sweep_document(fleet, result, top_v, certify_best, budget)
     _warn(doc["warnings"])
     _write_sweep_outputs(result, fleet, doc, out_file, plot)
     doc["process_seconds"] = time.perf_counter() - t_start
@@ -1337,21 +1356,17 @@ def _sweep_fleet_and_grid(
     return fleet, grid
 
 
-def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float) -> Any:
-    """The exact sweep over ``grid`` (progress on a terminal stderr)."""
-    from rich.progress import Progress
-
+def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any) -> Any:
+    """The exact sweep over ``grid``, with its progress as ``view`` decides."""
     from auvform.sweep import sweep as run_sweep
 
-    err = _err()
-    with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
-        task = bar.add_task("sweeping", total=grid.points)
+    with view.phase(f"sweeping {grid.points} points") as handle:
         return run_sweep(
             fleet,
             grid,
             top=max(top, 200),
             margin=margin,
-            progress=lambda k, _n: bar.advance(task, k),
+            progress=lambda k, _n: handle.add("sweep", k, grid.points),
         )
 
 
@@ -1394,6 +1409,8 @@ def margins(
     max_delay: Annotated[
         str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
     ] = "8",
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Margins of the file's gains: the largest delay still certified, and the gain box.
 
@@ -1420,7 +1437,7 @@ def margins(
 
     try:
         fleet = _load(str(file)).with_gains(a, b, t)
-        with _Progress(False, None).phase(f"bisecting the margins of {file}"):
+        with _progress_view(quiet, progress).phase(f"bisecting the margins of {file}"):
             m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)

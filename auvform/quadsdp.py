@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from auvform import progress
 from auvform.switching import (
     QuadraticCertificate,
     _pnorm_factor,
@@ -154,6 +155,7 @@ def quadratic_certificate(
             break
         if work is not None:
             work.solves += 1
+        progress.tick("SDP solves (Clarabel)", list(targets).index(g) + 1, len(targets))
         Pt = _solve(tm, g)
         if Pt is None:
             continue

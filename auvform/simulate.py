@@ -42,6 +42,7 @@ import numpy as np
 
 from auvform.config import ConfigError, FleetConfig, Gains, SimulationSpec, simulation_spec
 from auvform.paths import leader_path
+from auvform.progress import tick as progress_tick
 
 __all__ = [
     "Setup",
@@ -438,6 +439,7 @@ def simulate_core(
             evaluate(k0, k0 + j - 1)
             if progress is not None:
                 progress(j - 1)
+            progress_tick("simulation", k0 + j - 1, K)
             hist[0] = hist[j - 1]
             if keep_run0:
                 hist_v[0] = hist_v[j - 1]

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from auvform import progress
 from auvform.config import Delay, FleetConfig
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
@@ -854,6 +855,7 @@ def _certify_best_direct(
             )
             break
         tried += 1
+        progress.tick("certifying sweep points", tried, budget.candidates)
         c = ranked[i]
         gains = fleet.with_gains(c["alpha"], c["beta"], c["T"])
         r = certify(gains, CertifyOptions(simulate=False, quick=True))
@@ -913,6 +915,7 @@ class _SwitchedSearch:
         if self.cache is None:
             self.cache = [[] for _ in pt.blocks]
         self.examined += 1
+        progress.tick("certifying sweep points (SDP solves)", self.work[0], self.budget.solves)
         lower, seq = _product_witness(pt.full)
         if lower > 1.0 + TOL:
             from auvform.spectra import lifted_delay_matrix

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from auvform import progress
+
 __all__ = [
     "DwellResult",
     "QuadraticCertificate",
@@ -366,6 +368,7 @@ def search_products(
             stopped = "work"
             break
         work += level
+        progress.tick("switching product search", k, max_depth)
         depth = k
         count += prods.shape[0]
         canon = np.nonzero(_canonical(seqs, m))[0]
@@ -546,6 +549,7 @@ def beam_search(
         if work + cost > max_work:
             break
         work += cost
+        progress.tick("beam search for a witness", level + 1, depth)
         ks = np.array(kept)
         new = np.einsum("bij,kjl->bkil", mats, prods[ks]).reshape(-1, N, N)
         nn = np.linalg.norm(new, axis=(1, 2))
@@ -845,6 +849,7 @@ def dwell_time_bound(
             mid = (lo + hi) // 2
             c = _gc_dwell(groups, mid)
             solves += 1
+            progress.tick("dwell-time SDP bisection", solves, sdp_solves)
             if c is not None:
                 hi, best_cert, method = mid, c, c.method
             else:

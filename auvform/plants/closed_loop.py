@@ -25,6 +25,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from auvform import progress
 from auvform.config import FleetConfig
 from auvform.control import consensus_input
 from auvform.plants.double_integrator import DoubleIntegrator
@@ -171,6 +172,7 @@ def simulate_plant(
     last = K
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(K):
+            progress.tick("REMUS 100 run 0 (simulated time)", k, K)
             d = 0 if s.delays is None else int(s.delays[0, k])
             kd = max(k - d, 0)
             top = fleet.topologies[int(s.topology[0, k])]

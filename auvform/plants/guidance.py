@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from auvform import progress
 from auvform.config import FleetConfig
 from auvform.plants.remus100 import _COS_LIMIT, PlantError, PresteroHull, Remus100, RemusParams
 from auvform.plants.remus100 import params as load_params
@@ -541,6 +542,8 @@ def guided_chunk(
     last = K
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(K):
+            # runs x simulated time: chunks run one after the other here (on a cluster, silent)
+            progress.tick("REMUS 100 runs (simulated time)", lo * K + k * R, spec.runs * K)
             d = delays[:, k]
             u = _chunk_input(
                 k, d, topo[:, k], fleet_arrays, X, V, (alpha, beta, T),
