@@ -20,7 +20,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
@@ -231,15 +231,10 @@ def _write_or_fail(fn: Any, *args: Any) -> Any:
 
 def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:
     """The --alpha/--beta/--T overrides, with the fleet file's bounds."""
-    from auvform.limits import MAX_GAIN, MAX_PERIOD
-    from auvform.options import OptionError, parse_number
+    from auvform.options import OptionError, parse_gain
 
     try:
-        return (
-            parse_number(alpha, "--alpha", hi=MAX_GAIN),
-            parse_number(beta, "--beta", hi=MAX_GAIN),
-            parse_number(T, "--T", hi=MAX_PERIOD),
-        )
+        return (parse_gain(alpha, "--alpha"), parse_gain(beta, "--beta"), parse_gain(T, "--T"))
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
 
@@ -435,7 +430,7 @@ def _certify_files(
             results.append(r)
             if stream.certificate_status is not None:
                 stream.certificate_status.append(status)
-            stream.add(r)
+            stream.add(r, fleets.get(i - 1))
         stream.finish(results, seconds, warnings)
     return results, fleets
 
@@ -546,6 +541,7 @@ class _ResultStream:
         self.sink = sink
         self.output = output
         self.certificate_status: list[str | None] | None = None
+        self.delays: list[dict[str, Any] | None] = []  # delays given in seconds, per result
         if fmt == "text" and sink is not None:
             from rich.console import Console
 
@@ -575,12 +571,18 @@ class _ResultStream:
         if text:
             fh.write(text if text.endswith("\n") else text + "\n")
 
-    def add(self, r: Any) -> None:
+    def add(self, r: Any, fleet: FleetConfig | None = None) -> None:
+        about = None  # a delay given in seconds: the samples it became, said with the result
+        if fleet is not None and fleet.delay is not None and fleet.delay.seconds is not None:
+            from auvform.report.json import delay_to_dict
+
+            about = delay_to_dict(fleet.delay, fleet.gains.T)
+        self.delays.append(about)
         with self._writing():
             if self.fmt == "text":
                 from auvform.report.text import render_result
 
-                render_result(r, self.console)
+                render_result(r, self.console, [about["text"]] if about else [])
             elif self.fmt == "github":
                 from auvform.report.github import render_github
 
@@ -592,12 +594,15 @@ class _ResultStream:
                 from auvform.report.json import results_to_json
 
                 text = results_to_json(results, warnings)
-                if self.certificate_status is not None:
+                if self.certificate_status is not None or any(self.delays):
                     import json
 
                     doc = json.loads(text)
-                    for entry, status in zip(doc["results"], self.certificate_status):
+                    for entry, status in zip(doc["results"], self.certificate_status or []):
                         entry["certificate"] = status
+                    for entry, delay in zip(doc["results"], self.delays):
+                        if delay is not None:
+                            entry["delay"] = delay
                     text = json.dumps(doc, indent=2, allow_nan=False)
                 self._write(text)
             elif self.fmt == "junit":
@@ -702,7 +707,7 @@ def main() -> None:
 
 # simulate's options, declared once here so the command stays a short list of names
 RunsOption = Annotated[
-    str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
+    str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–10000.")
 ]
 PlotDirOption = Annotated[
     Path | None,
@@ -861,9 +866,9 @@ def _parse_simulate_options(
     from auvform.options import (
         OptionError,
         parse_choice,
-        parse_delay_schedule,
         parse_integer,
         parse_number,
+        parse_simulation_option,
     )
 
     runs, duration, seed, tolerance, path = spec_texts
@@ -872,11 +877,15 @@ def _parse_simulate_options(
     fmt = _format(format, FORMATS_TEXT_JSON)
     a, b, t = _gains(*gain_texts, fmt)
     try:
+        # the rules of the file's simulation section (auvform.options, shared with config)
         overrides: dict[str, Any] = {
-            "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
-            "duration": parse_number(duration, "--duration", hi=1e7),
-            "seed": parse_integer(seed, "--seed", lo=0, hi=2**63 - 1),
-            "tolerance": parse_number(tolerance, "--tolerance", hi=1e9),
+            key: parse_simulation_option(f"--{key}", text)
+            for key, text in (
+                ("runs", runs),
+                ("duration", duration),
+                ("seed", seed),
+                ("tolerance", tolerance),
+            )
         }
         plant_v = parse_choice(plant, "--plant", ("double-integrator", "remus100"))
         actuation_v = parse_choice(actuation, "--actuation", ("real", "full"))
@@ -894,8 +903,8 @@ def _parse_simulate_options(
         if path is not None:
             from auvform.paths import PATHS
 
-            overrides["path"] = parse_choice(path, "--path", PATHS)
-        delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
+            overrides["path"] = parse_simulation_option("--path", path, paths=PATHS)
+        delay_v = parse_simulation_option("--delay-schedule", delay_schedule)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     assert plant_v is not None and actuation_v is not None
@@ -1242,13 +1251,15 @@ def sweep(
         format, top, margin, (budget, time_limit), delay, out_file, plot
     )
     t_start = time.perf_counter()
-    fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    fleet, grid, about = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
     view = _progress_view(quiet, progress)
     result = _run_sweep(fleet, grid, top_v, margin_v, view)
     from auvform.tuning import sweep_document
 
     with view.phase("certifying the best points" if certify_best else "ranking the points"):
         doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    if about is not None:  # the delay was given in seconds: say what it became
+        doc["delay"] = about
     _warn(doc["warnings"])
     _write_sweep_outputs(result, fleet, doc, out_file, plot)
     doc["process_seconds"] = time.perf_counter() - t_start
@@ -1312,8 +1323,9 @@ def _sweep_fleet_and_grid(
     delay: str | None,
     delay_v: tuple[int, int] | None,
     varying: bool | None,
-) -> tuple[FleetConfig, Any]:
-    """The fleet with the delay overrides, and the (α, β, T) grid (defaults by delay)."""
+) -> tuple[FleetConfig, Any, dict[str, Any] | None]:
+    """The fleet with the delay overrides, the (α, β, T) grid (defaults by delay), and for a
+    delay given in seconds what it became (`_sweep_delay_in_samples`)."""
     import numpy as np
 
     from auvform.config import ConfigError, Delay
@@ -1329,7 +1341,7 @@ def _sweep_fleet_and_grid(
     if delay is not None:
         d = None if delay_v is None else Delay(*delay_v, True if varying is None else varying)
     if d is not None and varying is not None:
-        d = Delay(d.min, d.max, varying)
+        d = replace(d, varying=varying)
     fleet = fleet.with_delay(d)
     defaults = (
         ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
@@ -1353,7 +1365,40 @@ def _sweep_fleet_and_grid(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
-    return fleet, grid
+    if fleet.delay is not None and fleet.delay.seconds is not None:
+        fleet, about = _sweep_delay_in_samples(fleet, grid, fmt)
+        return fleet, grid, about
+    return fleet, grid, None
+
+
+def _sweep_delay_in_samples(
+    fleet: FleetConfig, grid: Any, fmt: str
+) -> tuple[FleetConfig, dict[str, Any]]:
+    """A delay given in seconds is a different sample range at each T (`Delay.from_seconds`),
+    and the sweep computes one sample range for the whole grid: with one T it is derived at
+    that T (and said on stderr and in the JSON ``delay``); with several, the sweep refuses."""
+    from auvform.config import ConfigError, Delay
+    from auvform.report.json import delay_to_dict
+
+    d = fleet.delay
+    assert d is not None and d.seconds is not None
+    periods = sorted({float(t) for t in grid.T})
+    if len(periods) != 1:
+        _fail(
+            f"{fleet.path}: the delay is given in seconds ({d.describe(None)} at the file's T), "
+            f"which is a different sample range at each T of the grid "
+            f"({', '.join(f'{t:g}' for t in periods)} s): sweep one T at a time (--T "
+            f"{periods[0]:g}) or give --delay MIN:MAX in samples",
+            fmt,
+        )
+    at = Delay.from_seconds(*d.seconds, periods[0], d.varying)
+    try:
+        fleet = fleet.with_delay(replace(at, seconds=None), source="--T")
+    except ConfigError as exc:
+        _fail(f"{exc} (the delay {at.describe(periods[0])})", fmt, exc)
+    about = delay_to_dict(at, periods[0])
+    _say(f"auvform: {about['text']}")
+    return fleet, about
 
 
 def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any) -> Any:

@@ -47,6 +47,7 @@ import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -84,6 +85,7 @@ __all__ = [
     "OptionError",
     "SimulationSpec",
     "Switching",
+    "exact_decimal",
     "load",
     "loads",
     "simulation_bytes",
@@ -165,15 +167,68 @@ class Gains:
 
 @dataclass(frozen=True)
 class Delay:
-    """Delay bound in samples: (d - 1) T < delay <= d T with d in [min, max] (17)."""
+    """Delay bound in samples: (d - 1) T < delay <= d T with d in [min, max] (17).
+
+    ``seconds`` is set when the file gave the bound in seconds (``min_s``, ``max_s``, exact
+    decimals): ``min`` and ``max`` are then derived at the fleet's T by `Delay.from_seconds`,
+    and derived again whenever T changes (`FleetConfig.with_gains`).
+    """
 
     min: int
     max: int
     varying: bool = True
+    seconds: tuple[Fraction, Fraction] | None = None
 
     @property
     def values(self) -> tuple[int, ...]:
         return tuple(range(self.min, self.max + 1))
+
+    @classmethod
+    def from_seconds(
+        cls, min_s: Fraction, max_s: Fraction, T: float | Fraction, varying: bool = True
+    ) -> Delay:
+        """The sample range covering every delay in [min_s, max_s] seconds at period T.
+
+        A delay of τ seconds reaches a controller sampled every T seconds after ⌊τ/T⌋ or ⌈τ/T⌉
+        samples, depending on where τ falls between two sampling instants (both happen when
+        τ/T is not an integer). So the samples that can occur are exactly
+        d_min = ⌊min_s/T⌋ … d_max = ⌈max_s/T⌉: certifying that range covers every delay in
+        [min_s, max_s] whatever the phase of the sampling clock (conservative: each bound is
+        rounded outwards), and a witness inside it is a delay the vehicles can meet. Computed
+        with fractions from the decimals (0.3 / 0.1 is 3, not 2.9999…); a float T is taken
+        as the shortest decimal that reads as it (`exact_decimal`). See README "Delay in
+        seconds".
+        """
+        t = exact_decimal(T)
+        if not t > 0:
+            raise ValueError("T must be positive")
+        lo = math.floor(min_s / t)
+        hi = math.ceil(max_s / t)
+        return cls(lo, hi, varying, (min_s, max_s))
+
+    def describe(self, T: float | None) -> str:
+        """``delay 0.2–0.8 s = 1..4 samples at T = 0.2 s`` (seconds given), else the samples."""
+        if self.seconds is None:
+            return f"delay {self.min}..{self.max} samples"
+        lo, hi = (_decimal_text(x) for x in self.seconds)
+        span = f"{lo} s" if lo == hi else f"{lo}–{hi} s"
+        at = f" at T = {T:g} s" if T is not None else ""
+        return f"delay {span} = {self.min}..{self.max} samples{at}"
+
+
+def exact_decimal(x: float | Fraction | str) -> Fraction:
+    """``x`` as an exact fraction: a decimal text as written, a float as the shortest decimal
+    that reads back as it (``0.3`` → 3/10, not the binary 0.29999999999999998…)."""
+    if isinstance(x, Fraction):
+        return x
+    if isinstance(x, str):
+        return Fraction(x.strip())
+    return Fraction(repr(float(x)))
+
+
+def _decimal_text(x: Fraction) -> str:
+    """A fraction of a decimal as its shortest decimal text (1/5 → 0.2)."""
+    return f"{float(x):g}" if Fraction(f"{float(x):g}") == x else repr(float(x))
 
 
 @dataclass(frozen=True)
@@ -283,6 +338,10 @@ class FleetConfig:
                 **{f"gains.{k}": flags[k] for k, v in checked.items() if v is not None},
             },
         )
+        if checked["T"] is not None and self.delay is not None and self.delay.seconds:
+            # a delay given in seconds is a different sample range at another T
+            delay = _delay_at(self.delay, checked["T"], flags["T"])
+            new = replace(new, delay=delay, sources={**new.sources, "delay": flags["T"]})
         _check_fleet(new, simulation=False)
         return new
 
@@ -303,9 +362,27 @@ class FleetConfig:
                 raise OptionError(source, "varying must be true or false")
             if delay.min > delay.max:
                 raise OptionError(source, f"min ({delay.min}) is greater than max ({delay.max})")
+            if delay.seconds is not None:
+                if self.gains.T is None:
+                    raise OptionError(source, "a delay in seconds needs the fleet's T")
+                delay = _delay_at(delay, self.gains.T, source)
         new = replace(self, delay=delay, sources={**self.sources, "delay": source})
         _check_fleet(new, simulation=False)
         return new
+
+
+def _delay_at(delay: Delay, T: float, source: str) -> Delay:
+    """A delay given in seconds, as samples at period ``T`` (`Delay.from_seconds`); more than
+    `MAX_DELAY` samples is an `OptionError` naming ``source`` (the option that changed T)."""
+    assert delay.seconds is not None
+    d = Delay.from_seconds(*delay.seconds, T, delay.varying)
+    if d.max > MAX_DELAY:
+        raise OptionError(
+            source,
+            f"at T = {T:g} s the {d.describe(None)} (at most {MAX_DELAY} samples): "
+            "use a larger T or give the delay in samples",
+        )
+    return d
 
 
 def _parent(key: str) -> str:
@@ -400,39 +477,49 @@ def _rule_name(value: Any) -> tuple[Any, str | None]:
 _GAIN_CAPS = {"alpha": MAX_GAIN, "beta": MAX_GAIN, "T": MAX_PERIOD}
 
 
+def _option_rule(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """Call a rule of `auvform.options` (the one source of the option rules) and give its
+    error as this module's `OptionError` (a `ConfigError`), same flag, same words."""
+    from auvform import options
+
+    try:
+        return fn(*args, **kwargs)
+    except options.OptionError as exc:
+        raise OptionError(exc.flag, exc.message) from None
+
+
 def validate_gain_option(option: str, value: Any) -> float:
     """Check a gain or period given as ``option`` (``--alpha``, ``--beta``, ``--T``).
 
-    The same rule as ``gains.alpha``/``gains.beta``/``gains.T`` in a file: a finite number
+    The rule is `auvform.options.parse_gain` (the CLI's, the file's bounds): a finite number
     in (0, MAX_GAIN] (α, β) or (0, MAX_PERIOD] (T). Returns it as a float.
 
     Raises
     ------
     OptionError
-        Naming ``option``.
+        Naming ``option``; also for a value that is not a number (a text, a boolean).
     """
-    name = option.lstrip("-")
-    x, problem = _rule_number(value, positive=True, hi=_GAIN_CAPS.get(name, MAX_GAIN))
-    if problem:
-        raise OptionError(option, problem)
+    from auvform.options import parse_gain
+
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise OptionError(option, f"expected a number, got {_kind(value)}")
+    x = _option_rule(parse_gain, float(value), option)
     return float(x)
 
 
 def validate_delay_option(option: str, text: str, varying: bool | None = None) -> Delay | None:
     """Parse a delay bound given as ``MIN:MAX`` (or ``D``, or ``none``) by ``option``.
 
-    The same rule as the file's ``delay`` section (0 ≤ MIN ≤ MAX ≤ MAX_DELAY). Whether it fits
-    a fleet (the lifted dimension, `MAX_LIFTED`) is checked by `FleetConfig.with_delay`.
+    The rule is `auvform.options.parse_delay_range`, the file's ``delay`` section's (0 ≤ MIN ≤
+    MAX ≤ MAX_DELAY). Whether it fits a fleet (the lifted dimension, `MAX_LIFTED`) is checked by
+    `FleetConfig.with_delay`.
     """
-    if text.strip().lower() == "none":
+    from auvform.options import parse_delay_range
+
+    got = _option_rule(parse_delay_range, text, MAX_DELAY, option)
+    if got is None:
         return None
-    m = re.fullmatch(r"\s*(\d{1,6})\s*(?::\s*(\d{1,6})\s*)?", text)
-    if not m:
-        raise OptionError(option, f"expected MIN:MAX samples or none, got {text!r}")
-    lo, hi = int(m.group(1)), int(m.group(2) if m.group(2) is not None else m.group(1))
-    if not 0 <= lo <= hi <= MAX_DELAY:
-        raise OptionError(option, f"need 0 <= MIN <= MAX <= {MAX_DELAY}, got {text!r}")
-    return Delay(lo, hi, True if varying is None else bool(varying))
+    return Delay(got[0], got[1], True if varying is None else bool(varying))
 
 
 # the simulation keys and the options that override them
@@ -623,24 +710,21 @@ def validate_simulation_option(option: str, value: Any) -> Any:
     OptionError
         Naming ``option``.
     """
+    from auvform import options
+
     key = _KEY_OF.get(option, option.lstrip("-").replace("-", "_"))
     if key not in _SIMULATION_KEYS:
         raise OptionError(option, f"not a simulation option (known: {', '.join(_OPTION_OF)})")
-    if isinstance(value, str) and key == "delay_schedule":
-        text = value.strip()
-        if re.fullmatch(r"[-+\d\s,]+", text) and any(ch.isdigit() for ch in text):
-            try:
-                value = [int(x) for x in text.split(",") if x.strip()]
-            except ValueError:
-                raise OptionError(option, f"not a list of delays: {value!r}") from None
-    if isinstance(value, str) and key == "topology_schedule" and ":" in value:
-        items: list[Any] = []
-        for part in value.split(","):
-            name, _, samples = part.partition(":")
-            if not re.fullmatch(r"\s*\d{1,12}\s*", samples):
-                raise OptionError(option, f"expected name:samples, got {part!r}")
-            items.append([name.strip(), int(samples)])
-        value = items
+    flag = _OPTION_OF.get(key)
+    schedule = key in ("delay_schedule", "topology_schedule")
+    if flag is not None and (isinstance(value, str) or not schedule):
+        # the CLI's rule (auvform.options), which is also the file's
+        try:
+            return options.parse_simulation_option(flag, value, None, PATHS)
+        except options.OptionError as exc:
+            raise OptionError(option, exc.message) from None
+        except KeyError:
+            pass  # a key with no command-line rule: the file's rule below
     try:
         return _simulation_value(key, key, value, None, None)
     except _SimError as e:
@@ -951,6 +1035,7 @@ class _Doc:
         self.file = file
         self.lines: dict[str, int] = {}
         self.columns: dict[str, int] = {}
+        self.texts: dict[str, str] = {}  # the text of each plain number, for exact decimals
         self.visited = 0
 
     def error(self, node: yaml.Node, key: str, message: str) -> ConfigError:
@@ -1022,10 +1107,12 @@ class _Doc:
         if _INT.match(text):
             if len(text) > 30:
                 raise self.error(node, key, "number too large")
+            self.texts[key] = text
             return int(text)
         if _FLOAT.match(text) or _INF.match(text) or _NAN.match(text):
             if len(text) > 60:
                 raise self.error(node, key, "number too long")
+            self.texts[key] = text
             if _NAN.match(text):
                 return math.nan
             if _INF.match(text):
@@ -1248,7 +1335,7 @@ class _Validator:
                 )
             seen[t.name] = i
         gains = self.gains(top["gains"]) if "gains" in top else Gains()
-        delay = self.delay(top["delay"]) if top.get("delay") is not None else None
+        delay = self.delay(top["delay"], gains.T) if top.get("delay") is not None else None
         switching = self.switching(top["switching"]) if top.get("switching") is not None else None
         simulation = top.get("simulation")
         if simulation is not None:
@@ -1354,17 +1441,54 @@ class _Validator:
             }
         )
 
-    def delay(self, value: Any) -> Delay:
-        d = self.mapping(value, "delay", ("min", "max", "varying"))
+    def delay(self, value: Any, T: float | None) -> Delay:
+        d = self.mapping(value, "delay", ("min", "max", "varying", "min_s", "max_s"))
+        if "min_s" in d or "max_s" in d:
+            return self.delay_seconds(d, T)
         for req in ("min", "max"):
             if req not in d:
-                raise self.fail("delay", f"'{req}' is required (samples)")
+                raise self.fail("delay", f"'{req}' is required (samples), or min_s and max_s")
         lo = self.integer(d["min"], "delay.min", 0, MAX_DELAY)
         hi = self.integer(d["max"], "delay.max", 0, MAX_DELAY)
         if lo > hi:
             raise self.fail("delay.min", f"min ({lo}) is greater than max ({hi})")
         varying = self.boolean(d.get("varying", True), "delay.varying")
         return Delay(lo, hi, varying)
+
+    def delay_seconds(self, d: dict[str, Any], T: float | None) -> Delay:
+        """``delay: {min_s, max_s, varying}``: seconds, turned into samples at the file's T
+        (`Delay.from_seconds`, exact decimals from the file's text)."""
+        mixed = [k for k in ("min", "max") if k in d]
+        if mixed:
+            raise self.fail(
+                f"delay.{mixed[0]}",
+                "give the delay in samples (min, max) or in seconds (min_s, max_s), not both",
+            )
+        for req in ("min_s", "max_s"):
+            if req not in d:
+                raise self.fail("delay", f"'{req}' is required with a delay in seconds")
+        secs = []
+        for k in ("min_s", "max_s"):
+            key = f"delay.{k}"
+            x = float(self.check(_rule_number(d[k], lo=0.0, hi=MAX_DELAY * MAX_PERIOD), key))
+            secs.append(exact_decimal(self.doc.texts.get(key, repr(x))))
+        if secs[0] > secs[1]:
+            raise self.fail(
+                "delay.min_s", f"min_s ({d['min_s']}) is greater than max_s ({d['max_s']})"
+            )
+        varying = self.boolean(d.get("varying", True), "delay.varying")
+        if T is None:
+            raise self.fail(
+                "delay.min_s",
+                "a delay in seconds needs gains.T (the sampling period) to be turned into samples",
+            )
+        delay = Delay.from_seconds(secs[0], secs[1], T, varying)
+        if delay.max > MAX_DELAY:
+            raise self.fail(
+                "delay.max_s",
+                f"{delay.describe(T)}: more than {MAX_DELAY} samples (use a larger T)",
+            )
+        return delay
 
     def switching(self, value: Any) -> Switching:
         s = self.mapping(value, "switching", ("dwell",))

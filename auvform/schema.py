@@ -44,9 +44,6 @@ def fleet_schema() -> dict[str, Any]:
     follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS}
     binary = {"enum": [0, 1]}
     positive = {"type": "number", "exclusiveMinimum": 0}
-    coordinate = {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
-    point = {"type": "array", "minItems": 2, "maxItems": 3, "items": coordinate}
-    delay_value = {"type": "integer", "minimum": 0, "maximum": MAX_DELAY}
     # printable, no surrounding spaces (the loader also refuses other control characters)
     name = {
         "type": "string",
@@ -123,96 +120,123 @@ def fleet_schema() -> dict[str, Any]:
                     "T": {**positive, "maximum": MAX_PERIOD, "description": "Sampling period (s)."},
                 },
             },
-            "delay": {
-                "type": "object",
-                "additionalProperties": False,
-                "required": ["min", "max"],
-                "properties": {
-                    "min": {"type": "integer", "minimum": 0, "maximum": MAX_DELAY},
-                    "max": {"type": "integer", "minimum": 0, "maximum": MAX_DELAY},
-                    "varying": {"type": "boolean"},
-                },
-            },
+            "delay": _delay(),
             "switching": {
                 "type": "object",
                 "additionalProperties": False,
                 "properties": {"dwell": {"type": "integer", "minimum": 1, "maximum": MAX_DWELL}},
             },
-            "simulation": {
-                "type": "object",
-                "additionalProperties": False,
-                "properties": {
-                    "path": {"enum": ["paper-2d", "paper-3d", "line", "waypoints"]},
-                    "offsets": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
-                    "initial": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
-                    "waypoints": {"type": "array", "items": point, "minItems": 2},
-                    "rotate_offsets": {"type": "boolean"},
-                    "seed": {"type": "integer", "minimum": 0, "maximum": MAX_SEED},
-                    "runs": {"type": "integer", "minimum": 1, "maximum": MAX_RUNS},
-                    "duration": positive,
-                    "speed": {**positive, "maximum": MAX_SPEED},
-                    "tolerance": positive,
-                    "current": {
+            "simulation": _simulation(),
+        },
+    }
+
+
+def _simulation() -> dict[str, Any]:
+    """The ``simulation`` section (`auvform.config.simulation_spec` checks it further)."""
+    positive = {"type": "number", "exclusiveMinimum": 0}
+    coordinate = {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
+    point = {"type": "array", "minItems": 2, "maxItems": 3, "items": coordinate}
+    delay_value = {"type": "integer", "minimum": 0, "maximum": MAX_DELAY}
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            "path": {"enum": ["paper-2d", "paper-3d", "line", "waypoints"]},
+            "offsets": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
+            "initial": {"type": "array", "items": point, "maxItems": MAX_FOLLOWERS},
+            "waypoints": {"type": "array", "items": point, "minItems": 2},
+            "rotate_offsets": {"type": "boolean"},
+            "seed": {"type": "integer", "minimum": 0, "maximum": MAX_SEED},
+            "runs": {"type": "integer", "minimum": 1, "maximum": MAX_RUNS},
+            "duration": positive,
+            "speed": {**positive, "maximum": MAX_SPEED},
+            "tolerance": positive,
+            "current": {
+                "type": "array",
+                "minItems": 2,
+                "maxItems": 3,
+                "items": {"type": "number", "minimum": -5.0, "maximum": 5.0},
+                "description": "ocean current (m/s) for the remus100 runs",
+            },
+            "current_walk": {"type": "number", "minimum": 0, "maximum": 1},
+            "packet_loss": {"type": "number", "minimum": 0, "exclusiveMaximum": 1},
+            "delay_schedule": {
+                "anyOf": [
+                    {
+                        "type": "string",
+                        "pattern": "^(random|constant|max|witness|constant:0*([0-9]|[1-4][0-9]|50))$",
+                    },
+                    {
                         "type": "array",
-                        "minItems": 2,
-                        "maxItems": 3,
-                        "items": {"type": "number", "minimum": -5.0, "maximum": 5.0},
-                        "description": "ocean current (m/s) for the remus100 runs",
+                        "items": delay_value,
+                        "minItems": 1,
+                        "maxItems": MAX_SCHEDULE,
                     },
-                    "current_walk": {"type": "number", "minimum": 0, "maximum": 1},
-                    "packet_loss": {"type": "number", "minimum": 0, "exclusiveMaximum": 1},
-                    "delay_schedule": {
-                        "anyOf": [
-                            {
-                                "type": "string",
-                                "pattern": "^(random|constant|max|witness|constant:0*([0-9]|[1-4][0-9]|50))$",
-                            },
-                            {
-                                "type": "array",
-                                "items": delay_value,
-                                "minItems": 1,
-                                "maxItems": MAX_SCHEDULE,
-                            },
-                        ]
-                    },
-                    "topology_schedule": {
-                        "anyOf": [
-                            {"enum": ["random", "witness"]},
-                            {
-                                "type": "array",
-                                "minItems": 1,
-                                "items": {
-                                    "type": "array",
-                                    "prefixItems": [
-                                        {"type": "string"},
-                                        {"type": "integer", "minimum": 1, "maximum": MAX_SCHEDULE},
-                                    ],
-                                    "minItems": 2,
-                                    "maxItems": 2,
-                                },
-                            },
-                        ]
-                    },
-                    "witness": {
+                ]
+            },
+            "topology_schedule": {
+                "anyOf": [
+                    {"enum": ["random", "witness"]},
+                    {
                         "type": "array",
                         "minItems": 1,
                         "items": {
-                            "anyOf": [
-                                delay_value,
+                            "type": "array",
+                            "prefixItems": [
                                 {"type": "string"},
-                                {
-                                    "type": "object",
-                                    "additionalProperties": False,
-                                    "minProperties": 1,
-                                    "properties": {
-                                        "delay": delay_value,
-                                        "topology": {"type": "string"},
-                                    },
-                                },
-                            ]
+                                {"type": "integer", "minimum": 1, "maximum": MAX_SCHEDULE},
+                            ],
+                            "minItems": 2,
+                            "maxItems": 2,
                         },
                     },
+                ]
+            },
+            "witness": {
+                "type": "array",
+                "minItems": 1,
+                "items": {
+                    "anyOf": [
+                        delay_value,
+                        {"type": "string"},
+                        {
+                            "type": "object",
+                            "additionalProperties": False,
+                            "minProperties": 1,
+                            "properties": {
+                                "delay": delay_value,
+                                "topology": {"type": "string"},
+                            },
+                        },
+                    ]
                 },
             },
         },
+    }
+
+
+def _delay() -> dict[str, Any]:
+    """The ``delay`` section: samples (min, max) or seconds (min_s, max_s), not both."""
+    samples = {"type": "integer", "minimum": 0, "maximum": MAX_DELAY}
+    secs = {"type": "number", "minimum": 0, "maximum": MAX_DELAY * MAX_PERIOD}
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            "min": {**samples, "description": "Smallest delay, in samples."},
+            "max": {**samples, "description": "Largest delay, in samples."},
+            "min_s": {**secs, "description": "Smallest delay in seconds (floor(min_s / T))."},
+            "max_s": {**secs, "description": "Largest delay in seconds (ceil(max_s / T))."},
+            "varying": {"type": "boolean"},
+        },
+        "oneOf": [
+            {
+                "required": ["min", "max"],
+                "not": {"anyOf": [{"required": ["min_s"]}, {"required": ["max_s"]}]},
+            },
+            {
+                "required": ["min_s", "max_s"],
+                "not": {"anyOf": [{"required": ["min"]}, {"required": ["max"]}]},
+            },
+        ],
     }

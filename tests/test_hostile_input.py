@@ -298,20 +298,22 @@ def test_every_command_refuses_a_bad_simulation_section_the_same_way(tmp_path):
 @pytest.mark.parametrize(
     ("option", "value", "fragment"),
     [
-        ("--delay-schedule", "constant:-1", "0..50"),
-        ("--delay-schedule", "-1,2", "0..50"),
-        ("--delay-schedule", "1,x", "unknown schedule"),
-        ("--topology-schedule", "a:0", "1..250000"),
+        # the CLI's rules and words (auvform.options): the value echoed, the bound said
+        ("--delay-schedule", "constant:-1", "expected an integer from 0 to 50, got '-1'"),
+        ("--delay-schedule", "-1,2", "expected delays from 0 to 50 samples, got '-1,2'"),
+        ("--delay-schedule", "1,x", "expected random, max, constant"),
+        ("--topology-schedule", "a:0", "expected an integer from 1 to 250000, got '0'"),
         ("--topology-schedule", "a:x", "name:samples"),
-        ("--runs", 100_000, "1..10000"),
-        ("--runs", 0, "1..10000"),
-        ("--duration", -1.0, "positive"),
-        ("--duration", math.inf, "finite"),
-        ("--tolerance", math.nan, "finite"),
-        ("--seed", -3, "0.."),
-        ("--path", "spiral", "unknown path"),
+        ("--runs", 100_000, "expected an integer from 1 to 10000, got 100000"),
+        ("--runs", 0, "from 1 to 10000"),
+        ("--duration", -1.0, "expected a positive number at most 1e+07, got -1.0"),
+        ("--duration", math.inf, "got inf"),
+        ("--tolerance", math.nan, "got nan"),
+        ("--seed", -3, "expected an integer from 0 to"),
+        ("--path", "spiral", "expected one of paper-2d"),
         ("--path", "paper2d", "did you mean 'paper-2d'?"),
         ("--speed", 1e9, "at most"),
+        ("runs", 0, "from 1 to 10000"),  # the key's name works too, and is the one named
     ],
 )
 def test_options_use_the_file_rules_and_name_the_flag(option, value, fragment):
@@ -344,7 +346,7 @@ def test_valid_options_parse():
     [
         (["--delay-schedule", "constant:-1"], "--delay-schedule", "from 0 to 50"),
         (["--duration", "1e12"], "--duration", "at most"),
-        (["--runs", "100000"], "--runs", "1..10000"),
+        (["--runs", "100000"], "--runs", "from 1 to 10000"),
         (["--runs", "10000"], "--runs", "memory"),
         (["--T", "1e-9"], "--T", "steps"),
         (["--alpha", "nan"], "--alpha", "'nan'"),

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from auvform.cli import app
 from auvform.config import load
 from auvform.margins import _search_int, margins, theorem1_box_holds
-from auvform.report.margins import render_margins
+from auvform.report.margins import margins_to_dict, render_margins
 from auvform.spectra import closed_loop_matrix, spectral_radius
 
 from .conftest import CONFIGS, topologies
@@ -116,6 +116,11 @@ def test_margins_text_names_method_and_limits():
     buf = io.StringIO()
     render_margins(m, Console(file=buf, width=200))
     text = buf.getvalue()
-    assert "delay (time-varying) in [0, 2] samples: certified" in text
+    # the largest delay also in seconds: 2 samples of T = 0.2 s cover delays up to 0.4 s
+    assert (
+        "delay (time-varying) in [0, 2] samples (delays of 0–0.4 s at T = 0.2 s): certified" in text
+    )
     assert "d_max = 3: rejected" in text
+    doc = margins_to_dict(m)
+    assert [(d["d_min_s"], d["largest_s"]) for d in doc["delay"]] == [(0.0, 0.4), (0.0, 0.4)]
     assert "method (gains): doubling" in text and "Not proven" in text

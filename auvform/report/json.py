@@ -10,11 +10,19 @@ from typing import Any
 import numpy as np
 
 from auvform.certification import CertifyResult
+from auvform.config import Delay
 from auvform.report.evidence import witness_to_dict
 
 VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 
-__all__ = ["jsonable", "result_to_dict", "results_to_json", "summary_counts", "tidy_decimal"]
+__all__ = [
+    "delay_to_dict",
+    "jsonable",
+    "result_to_dict",
+    "results_to_json",
+    "summary_counts",
+    "tidy_decimal",
+]
 
 
 def jsonable(x: Any) -> Any:
@@ -33,6 +41,21 @@ def jsonable(x: Any) -> Any:
     if isinstance(x, complex):
         return [x.real, x.imag]
     return x
+
+
+def delay_to_dict(delay: Delay, T: float | None) -> dict[str, Any]:
+    """A delay bound given in seconds: the samples it became at T, and the rounding used
+    (`auvform.config.Delay.from_seconds`)."""
+    out: dict[str, Any] = {"min": delay.min, "max": delay.max, "varying": delay.varying}
+    if delay.seconds is not None:
+        out.update(
+            min_s=float(delay.seconds[0]),
+            max_s=float(delay.seconds[1]),
+            T=T,
+            rounding="min = floor(min_s / T), max = ceil(max_s / T), in exact decimals",
+            text=delay.describe(T),
+        )
+    return out
 
 
 def result_to_dict(r: CertifyResult) -> dict[str, Any]:

@@ -9,10 +9,11 @@ from typing import Any
 from rich.console import Console
 from rich.text import Text
 
-from auvform.margins import GainMargin, Margins
+from auvform.config import exact_decimal
+from auvform.margins import DelayMargin, GainMargin, Margins
 from auvform.report.escape import escape
 
-__all__ = ["margins_to_dict", "render_margins", "statements"]
+__all__ = ["margins_to_dict", "render_margins", "seconds", "statements"]
 
 _SYMBOL = {"alpha": "α", "beta": "β", "T": "T"}
 
@@ -46,6 +47,20 @@ def _gain_statement(m: Margins, g: GainMargin) -> str:
     return head + ("; " + "; ".join(tail) if tail else "")
 
 
+def seconds(samples: int | None, T: float) -> float | None:
+    """``samples`` periods of T in seconds, from exact decimals (4 × 0.2 is 0.8, not
+    0.8000000000000002): a delay bound of d samples covers the delays up to d T seconds
+    (`auvform.config.Delay.from_seconds`: τ ≤ d T ⇔ ⌈τ/T⌉ ≤ d)."""
+    if samples is None:
+        return None
+    return float(samples * exact_decimal(T))
+
+
+def _seconds_span(d: DelayMargin, largest: int, T: float) -> str:
+    lo, hi = seconds(d.d_min, T), seconds(largest, T)
+    return f"delays of {lo:g}–{hi:g} s at T = {T:g} s"
+
+
 def statements(m: Margins) -> list[str]:
     """One line per margin, each a statement about certified points."""
     out = []
@@ -55,8 +70,8 @@ def statements(m: Margins) -> list[str]:
             s = f"delay ({kind}) in [{d.d_min}, d_max]: not certified even at d_max = {d.first_failed}"
         else:
             s = (
-                f"delay ({kind}) in [{d.d_min}, {d.largest}] samples: certified "
-                f"(so is every smaller d_max)"
+                f"delay ({kind}) in [{d.d_min}, {d.largest}] samples "
+                f"({_seconds_span(d, d.largest, m.T)}): certified (so is every smaller d_max)"
             )
             if d.first_failed is not None:
                 s += f"; d_max = {d.first_failed}: {d.failed_verdict}"
@@ -83,6 +98,9 @@ def _proof_note(m: Margins) -> str:
 
 def margins_to_dict(m: Margins) -> dict[str, Any]:
     doc = asdict(m)
+    for entry, d in zip(doc["delay"], m.delay):  # the delay margins also in seconds
+        entry["d_min_s"] = seconds(d.d_min, m.T)
+        entry["largest_s"] = seconds(d.largest, m.T)
     doc["statements"] = statements(m)
     doc["proven"] = _proof_note(m)
     return doc

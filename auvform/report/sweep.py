@@ -24,7 +24,8 @@ def render_sweep(doc: Mapping[str, Any], console: Console) -> None:
     )
     if doc["delay"]:
         d = doc["delay"]
-        head += f", delay {d['min']}–{d['max']} ({'varying' if d['varying'] else 'constant'})"
+        span = d.get("text") or f"delay {d['min']}–{d['max']}"  # "text": given in seconds
+        head += f", {span} ({'varying' if d['varying'] else 'constant'})"
     console.print(Text(head, style="bold"))
     t = Table(box=None, show_header=False, pad_edge=False)
     t.add_column("k", style="bold")

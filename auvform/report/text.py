@@ -37,8 +37,10 @@ def render_text(results: Sequence[CertifyResult], console: Console) -> None:
         render_result(r, console)
 
 
-def render_result(r: CertifyResult, console: Console) -> None:
-    """One file's verdict, message, checks (yes, no, undecided) and proven convergence rate."""
+def render_result(r: CertifyResult, console: Console, about: Sequence[str] = ()) -> None:
+    """One file's verdict, message, checks (yes, no, undecided) and proven convergence rate;
+    ``about`` are lines about the input printed under the message (a delay given in seconds
+    and the samples it became)."""
     title = Text.assemble(
         (r.verdict.upper(), _STYLE.get(r.verdict, "bold")), "  ", (escape(r.file), "bold")
     )
@@ -46,6 +48,8 @@ def render_result(r: CertifyResult, console: Console) -> None:
         title.append(f"  ({escape(r.name)})", style="dim")
     console.print(title)
     console.print(Text("  " + escape(r.message)))
+    for line in about:
+        console.print(Text("  " + escape(line), style="dim"))
     if r.checks:
         table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
         table.add_column("  check", no_wrap=True)
