@@ -1042,6 +1042,11 @@ def _write_simulation_outputs(
     """The figures (``--plot``), trajectories (``--save``) and the summary on stdout (returned)."""
     summary: dict[str, Any] = result.summary()
     summary["file"] = fleet.path
+    if fleet.delay is not None and fleet.delay.seconds is not None:
+        from auvform.report.json import delay_to_dict
+
+        summary["delay"] = delay_to_dict(fleet.delay, fleet.gains.T)  # the samples it became
+        _say(f"auvform: {summary['delay']['text']}")
     summary["warnings"] = warnings + [
         w for w in result.meta.get("warnings", []) if w not in warnings
     ]
