@@ -1486,7 +1486,7 @@ def margins(
     from auvform.margins import margins as run_margins
 
     try:
-        fleet = _load(str(file)).with_gains(a, b, t)
+        fleet, held = _margins_fleet(_load(str(file)).with_gains(a, b, t))
         with _progress_view(quiet, progress).phase(f"bisecting the margins of {file}"):
             m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
     except ConfigError as exc:
@@ -1500,12 +1500,34 @@ def margins(
             from auvform.report.json import jsonable
             from auvform.report.margins import margins_to_dict
 
-            _write_stdout(json.dumps(jsonable(margins_to_dict(m)), indent=2))
+            doc = margins_to_dict(m)
+            if held is not None:
+                doc["delay_in_seconds"] = held
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
         else:
             from auvform.report.margins import render_margins
 
-            render_margins(m, _out())
+            render_margins(m, _out(), [held["note"]] if held is not None else [])
     raise typer.Exit(0 if m.verdict == "certified" else 1)
+
+
+def _margins_fleet(fleet: FleetConfig) -> tuple[FleetConfig, dict[str, Any] | None]:
+    """The fleet whose margins are searched. A delay given in seconds is held at the samples
+    it is at the fleet's T for every point tested: the margins search T down to a tenth of
+    it, where the seconds would be ten times the samples (past 50, or a slow lifted loop),
+    so the T margin is stated for the samples, and said so (stderr, text, JSON)."""
+    d = fleet.delay
+    if d is None or d.seconds is None:
+        return fleet, None
+    from auvform.report.json import delay_to_dict
+
+    held = delay_to_dict(d, fleet.gains.T)
+    held["note"] = (
+        f"{held['text']}: the margins hold it at {d.min}..{d.max} samples at every point "
+        "tested (the T margin scales the delay in seconds with T)"
+    )
+    _say(f"auvform: {held['note']}")
+    return fleet.with_delay(replace(d, seconds=None)), held
 
 
 # --------------------------------------------------------------------------- verify

@@ -202,3 +202,27 @@ def test_simulate_says_the_samples_it_ran(tmp_path):
     doc = json.loads(r.stdout)
     assert (doc["delay"]["min"], doc["delay"]["max"]) == (2, 8)
     assert "auvform: delay 0.2–0.8 s = 2..8 samples at T = 0.1 s" in r.stderr
+
+
+def test_margins_fleet_holds_the_samples():
+    from auvform.cli import _margins_fleet
+
+    f = loads(fleet_text("delay: {min_s: 0.2, max_s: 0.8}"))
+    held, about = _margins_fleet(f)
+    assert held.delay == Delay(1, 4, True) and held.delay.seconds is None
+    assert held.with_gains(T=0.02).delay == Delay(1, 4, True)  # no longer moves with T
+    assert about is not None and about["text"] == "delay 0.2–0.8 s = 1..4 samples at T = 0.2 s"
+    g = loads(fleet_text("delay: {min: 1, max: 4}"))
+    assert _margins_fleet(g) == (g, None)
+
+
+@pytest.mark.slow
+def test_margins_hold_the_samples_and_say_so(tmp_path):
+    p = write(tmp_path, "delay: {min_s: 0.2, max_s: 0.8}")
+    r = invoke("margins", p, "--steps", "0", "--max-delay", "4", "-f", "json")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["delay_in_seconds"]["text"] == "delay 0.2–0.8 s = 1..4 samples at T = 0.2 s"
+    assert "hold it at 1..4 samples" in r.stderr
+    vary = doc["delay"][0]
+    assert vary["d_min"] == 1 and vary["largest_s"] == pytest.approx(vary["largest"] * 0.2)

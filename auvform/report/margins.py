@@ -3,6 +3,7 @@ what is and is not proven."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict
 from typing import Any
 
@@ -106,7 +107,9 @@ def margins_to_dict(m: Margins) -> dict[str, Any]:
     return doc
 
 
-def render_margins(m: Margins, console: Console) -> None:
+def render_margins(m: Margins, console: Console, about: Sequence[str] = ()) -> None:
+    """The margins as statements; ``about`` are lines about the input (a delay given in
+    seconds and how it is held), printed under the heading."""
     style = "bold green" if m.verdict == "certified" else "bold red"
     console.print(
         Text.assemble(
@@ -118,6 +121,8 @@ def render_margins(m: Margins, console: Console) -> None:
             (m.verdict, style),
         )
     )
+    for line in about:
+        console.print(Text("  " + escape(line), style="dim"))
     for s in statements(m):
         console.print(Text("  " + s))
     console.print(Text(f"  method (delay): {m.method_delay}", style="dim"))
