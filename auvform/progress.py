@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 
-__all__ = ["Listener", "active", "reporting", "tick"]
+__all__ = ["Listener", "active", "reporting", "tick", "tick_item"]
 
 Listener = Callable[[str, float, float | None], None]
 """``listener(phase, done, total)``: ``done`` of ``total`` units of ``phase`` (total None: unknown)."""
@@ -51,6 +51,27 @@ def tick(phase: str, done: float, total: float | None = None) -> None:
     # the listener only observes; nothing it does may reach the computation
     with contextlib.suppress(Exception):
         listener(phase, done, total)
+
+
+def tick_item(phase: str, item: object, items: Sequence[object]) -> None:
+    """`tick` for a loop over ``items`` now at ``item``: done = its position (from 1), found
+    by identity first, then equality; nothing is computed when nobody listens.
+
+    >>> with reporting(lambda p, d, t: print(p, d, t)):
+    ...     for x in [0.5, 0.9]:
+    ...         tick_item("targets", x, [0.5, 0.9])
+    targets 1 2
+    targets 2 2
+    """
+    if _LISTENER.get() is None:
+        return
+    with contextlib.suppress(Exception):
+        seq = list(items)
+        done = next(
+            (i for i, x in enumerate(seq, 1) if x is item),
+            next((i for i, x in enumerate(seq, 1) if x == item), 0),
+        )
+        tick(phase, done, len(seq))
 
 
 def active() -> bool:

@@ -155,7 +155,7 @@ def quadratic_certificate(
             break
         if work is not None:
             work.solves += 1
-        progress.tick("SDP solves (Clarabel)", list(targets).index(g) + 1, len(targets))
+        progress.tick_item("SDP solves (Clarabel)", g, targets)
         Pt = _solve(tm, g)
         if Pt is None:
             continue
