@@ -1482,7 +1482,8 @@ class _Validator:
                 "delay.min_s",
                 "a delay in seconds needs gains.T (the sampling period) to be turned into samples",
             )
-        delay = Delay.from_seconds(secs[0], secs[1], T, varying)
+        t = exact_decimal(self.doc.texts.get("gains.T", repr(T)))  # the period as written
+        delay = Delay.from_seconds(secs[0], secs[1], t, varying)
         if delay.max > MAX_DELAY:
             raise self.fail(
                 "delay.max_s",
