@@ -239,10 +239,20 @@ def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tupl
         _fail(str(exc), fmt, exc)
 
 
-def _load(file: str) -> FleetConfig:
-    from auvform.config import load
+def _load(file: str, large: bool = False) -> FleetConfig:
+    from auvform.config import ConfigError, load
 
-    return load(file)
+    fleet = load(file)
+    if fleet.sparse and not large:  # a large fleet (auvform.large): only some commands take it
+        raise ConfigError(
+            fleet.path,
+            fleet.line_of("followers"),
+            "followers",
+            f"{fleet.followers} followers: only certify, topology, simulate and sweep take "
+            'fleets above the dense limit (README "Large fleets")',
+            fleet.columns.get("followers"),
+        )
+    return fleet
 
 
 def _progress_view(quiet: bool, forced: bool | None) -> Any:
@@ -453,7 +463,11 @@ def _certify_one(
 
     status: str | None = None
     try:
-        fleet = _load(f).with_gains(*gains)
+        fleet = _load(f, large=True).with_gains(*gains)
+        if fleet.sparse:  # a large fleet: the sparse path of auvform.large
+            from auvform.large import certify_large
+
+            return certify_large(fleet, opts), None
         fleets[index] = fleet
         w = fleet_warnings(fleet)
         _warn(w)
@@ -638,9 +652,13 @@ def topology(
     from auvform.topology import analyze_topology
 
     try:
-        fleet = _load(str(file))
+        fleet = _load(str(file), large=True)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
+    if fleet.sparse:
+        from auvform.report.large import large_topology
+
+        raise typer.Exit(large_topology(fleet, fmt, _out(), _write_stdout))
     analyses = [analyze_topology(t) for t in fleet.topologies]
     with _stdout_guard():
         if fmt == "json":
@@ -830,6 +848,22 @@ def simulate(
     )
     _check_simulate_outputs(plot, save)
     fleet, warnings = _simulation_fleet(file, o)
+    if fleet.sparse:  # a large fleet: sampled sparse simulation (auvform.large)
+        from auvform.report.large import large_simulation
+
+        unsupported = (plot, save, o.delay_schedule, o.topology_schedule, o.overrides.get("path"))
+        if any(x is not None for x in unsupported) or o.plant != "double-integrator":
+            _fail(
+                "--plot, --save, --path, the schedules and --plant remus100 are not supported "
+                "for large fleets",
+                o.fmt,
+            )
+        try:
+            with _stdout_guard():
+                code = large_simulation(fleet, o.overrides, o.fmt, _out(), _write_stdout)
+        except ValueError as exc:
+            _fail(str(exc), o.fmt)
+        raise typer.Exit(code)
     result = _run_simulation(file, fleet, o, warnings, _progress_view(quiet, progress))
     summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
     raise typer.Exit(0 if summary["converged"] else 1)
@@ -945,9 +979,11 @@ def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, lis
     from auvform.options import OptionError, parse_topology_schedule
 
     try:
-        fleet = _load(str(file)).with_gains(*o.gains)
+        fleet = _load(str(file), large=True).with_gains(*o.gains)
     except ConfigError as exc:
         _fail(str(exc), o.fmt, exc)
+    if fleet.sparse:
+        return fleet, []
     overrides, delay_v = o.overrides, o.delay
     try:
         if delay_v is not None:
@@ -1257,6 +1293,19 @@ def sweep(
     )
     t_start = time.perf_counter()
     fleet, grid, about = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    if fleet.sparse:  # a large fleet: the grid on the sparse enclosure (auvform.large)
+        from auvform.report.large import large_sweep
+
+        if fleet.delay is not None or out_file is not None or plot is not None:
+            _fail("a large fleet is swept without delay (--delay none), without --out/--plot", fmt)
+        try:
+            with _stdout_guard():
+                code = large_sweep(
+                    fleet, (grid.alpha, grid.beta, grid.T), top_v, fmt, _out(), _write_stdout
+                )
+        except ValueError as exc:
+            _fail(str(exc), fmt)
+        raise typer.Exit(code)
     view = _progress_view(quiet, progress)
     result = _run_sweep(fleet, grid, top_v, margin_v, view)
     from auvform.tuning import sweep_document
@@ -1339,7 +1388,7 @@ def _sweep_fleet_and_grid(
 
     path = file if file is not None else _default_fleet()
     try:
-        fleet = _load(str(path))
+        fleet = _load(str(path), large=True)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
     d = fleet.delay
@@ -1370,10 +1419,21 @@ def _sweep_fleet_and_grid(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
+    about = None
     if fleet.delay is not None and fleet.delay.seconds is not None:
         fleet, about = _sweep_delay_in_samples(fleet, grid, fmt)
-        return fleet, grid, about
-    return fleet, grid, None
+        d = fleet.delay
+    from auvform.sweep import MAX_SWEEP_WORK, grid_work
+
+    work = grid_work(fleet, grid.points, d)
+    if work > MAX_SWEEP_WORK:
+        _fail(
+            f"--alpha/--beta/--T/--delay: the sweep of {grid.points} points would cost "
+            f"{work:.1e} work units (at most {MAX_SWEEP_WORK:.1e}): use fewer grid points "
+            "or a smaller delay range",
+            fmt,
+        )
+    return fleet, grid, about
 
 
 def _sweep_delay_in_samples(

@@ -10,8 +10,11 @@ __all__ = [
     "MAX_COORDINATE",
     "MAX_DELAY",
     "MAX_DWELL",
+    "MAX_EDGES",
+    "MAX_EDGE_FILE_BYTES",
     "MAX_FILE_BYTES",
     "MAX_FOLLOWERS",
+    "MAX_FOLLOWERS_SPARSE",
     "MAX_GAIN",
     "MAX_LIFTED",
     "MAX_NAME",
@@ -41,8 +44,10 @@ MAX_DELAY = 50
 """Largest delay in samples: the delay bound, and every delay of a simulation schedule."""
 MAX_TOPOLOGIES = 16
 """Largest number of topologies in one alterable-topology file."""
-MAX_LIFTED = 1200
-"""Largest dimension 2 n (d_max + 1) of the lifted delay loop (its eigenvalues must stay cheap)."""
+MAX_LIFTED = 4096
+"""Largest dimension 2 n (d_max + 1) of the lifted delay loop: one such matrix is 128 MiB.
+Whether the analysis of all its modes fits is estimated per command, in work units
+(`auvform.certification.modes.eig_work`, `auvform.sweep.grid_work`)."""
 MAX_NAME = 200
 """Longest fleet or topology name, in characters."""
 MAX_STEPS = 250_000
@@ -63,3 +68,9 @@ MAX_SEED = 2**63 - 1
 """Largest simulation seed."""
 MAX_DWELL = 100_000
 """Largest ``switching.dwell``, in samples."""
+MAX_FOLLOWERS_SPARSE = 1_000_000
+"""Largest fleet whose every topology gives ``edges_file`` (the sparse path, auvform.large)."""
+MAX_EDGES = 10_000_000
+"""Most receive edges (or leader links) in one ``edges_file`` / ``leader_file``."""
+MAX_EDGE_FILE_BYTES = 1 << 30
+"""Largest ``edges_file`` / ``leader_file`` read (1 GiB)."""
