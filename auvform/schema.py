@@ -40,19 +40,23 @@ def _matrix(entry: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def fleet_schema() -> dict[str, Any]:
-    """The schema as a dict (``auvform schema`` prints it as JSON)."""
-    follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS_SPARSE}
-    binary = {"enum": [0, 1]}
-    positive = {"type": "number", "exclusiveMinimum": 0}
-    # printable, no surrounding spaces (the loader also refuses other control characters)
-    name = {
+def _name() -> dict[str, Any]:
+    """A fleet or topology name: printable, no surrounding spaces (the loader also refuses
+    other control characters)."""
+    return {
         "type": "string",
         "minLength": 1,
         "maxLength": MAX_NAME,
         "pattern": "^[^\\s\\x00-\\x1f\\x7f-\\x9f]([^\\x00-\\x1f\\x7f-\\x9f]*[^\\s\\x00-\\x1f\\x7f-\\x9f])?$",
     }
-    topology = {
+
+
+def _topology() -> dict[str, Any]:
+    """One entry of ``topologies``: leader links G_B and the follower graph G."""
+    follower_id = {"type": "integer", "minimum": 1, "maximum": MAX_FOLLOWERS_SPARSE}
+    binary = {"enum": [0, 1]}
+    name = _name()
+    return {
         "type": "object",
         "description": "One communication topology: leader links G_B and the follower graph G.",
         "additionalProperties": False,
@@ -111,6 +115,13 @@ def fleet_schema() -> dict[str, Any]:
             }
         ],
     }
+
+
+def fleet_schema() -> dict[str, Any]:
+    """The schema as a dict (``auvform schema`` prints it as JSON)."""
+    positive = {"type": "number", "exclusiveMinimum": 0}
+    name = _name()
+    topology = _topology()
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": SCHEMA_ID,
