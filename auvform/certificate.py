@@ -628,7 +628,8 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     itself. A rejection becomes a ``witness`` record (`_witness_certificate`). A result with a
     non-empty ``certificate_records`` attribute (a tuple of `CertificateRecord`) is taken as
     it is. Returns None if there is nothing to store (e.g. method "components", which keeps no
-    whole-lift certificate).
+    whole-lift certificate, or a block-assembled P, `QuadraticCertificate.scale`, whose entries
+    span more orders of magnitude than one rational grid holds).
     """
     direct = getattr(result, "certificate_records", None)
     if direct:  # certify filled the records itself
@@ -650,6 +651,8 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
         modes = tuple(ModeRef(m.topology, m.delay) for m in ev.modes)
         if ev.kind == "quadratic" and ev.quadratic is not None:
             c = ev.quadratic
+            if c.scale is not None:  # a block-assembled P spans too many orders of magnitude
+                continue  # for one common grid (docs/certificates.md): nothing to store
             records.append(
                 CertificateRecord(
                     "quadratic", modes, d_max, (rate_below_one(c.gamma),), _scaled([c.P])
