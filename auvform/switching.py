@@ -554,6 +554,92 @@ def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> fl
     return None
 
 
+# --------------------------------------------------------------------------- greedy cycles
+
+
+def _period(seq: Sequence[int]) -> int | None:
+    """The shortest period p ≤ L/2 of the last half (L symbols) of ``seq``, or None.
+
+    >>> _period([5, 5, 0, 1, 1, 0, 1, 1, 0, 1, 1, 0, 1, 1])
+    3
+    >>> _period([0, 1, 2, 3, 4, 5]) is None
+    True
+    """
+    tail = np.asarray(seq[len(seq) - len(seq) // 2 :])
+    for p in range(1, len(tail) // 2 + 1):
+        if np.array_equal(tail[p:], tail[:-p]):
+            return p
+    return None
+
+
+def greedy_cycle(
+    matrices: Sequence[np.ndarray],
+    *,
+    steps: int = 16384,
+    starts: int = 2,
+    max_work: float = DEFAULT_PRODUCT_WORK,
+    norm_factor: np.ndarray | None = None,
+) -> tuple[float, tuple[int, ...]]:
+    """A lower bound on the JSR from greedy trajectories, and the periodic sequence behind it.
+
+    From ``starts`` fixed pseudo-random states, every step applies the mode under which the
+    state grows most (in the norm ‖Lᵀx‖ when ``norm_factor`` L is given, e.g. the Cholesky
+    factor of a Lyapunov function's P), and renormalizes. Such a trajectory settles into a
+    periodic mode sequence — the resonance that destabilizes, or the slowest-decaying cycle —
+    which branch and bound reaches only at a depth of hundreds. The repeating tail Π of the
+    sequence gives ρ(Π)^(1/p) ≤ JSR (returned with the cycle in time order; -1 and () when no
+    cycle settled). Only matrix–vector products until a cycle is found, all counted in ``max_work``
+    (N² per product, N³ per factor of the cycle and 10 N³ for its eigenvalues); deterministic.
+    Whatever it returns is a candidate: a witness must still be proven (`proven_growth`).
+    """
+    mats = np.asarray(matrices, dtype=float)
+    m, N = mats.shape[0], mats.shape[1]
+    per_step = 2.0 * m * N * N
+    steps = int(min(steps, 0.5 * max_work / (per_step * max(1, starts))))
+    if steps < 64 or m < 2:
+        return -1.0, ()
+    rng = np.random.default_rng(20261213)
+    W = np.eye(N) if norm_factor is None else norm_factor.T
+    best: float = -1.0
+    best_cycle: tuple[int, ...] = ()
+    budget = 0.5 * max_work
+    for _ in range(starts):
+        x = rng.standard_normal(N)
+        seq: list[int] = []
+        for _k in range(steps):
+            Y = mats @ x  # (m, N): every mode applied
+            g = np.linalg.norm(Y @ W.T, axis=1)
+            i = int(np.argmax(g))
+            if not g[i] > 0 or not math.isfinite(float(g[i])):
+                break
+            seq.append(i)
+            x = Y[i] / g[i]
+        p = _period(seq)
+        if p is None:
+            continue
+        cycle = tuple(seq[-p:])
+        cost = (p + EIG_UNITS) * float(N) ** 3
+        if cost > budget:
+            continue
+        budget -= cost
+        Pi = np.eye(N)
+        logscale = 0.0
+        for s_ in cycle:
+            Pi = mats[s_] @ Pi
+            nrm = float(np.linalg.norm(Pi))
+            if nrm == 0.0:
+                break
+            Pi /= nrm
+            logscale += math.log(nrm)
+        rho = float(np.max(np.abs(np.linalg.eigvals(Pi))))
+        if rho <= 0.0:
+            continue
+        growth = math.exp((math.log(rho) + logscale) / p)
+        if growth > best:
+            best, best_cycle = growth, cycle
+    return best, best_cycle
+
+
 # --------------------------------------------------------------------------- beam search
 
 
@@ -1154,8 +1240,19 @@ def analyze_switching(
                 f"a product grows ×{lower:.6f} per step in floating point, but its growth could "
                 "not be proven (numerically fragile)"
             )
-    # 4. undecided: look for products made of runs (powers of one mode), which branch and
-    # bound reaches only at great depth
+    # 4. undecided: greedy trajectories settle into the resonant cycle (hundreds of steps);
+    # then products made of runs (powers of one mode); branch and bound reaches neither
+    if witness is None and not upper < 1 - tol and len(mats) > 1:
+        factor = None if cert is None else _pnorm_factor(cert.P)
+        g, cycle = greedy_cycle(mats, max_work=max_work, norm_factor=factor)
+        if g > lower:
+            lower = g
+            notes.append(
+                f"a greedy trajectory settled into a cycle of {len(cycle)} steps growing "
+                f"×{g:.6f} per step (a lower bound)"
+            )
+        if g > 1 + tol:
+            witness = _witness(mats, labels, cycle, g, replay_matrices)
     if witness is None and not upper < 1 - tol and len(mats) > 1:
         rw = run_witness([[A] for A in mats], 1, max_work=max_work)
         if rw is not None and rw[0] > 1 + tol:

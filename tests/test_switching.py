@@ -155,3 +155,37 @@ def test_dwell_time_for_the_pair():
     k = len(seq)
     rho = max(abs(np.linalg.eigvals(product(mats, seq))))
     assert rho ** (1 / k) >= bad.witness_growth
+
+
+def _resonant_pair(theta: float = 0.05, a: float = 1.05, r: float = 0.99) -> list[np.ndarray]:
+    """Two stable modes (ρ = r) whose switching every quarter turn destabilizes: the cycle is
+    hundreds of steps long, far beyond branch and bound's depth."""
+    c, s = np.cos(theta), np.sin(theta)
+    rot = np.array([[c, -s], [s, c]])
+    return [r * rot @ np.diag([a, 1 / a]), r * rot @ np.diag([1 / a, a])]
+
+
+def test_greedy_cycles_find_the_resonance_branch_and_bound_misses():
+    from auvform.switching import greedy_cycle, proven_growth
+
+    mats = _resonant_pair()
+    assert search_products(mats, max_depth=8).lower < 1  # nothing within depth 8
+    g, cycle = greedy_cycle(mats)
+    assert g > 1.005 and len(cycle) > 100
+    proven = proven_growth(mats, cycle)
+    assert proven is not None and 1 < proven <= g
+    r = analyze_switching(mats, ["a", "b"], max_depth=8)
+    assert r.verdict == "unstable" and r.witness is not None
+    assert len(r.witness.sequence) == len(cycle) and r.witness.replayed_growth > 1
+
+
+def test_greedy_cycles_respect_the_work_budget_and_stay_lower_bounds():
+    from auvform.switching import greedy_cycle
+
+    mats = _resonant_pair()
+    assert greedy_cycle(mats, max_work=1e3) == (-1.0, ())  # not even 64 steps affordable
+    stable = [0.5 * A for A in mats]
+    g, cycle = greedy_cycle(stable)
+    if cycle:  # a lower bound: never above a verified upper bound
+        cert = verify_quadratic_certificate(np.eye(2), stable)
+        assert cert is not None and g <= cert.gamma
