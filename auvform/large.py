@@ -635,6 +635,64 @@ def _delay_singletons(
     return None
 
 
+@dataclass(frozen=True)
+class _VaryingSingletons:
+    """Time-varying delay on a fleet whose every SCC is one follower (`_varying_singletons`)."""
+
+    stable: bool | None  # None: some value undecided
+    upper: float  # JSR ≤ upper when stable
+    lower: float
+    worst: int  # the K_ii with the largest bound (or the unstable one)
+    witness: Any  # switching.Witness of the unstable value, or None
+    methods: tuple[str, ...]
+
+
+def _varying_singletons(
+    values: tuple[int, ...], alpha: float, beta: float, T: float, delay: Any, options: Any
+) -> _VaryingSingletons:
+    """Time-varying delay when every SCC is a single follower, from one scalar family per K_ii.
+
+    Every mode R_d of the fleet is block triangular over its SCCs (docs/theory.md §4) with, for
+    a singleton of K_ii = k, the diagonal block R_d(k) of the one-follower loop (size
+    d_max + 2): the same block for every follower with the same k. The joint spectral radius of
+    a block-triangular family is the largest of its diagonal-block families' (Jungers 2009,
+    Prop. 1.5), so the fleet is stable under every delay sequence iff each family {R_d(k)}_d
+    is; a product growing on one block grows on the fleet (ρ of a block-triangular product is
+    the largest ρ of its diagonal blocks). Each family is decided by
+    `auvform.switching.analyze_switching` (verified certificate, or proven witness replayed on
+    the full one-follower lift), whatever the number of followers.
+    """
+    from auvform.certification.evidence import ModeRef
+    from auvform.spectra import lifted_delay_matrix, reduced_delay_matrix
+    from auvform.switching import analyze_switching
+    from auvform.topology import Topology
+
+    upper, lower, worst = -1.0, -1.0, values[0]
+    methods: set[str] = set()
+    undecided = False
+    for k in values:
+        one = Topology(f"K={k}", [float(k)], [[0.0]])
+        ds = delay.values
+        sa = analyze_switching(
+            [reduced_delay_matrix(one, alpha, beta, T, d, delay.max) for d in ds],
+            [ModeRef(one.name, d) for d in ds],
+            tol=getattr(options, "tol", 1e-9),
+            max_depth=getattr(options, "search_depth", 8),
+            replay_matrices=[lifted_delay_matrix(one, alpha, beta, T, d, delay.max) for d in ds],
+        )
+        lower = max(lower, sa.lower)
+        if sa.verdict == "unstable" and sa.witness is not None:
+            return _VaryingSingletons(False, sa.upper, sa.lower, k, sa.witness, (sa.upper_method,))
+        if sa.verdict != "stable":
+            undecided = True
+        elif sa.upper > upper:
+            upper, worst = sa.upper, k
+        methods.add(sa.upper_method)
+    return _VaryingSingletons(
+        None if undecided else True, upper, lower, worst, None, tuple(sorted(methods))
+    )
+
+
 def certify_large(fleet: Any, options: Any = None) -> Any:
     """The `CertifyResult` of a large fleet (``fleet.sparse``): the checks of `analyze`.
 
@@ -673,7 +731,49 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
             label = f"{top.name}: {name}" if many else name
             checks.append(Check(label, holds, summary, {"method": how}, method=how))
         state = a.verdict if not delayed or a.reason == "unreachable" else "inconclusive"
-        if constant and not a.unreachable and a.real is None and not a.discs:
+        singletons = not a.unreachable and a.real is None and not a.discs
+        if delayed and not constant and singletons:
+            vs = _varying_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl, options)
+            summary = (
+                f"every follower its own SCC: time-varying delay {dl.min}..{dl.max}, one "
+                f"family per K_ii ∈ {{{', '.join(map(str, a.singleton_values[:8]))}}}: "
+                + (
+                    f"stable, JSR ≤ {vs.upper:.6f}"
+                    if vs.stable
+                    else (
+                        f"unstable at K = {vs.worst}"
+                        if vs.stable is False
+                        else f"undecided ({vs.lower:.6f} ≤ JSR)"
+                    )
+                )
+            )
+            how = "scc families: " + "; ".join(vs.methods)
+            label = f"{top.name}: time-varying delay" if many else "time-varying delay"
+            checks.append(Check(label, vs.stable, summary, {"method": how}, method=how))
+            if vs.stable:
+                state = "certified"
+                rates.append(vs.upper)
+                status.append(state)
+                continue
+            if vs.stable is False and witness is None:
+                w = vs.witness
+                witness = DelayWitness(
+                    tuple(int(ref.delay) for ref in w.sequence),
+                    w.growth,
+                    "lyapunov",
+                    top.name,
+                    w.proven_growth,
+                    w.replayed_growth,
+                )
+                state = "rejected"
+                message = (
+                    f"the loop of controller (17) grows ×{w.proven_growth:.6f} per step (proven) "
+                    f"under the delay sequence {', '.join(str(r.delay) for r in w.sequence[:12])}"
+                    f"{'…' if len(w.sequence) > 12 else ''} on topology {top.name!r}: a follower "
+                    f"with K = {vs.worst} is a strongly connected component on its own"
+                )
+                method = "scc families"
+        if constant and singletons:
             bad = _delay_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl.min, dl.max)
             summary = (
                 f"every follower its own SCC: constant delay {dl.min}..{dl.max} × K_ii ∈ "
@@ -761,7 +861,7 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
                 "no sparse enclosure of the spectrum of B + L proves stability, and none proves "
                 "instability (see the checks)"
             )
-    rate = rates[0] if verdict == "certified" else None
+    rate = rates[0] if verdict == "certified" and rates else None
     if verdict == "certified":
         parts = sorted({c.method for c in checks if c.method and c.holds})
         method = "sparse " + "+".join(parts)
@@ -775,6 +875,13 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
                 f"every follower of the {fleet.followers} is its own strongly connected "
                 f"component and every constant delay {dl.min}..{dl.max} gives Schur-stable "
                 "scalar loops (exact)"
+            )
+            if constant
+            else (
+                f"every follower of the {fleet.followers} is its own strongly connected "
+                f"component, and each one-follower loop is stable under every delay sequence "
+                f"in {dl.min}..{dl.max} (verified certificates), so the fleet is (block-"
+                f"triangular family): JSR ≤ {rate:.6f}"
             )
         )
     return CertifyResult(

@@ -470,3 +470,60 @@ def test_library_certify_dispatches_large_fleets(tmp_path: Path) -> None:
     fleet = load(write_ring(tmp_path, 400, 4))
     r = certify(fleet, CertifyOptions(simulate=False))
     assert r.verdict == "certified" and r.method is not None and r.method.startswith("sparse")
+
+
+@settings(max_examples=10, deadline=None)
+@given(
+    st.lists(st.integers(0, 30), min_size=1, max_size=5),
+    gains,
+    st.integers(0, 1),
+    st.integers(1, 3),
+)
+def test_time_varying_delay_on_a_tree_agrees_with_the_dense_path(
+    parents: list[int], g: tuple[float, float, float], lo: int, span: int
+) -> None:
+    """A directed tree with a time-varying delay: one scalar family per K_ii decides the sparse
+    path (block-triangular family); wherever both decide, the dense lift must agree, and a
+    rejection's delay sequence must grow on the whole fleet's lift."""
+    from dataclasses import replace
+
+    from auvform.large import certify_large
+    from auvform.spectra import lifted_delay_matrix
+    from auvform.switching import replay_growth
+
+    n = len(parents) + 1
+    edges = [(k + 2, p % (k + 1) + 1) for k, p in enumerate(parents)]
+    t = Topology.from_edges("t", n, leader=[1], edges=edges)
+    text = fleet_yaml(t, g) + f"delay: {{min: {lo}, max: {lo + span}, varying: true}}\n"
+    fleet = loads(text, "t.yaml")
+    sparse = certify_large(replace(fleet, topologies=(), sparse=(sparse_of(t),)))
+    dense = certify(fleet, CertifyOptions(simulate=False))
+    if "inconclusive" in (sparse.verdict, dense.verdict):
+        return
+    assert dense.verdict == sparse.verdict, (sparse.message, dense.message)
+    if sparse.verdict == "rejected":
+        seq = list(sparse.witness.sequence)
+        ds = list(range(lo, lo + span + 1))
+        mats = [lifted_delay_matrix(t, *g, d, lo + span) for d in ds]
+        assert replay_growth(mats, [ds.index(d) for d in seq]) > 1
+    else:  # a JSR bound is at least every constant delay's spectral radius
+        assert sparse.rate is not None and sparse.rate < 1
+        lifted = next(c for c in dense.checks if c.name == "lifted-delay")
+        assert max(lifted.data["rho"].values()) <= sparse.rate + 1e-9
+
+
+def test_cli_time_varying_delay_on_a_large_tree_is_certified(tmp_path: Path) -> None:
+    n = 20_000
+    k = np.arange(2, n + 1)
+    np.savez(tmp_path / "t.npz", i=k, j=k // 2)
+    f = tmp_path / "t.yaml"
+    f.write_text(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges_file: t.npz\n"
+        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 10, varying: true}\n"
+    )
+    doc = json.loads(runner.invoke(app, ["certify", str(f), "-f", "json", "-q"]).stdout)["results"][
+        0
+    ]
+    assert doc["verdict"] == "certified", doc["message"]
+    assert 0.99 < doc["convergence"]["rate"] < 1
+    assert any(c["name"] == "time-varying delay" and c["holds"] for c in doc["checks"])
