@@ -671,7 +671,7 @@ def _varying_singletons(
     methods: set[str] = set()
     undecided = False
     for k in values:
-        one = Topology(f"K={k}", [float(k)], [[0.0]])
+        one = Topology(f"K={k}", np.array([float(k)]), np.zeros((1, 1)))
         ds = delay.values
         sa = analyze_switching(
             [reduced_delay_matrix(one, alpha, beta, T, d, delay.max) for d in ds],
