@@ -165,6 +165,10 @@ class CertificateRecord:
     gammas: tuple[Fraction, ...]
     matrices: tuple[RationalMatrix, ...] = ()
     dwell: int | None = None
+    scale: tuple[int, ...] | None = None
+    """For a ``quadratic`` record whose P spans many orders of magnitude (a block-triangular
+    assembly, `auvform.blockcert`): exponents e with P = D P̂ D, D = diag(2^e), and
+    ``matrices`` holding P̂ (docs/certificates.md, "quadratic")."""
 
     @property
     def gamma(self) -> Fraction | None:
@@ -329,6 +333,7 @@ def _record_doc(r: CertificateRecord) -> dict[str, Any]:
         "gammas": [decimal_text(g) for g in r.gammas],
         "dwell": r.dwell,
         "matrices": [_matrix_doc(M) for M in r.matrices],
+        **({"scale": list(r.scale)} if r.scale is not None else {}),
     }
 
 
@@ -520,7 +525,13 @@ def _record(rd: _Reader, v: Any, i: int) -> CertificateRecord:
         for j, M in enumerate(rd.seq(r["matrices"], f"{w}.matrices"))
     )
     dwell = rd.opt_int(r.get("dwell"), f"{w}.dwell", 1)
-    rec = CertificateRecord(kind, tuple(modes), d_max, gammas, mats, dwell)
+    scale = None
+    if r.get("scale") is not None:
+        if kind != "quadratic" or len(mats) != 1:
+            raise rd.fail(f"{w}.scale", "only a quadratic record with one matrix has a scale")
+        raw = rd.seq(r["scale"], f"{w}.scale", mats[0].shape[0])
+        scale = tuple(rd.integer(e, f"{w}.scale[{j}]", -400, 400) for j, e in enumerate(raw))
+    rec = CertificateRecord(kind, tuple(modes), d_max, gammas, mats, dwell, scale)
     need = {
         "quadratic": (1, 1),
         "per-mode": (len(modes), len(modes)),
@@ -628,8 +639,8 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
     itself. A rejection becomes a ``witness`` record (`_witness_certificate`). A result with a
     non-empty ``certificate_records`` attribute (a tuple of `CertificateRecord`) is taken as
     it is. Returns None if there is nothing to store (e.g. method "components", which keeps no
-    whole-lift certificate, or a block-assembled P, `QuadraticCertificate.scale`, whose entries
-    span more orders of magnitude than one rational grid holds).
+    whole-lift certificate). A block-assembled P (`QuadraticCertificate.scale`) is stored as P̂
+    with the exponents of D (``CertificateRecord.scale``).
     """
     direct = getattr(result, "certificate_records", None)
     if direct:  # certify filled the records itself
@@ -651,8 +662,22 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
         modes = tuple(ModeRef(m.topology, m.delay) for m in ev.modes)
         if ev.kind == "quadratic" and ev.quadratic is not None:
             c = ev.quadratic
-            if c.scale is not None:  # a block-assembled P spans too many orders of magnitude
-                continue  # for one common grid (docs/certificates.md): nothing to store
+            if c.scale is not None:  # P = D P̂ D: store P̂ and the exponents of D
+                import numpy as np
+
+                exps = tuple(int(e) - 1 for e in np.frexp(c.scale)[1])  # d = 0.5·2^e
+                Ph = c.P / np.outer(c.scale, c.scale)
+                records.append(
+                    CertificateRecord(
+                        "quadratic",
+                        modes,
+                        d_max,
+                        (rate_below_one(c.gamma),),
+                        _scaled([(Ph + Ph.T) / 2]),
+                        scale=exps,
+                    )
+                )
+                continue
             records.append(
                 CertificateRecord(
                     "quadratic", modes, d_max, (rate_below_one(c.gamma),), _scaled([c.P])

@@ -662,9 +662,11 @@ def _check_lyapunov(data: FleetData, rec: CertificateRecord, checks: list[ModeCh
     """A common quadratic (``quadratic``) or one P per mode (``per-mode``): P ≻ 0 and decrease."""
     Ps = [_rational(M) for M in rec.matrices]
     if rec.kind == "quadratic":
-        _pd_check(checks, "P", Ps[0])
+        _pd_check(checks, "P" if rec.scale is None else "P̂", Ps[0])
         for m in rec.modes:
             A = mode_matrix(data, m.topology, m.delay, rec.d_max)
+            if rec.scale is not None:  # P = D P̂ D: ‖A‖_P = ‖D A D⁻¹‖_P̂, exactly
+                A = _similar(A, rec.scale)
             _decrease_check(checks, m.label, A, Ps[0], rec.gammas[0])
     else:
         for m, P, g in zip(rec.modes, Ps, rec.gammas):
@@ -672,6 +674,21 @@ def _check_lyapunov(data: FleetData, rec: CertificateRecord, checks: list[ModeCh
             _decrease_check(
                 checks, m.label, mode_matrix(data, m.topology, m.delay, rec.d_max), P, g
             )
+
+
+def _similar(A: Any, exps: tuple[int, ...]) -> Any:
+    """D A D⁻¹ with D = diag(2^e), exactly (row i times 2^e_i, column j times 2^−e_j)."""
+    flint = _flint()
+    n = A.nrows()
+    if len(exps) != n:
+        raise ValueError("scale has the wrong length")
+    out = flint.fmpq_mat(n, n)
+    for i in range(n):
+        for j in range(n):
+            x = A[i, j]
+            if x != 0:
+                out[i, j] = x * _q(Fraction(2) ** (exps[i] - exps[j]))
+    return out
 
 
 def _check_witness(data: FleetData, rec: CertificateRecord, N: int) -> ModeCheck:

@@ -646,3 +646,78 @@ def test_reduced_modes_intertwine_with_the_full_loop(top, alpha, beta, T, d_max,
     Phi = lifted_delay_matrix(top, alpha, beta, T, d, d_max)
     Vb = reduced_basis(top.n, T, d_max)
     np.testing.assert_allclose(Phi @ Vb, Vb @ R, atol=1e-9 * max(1.0, float(np.abs(Vb).max())))
+
+
+@pytest.fixture(scope="module")
+def scaled_certificate():
+    """A block-assembled certificate (P = D P̂ D) of a small switched fleet with delay: a tree
+    and a chain, each follower hearing an earlier one, so every mode is block triangular."""
+    from auvform.blockcert import block_certificate
+    from auvform.certificate import certificate_from_result
+    from auvform.certification import CertificateEvidence, CertifyResult, ModeRef
+    from auvform.certification.modes import Gains3, build_modes
+    from auvform.config import loads
+
+    fleet = loads(
+        "version: 1\nfollowers: 4\ntopologies:\n"
+        "  - {name: tree, leader: [1], edges: [[2, 1], [3, 1], [4, 2]]}\n"
+        "  - {name: chain, leader: [1], edges: [[2, 1], [3, 2], [4, 3]]}\n"
+        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 2, varying: true}\n"
+    )
+    modes = build_modes(fleet, Gains3(0.068, 0.272, 0.2))
+    cert = block_certificate([m.matrix for m in modes])
+    assert cert is not None and cert.scale is not None and cert.gamma < 1
+    ev = CertificateEvidence(
+        "all",
+        "quadratic",
+        tuple(ModeRef(m.topology.name, m.delay) for m in modes),
+        tuple(m.matrix for m in modes),
+        quadratic=cert,
+    )
+    result = CertifyResult(
+        file="f.yaml",
+        name="f",
+        verdict="certified",
+        checks=(),
+        witness=None,
+        message="",
+        certificates=(ev,),
+    )
+    out = certificate_from_result(result, fleet)
+    assert out is not None and out.records[0].scale is not None
+    return out
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_a_scaled_quadratic_record_verifies_and_round_trips(scaled_certificate, monkeypatch, exact):
+    from auvform.certificate import dumps
+    from auvform.certificate import loads as cert_loads
+
+    if not exact:
+        monkeypatch.setattr(V, "EXACT_MAX_DIMENSION", 0)
+    again = cert_loads(dumps(scaled_certificate))
+    assert again.records[0].scale == scaled_certificate.records[0].scale
+    v = V.verify_certificate(again)
+    assert v.verified, v.problems
+    assert v.method == ("exact" if exact else "interval")
+
+
+def test_a_tampered_scale_fails(scaled_certificate):
+    rec = scaled_certificate.records[0]
+    flat = tuple(0 for _ in rec.scale)  # P̂ alone: the couplings are not dominated
+    v = V.verify_certificate(_with_record(scaled_certificate, scale=flat))
+    assert not v.verified
+    wrong = tuple(-e for e in rec.scale)  # upstream weighted least
+    assert not V.verify_certificate(_with_record(scaled_certificate, scale=wrong)).verified
+
+
+def test_a_scale_on_another_record_kind_is_refused(scaled_certificate):
+    import json
+
+    from auvform.certificate import CertificateError, dumps
+    from auvform.certificate import loads as cert_loads
+
+    doc = json.loads(dumps(scaled_certificate))
+    doc["records"][0]["scale"] = doc["records"][0]["scale"][:-1]
+    with pytest.raises(CertificateError, match="scale"):
+        cert_loads(json.dumps(doc))
