@@ -12,6 +12,7 @@ from rich.table import Table
 from rich.text import Text
 
 from auvform.report.escape import escape
+from auvform.report.text import topology_table
 
 __all__ = ["LARGE_SIM_WORK", "large_simulation", "large_sweep", "large_topology"]
 
@@ -35,14 +36,7 @@ def large_topology(fleet: Any, fmt: str, console: Console, write: Callable[[str]
     else:
         console.print(Text(escape(fleet.path), style="bold"))
         for d in docs:
-            table = Table(
-                title=Text(f"topology '{escape(d['name'])}'"),
-                title_justify="left",
-                box=None,
-                show_header=False,
-            )
-            table.add_column("key", style="bold")
-            table.add_column("value")
+            table = topology_table(d["name"])
             table.add_row("followers", str(d["followers"]))
             table.add_row("edges (i ← j)", str(d["edges"]))
             table.add_row("leader links", str(d["leader_links"]))

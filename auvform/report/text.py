@@ -71,17 +71,23 @@ def render_result(r: CertifyResult, console: Console, about: Sequence[str] = ())
     console.print()
 
 
+def topology_table(name: str) -> Table:
+    """The key/value table of one topology, titled with its (escaped) name."""
+    table = Table(
+        title=Text(f"topology '{escape(name)}'"),
+        title_justify="left",
+        box=None,
+        show_header=False,
+    )
+    table.add_column("key", style="bold")
+    table.add_column("value")
+    return table
+
+
 def render_topology(file: str, analyses: Sequence[TopologyAnalysis], console: Console) -> None:
     console.print(Text(escape(file), style="bold"))
     for a in analyses:
-        table = Table(
-            title=Text(f"topology '{escape(a.name)}'"),
-            title_justify="left",
-            box=None,
-            show_header=False,
-        )
-        table.add_column("key", style="bold")
-        table.add_column("value")
+        table = topology_table(a.name)
         table.add_row("followers", str(a.followers))
         table.add_row("leader links", ", ".join(map(str, a.leader)) or "none")
         table.add_row("edges (i ← j)", ", ".join(f"{i}←{j}" for i, j in a.edges) or "none")
