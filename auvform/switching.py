@@ -1119,6 +1119,80 @@ def _quadratic_upper(
     return sdp_certificate(mats, targets)
 
 
+def _quadratic_bound(
+    mats: Sequence[np.ndarray],
+    rhos: Sequence[float],
+    lower: float,
+    bound: tuple[float, str],
+    use_sdp: bool,
+    quick: bool,
+    notes: list[str],
+) -> tuple[QuadraticCertificate | None, float, str, int]:
+    """A verified common quadratic function and the upper bound it gives, with the SDP solves
+    spent: the whole SDP when its cost (`sdp_cost`) is within `MAX_SDP_COST`, else the
+    block-triangular assembly (`auvform.blockcert`), else nothing (said in ``notes``)."""
+    upper, upper_method = bound
+    if not use_sdp:
+        return None, upper, upper_method, 0
+    N = mats[0].shape[0]
+    cost = sdp_cost(N, len(mats))
+    if cost <= MAX_SDP_COST:
+        cert, solves = _quadratic_upper(mats, rhos, lower, quick)
+        if cert is not None and cert.gamma < upper:
+            return cert, cert.gamma, "common quadratic Lyapunov function", solves
+        return cert, upper, upper_method, solves
+    spent = [0]
+    if (
+        len(mats) > 1
+    ):  # the whole SDP is out of reach; a block-triangular family's blocks may not be
+        from auvform.blockcert import block_certificate
+
+        cert = block_certificate(mats, solves=spent)
+        if cert is not None and cert.gamma < upper:
+            return cert, cert.gamma, cert.method, spent[0]
+    notes.append(
+        f"a common quadratic Lyapunov function on the {N}-dimensional state with {len(mats)} "
+        f"modes would cost {cost:.1e} work units per solver iteration (at most "
+        f"{MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
+    )
+    return None, upper, upper_method, spent[0]
+
+
+def _late_witness(
+    mats: Sequence[np.ndarray],
+    labels: Sequence[Hashable],
+    cert: QuadraticCertificate | None,
+    lower: float,
+    tol: float,
+    max_work: float,
+    replay_matrices: Sequence[np.ndarray] | None,
+    notes: list[str],
+) -> tuple[Witness | None, float]:
+    """Witnesses branch and bound cannot reach: a greedy trajectory's resonant cycle
+    (hundreds of steps, `greedy_cycle`), then products made of runs (`run_witness`). Returns
+    the proven witness or None, and the lower bound raised by what was found."""
+    usable = cert is not None and cert.scale is None  # a well-scaled P-norm only
+    factor = _pnorm_factor(cert.P) if usable and cert is not None else None
+    g, cycle = greedy_cycle(mats, max_work=max_work, norm_factor=factor)
+    if g > lower:
+        lower = g
+        notes.append(
+            f"a greedy trajectory settled into a cycle of {len(cycle)} steps growing "
+            f"×{g:.6f} per step (a lower bound)"
+        )
+    if g > 1 + tol:
+        witness = _witness(mats, labels, cycle, g, replay_matrices)
+        if witness is not None:
+            return witness, lower
+    rw = run_witness([[A] for A in mats], 1, max_work=max_work)
+    if rw is not None and rw[0] > 1 + tol:
+        seq = tuple(i for (i, _m, t) in rw[1] for _ in range(t))
+        witness = _witness(mats, labels, seq, rw[0], replay_matrices)
+        if witness is not None:
+            return witness, max(lower, witness.proven_growth)
+    return None, lower
+
+
 def _deep_bounds(
     mats: Sequence[np.ndarray],
     rhos: Sequence[float],
@@ -1133,7 +1207,7 @@ def _deep_bounds(
     """Branch and bound to full depth, in the certificate's P-norm when there is one: a higher
     lower bound, and an upper bound only from a complete search (rounding margin added)."""
     norm_mats = None
-    if cert is not None:
+    if cert is not None and cert.scale is None:  # a scaled P's own factor would be inaccurate
         L = _pnorm_factor(cert.P)
         if L is not None:
             norm_mats = [_transform(L, A) for A in mats]
@@ -1196,29 +1270,9 @@ def analyze_switching(
     upper, upper_method = search.upper, "products in the spectral norm"
     lower = search.lower
     # 2. a common quadratic Lyapunov function
-    N = mats[0].shape[0]
-    cost = sdp_cost(N, len(mats))
-    if use_sdp and cost > MAX_SDP_COST and lower <= 1 + tol and len(mats) > 1:
-        # the whole SDP is out of reach; a block-triangular family's blocks may not be
-        from auvform.blockcert import block_certificate
-
-        spent = [0]
-        cert = block_certificate(mats, solves=spent)
-        solves += spent[0]
-        if cert is not None and cert.gamma < upper:
-            upper, upper_method = cert.gamma, cert.method
-        else:
-            cert = None
-            notes.append(
-                f"a common quadratic Lyapunov function on the {N}-dimensional state with "
-                f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at "
-                f"most {MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
-            )
-        use_sdp = False
-    if lower <= 1 + tol and use_sdp:
-        cert, solves = _quadratic_upper(mats, rhos, lower, quick)
-        if cert is not None and cert.gamma < upper:
-            upper, upper_method = cert.gamma, "common quadratic Lyapunov function"
+    cert, upper, upper_method, solves = _quadratic_bound(
+        mats, rhos, lower, (upper, upper_method), use_sdp and lower <= 1 + tol, quick, notes
+    )
     # 3. stronger bound / deeper witness search, in the certificate's norm if there is one
     if not upper < 1 - tol and not lower > 1 + tol:
         deep, lower, upper, upper_method = _deep_bounds(
@@ -1240,26 +1294,11 @@ def analyze_switching(
                 f"a product grows ×{lower:.6f} per step in floating point, but its growth could "
                 "not be proven (numerically fragile)"
             )
-    # 4. undecided: greedy trajectories settle into the resonant cycle (hundreds of steps);
-    # then products made of runs (powers of one mode); branch and bound reaches neither
+    # 4. undecided: greedy cycles, then products made of runs (beyond branch and bound's reach)
     if witness is None and not upper < 1 - tol and len(mats) > 1:
-        factor = None if cert is None else _pnorm_factor(cert.P)
-        g, cycle = greedy_cycle(mats, max_work=max_work, norm_factor=factor)
-        if g > lower:
-            lower = g
-            notes.append(
-                f"a greedy trajectory settled into a cycle of {len(cycle)} steps growing "
-                f"×{g:.6f} per step (a lower bound)"
-            )
-        if g > 1 + tol:
-            witness = _witness(mats, labels, cycle, g, replay_matrices)
-    if witness is None and not upper < 1 - tol and len(mats) > 1:
-        rw = run_witness([[A] for A in mats], 1, max_work=max_work)
-        if rw is not None and rw[0] > 1 + tol:
-            seq = tuple(i for (i, _m, t) in rw[1] for _ in range(t))
-            witness = _witness(mats, labels, seq, rw[0], replay_matrices)
-            if witness is not None:
-                lower = max(lower, witness.proven_growth)
+        witness, lower = _late_witness(
+            mats, labels, cert, lower, tol, max_work, replay_matrices, notes
+        )
     if upper < 1 - tol:
         verdict = "stable"
     elif witness is not None and witness.proven_growth > 1 + tol:
