@@ -428,6 +428,18 @@ def _sweep_delayed(
     return counts, heap
 
 
+ROW_KERNEL_MIN_ALPHA = 16
+"""Shortest α axis for `auvform.sweeprows` (its cost is per row of α, the grid kernel's per point)."""
+
+
+def _rows_apply(grid: Grid, spectra: list[Any], reduced: bool, keep: bool, margin: float) -> bool:
+    """Whether the row kernel gives this sweep's results (it computes no arrays)."""
+    if keep or not reduced or margin < 0 or grid.alpha.size < ROW_KERNEL_MIN_ALPHA:
+        return False
+    vals = np.concatenate([grid.alpha, grid.beta, grid.T])
+    return bool(np.all(np.isfinite(vals)) and np.all(vals > 0))
+
+
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -456,7 +468,17 @@ def sweep(
     run = _SweepRun(grid, spectra, reduced, 1.0 - margin, top, rho_all, thm_all, progress)
     notes: list[str] = []
     t0 = time.perf_counter()
-    if delay is None:
+    if delay is None and _rows_apply(grid, spectra, reduced, keep, margin):
+        from auvform.sweeprows import row_sweep  # exact counts from α-intervals per row
+
+        pairs = [(float(lam[0].real), float(lam[-1].real)) for lam in spectra]
+        (feasible, theorem_feasible, disagreements), heap = row_sweep(
+            grid.alpha, grid.beta, grid.T, pairs, 1.0 - margin, top
+        )
+        accepts_unstable = rejects_stable = 0
+        if progress:
+            progress(N, N)
+    elif delay is None:
         (feasible, theorem_feasible, disagreements), heap = _sweep_delay_free(run, chunk)
         accepts_unstable = rejects_stable = 0
     else:

@@ -380,3 +380,103 @@ def test_branch_free_rho_and_theorem_at_lambda_max(lams, alpha, beta, T):
         == bool(one[0, 0, 0])
         == bool(theorem1(np.array(lams), alpha, beta, T).holds)
     )
+
+
+def _grid_kernel_masks(alpha, beta, T, pairs):
+    """The grid kernel's float64 ρ and Theorem 1 verdict, point by point (the reference)."""
+    from auvform.sweep import _rho2_real_both
+
+    a, b, t = alpha[:, None, None], beta[None, :, None], T[None, None, :]
+    shape = (alpha.size, beta.size, T.size)
+    worst = np.zeros(shape)
+    thm = np.ones(shape, dtype=bool)
+    per = []
+    for lo, hi in pairs:
+        r, s1, s2 = np.empty(shape), np.empty(shape), np.empty(shape)
+        _rho2_real_both((lo, hi), a, b, t, r, s1, s2)
+        np.sqrt(r, out=r)
+        th = theorem1_holds_real((hi,), a, b, t, np.empty(shape, dtype=bool), (s1, s2, r < -1))
+        per.append((r.copy(), th.copy()))
+        np.maximum(worst, r, out=worst)
+        thm &= th
+    return worst, thm, per
+
+
+real_topologies = topologies(n_max=5, directed=False, reachable=True)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(real_topologies, min_size=1, max_size=2),
+    st.integers(16, 40),
+    st.integers(1, 12),
+    st.integers(1, 4),
+    st.sampled_from(["ascending", "descending", "shuffled", "duplicates", "boundary"]),
+    st.integers(1, 40),
+    st.sampled_from([0.0, 0.02, 0.1]),
+    st.integers(0, 2**32 - 1),
+)
+def test_row_kernel_equals_grid_kernel(tops, na, nb, nt, order, top, margin, seed):
+    """`auvform.sweeprows` (counts, masks, disagreements, best points) against the grid kernel
+    on random grids: bit-identical, the feasibility mask included."""
+    from dataclasses import replace
+
+    from auvform.sweep import _spectra
+    from auvform.sweeprows import feasible_mask
+
+    n = {t.n for t in tops}
+    assume(len(n) == 1)
+    fleet = replace(load(EX2), followers=n.pop(), topologies=tuple(tops))
+    spectra, reduced = _spectra(fleet.topologies)
+    assume(reduced)
+    rng = np.random.default_rng(seed)
+    alpha = np.linspace(rng.uniform(1e-3, 0.5), rng.uniform(0.5, 4), na)
+    alpha = {
+        "ascending": alpha,
+        "descending": alpha[::-1].copy(),
+        "shuffled": rng.permutation(alpha),
+        "duplicates": np.repeat(alpha[: (na + 1) // 2], 2)[:na],
+        "boundary": alpha,
+    }[order]
+    beta = rng.uniform(1e-3, 4, nb)
+    T = rng.uniform(0.01, 1.5, nt)
+    if order == "boundary":  # α on the exact-arithmetic interval ends and a few ulps beside
+        hi = max(float(s[-1].real) for s in spectra)
+        ends = np.concatenate([beta / T[0], (2 * beta - 4 / (T[0] * hi)) / T[0]])
+        ends = ends[ends > 0]
+        near = [np.nextafter(ends, ends * s_) for s_ in (0, 2) for _ in range(1)]
+        alpha = np.concatenate([ends, *near, np.nextafter(near[0], 0), alpha])[:na]
+    grid = Grid(alpha, beta, T)
+    pairs = [(float(s[0].real), float(s[-1].real)) for s in spectra]
+    worst, thm, per = _grid_kernel_masks(alpha, beta, T, pairs)
+    feas, th = feasible_mask(alpha, beta, T, pairs)
+    np.testing.assert_array_equal(feas, worst < 1)
+    np.testing.assert_array_equal(th, thm)
+    disagree = sum(int(np.count_nonzero((t_ != (r < 1)) & (np.abs(r - 1) > 1e-6))) for r, t_ in per)
+    from auvform.sweep import _rows_apply
+
+    assert _rows_apply(grid, spectra, reduced, False, margin)  # the row kernel runs below
+    fast = sweep(fleet, grid, top=top, margin=margin, keep_arrays=False)
+    full = sweep(fleet, grid, top=top, margin=margin, keep_arrays=True)
+    counts = (fast.feasible, fast.theorem_feasible, fast.disagreements)
+    assert counts == (full.feasible, full.theorem_feasible, full.disagreements)
+    assert counts == (int(feas.sum()), int(thm.sum()), disagree)
+    # the best points: the same ρ values; the same points unless ρ ties at the cut
+    assert [c.rho for c in fast.candidates] == [c.rho for c in full.candidates]
+    vals = np.sort(worst[worst < 1 - margin])
+    assert [c.rho for c in fast.candidates] == [float(v) for v in vals[:top]]
+    if vals.size <= top or vals[top - 1] != vals[top]:
+        assert set(fast.candidates) == set(full.candidates)
+
+
+@given(st.lists(st.integers(0, 30), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
+def test_first_true_finds_every_boundary(firsts, seed):
+    """The guess-and-bisect search returns the first true index whatever the guess."""
+    from auvform.sweeprows import _first_true
+
+    first = np.array(firsts)
+    rng = np.random.default_rng(seed)
+    cap = np.minimum(first + rng.integers(0, 5, first.size), 30)
+    guess = rng.integers(-3, 34, first.size)
+    got = _first_true(lambda rows, idx: idx >= first[rows], guess, cap)
+    np.testing.assert_array_equal(got, np.minimum(first, cap))

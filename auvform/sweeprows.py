@@ -1,0 +1,299 @@
+"""Row kernel of the no-delay sweep: exact counts and best points from per-row α-intervals.
+
+`auvform.sweep`'s grid kernel evaluates ρ(P) of (10) and Theorem 1 at every point. When the
+arrays are not kept and every spectrum is real (`sweep`'s "extreme eigenvalues" case), the
+same counts, disagreements and best points follow from a few evaluations per *row* (one β and
+one T, all α), because along α every quantity the kernel computes is monotone **in floating
+point**, not only in exact arithmetic.
+
+Why (the kernel's own operations, each a correctly rounded IEEE operation, hence monotone):
+with p = β·(Tλ) and q = α·((T·T)·λ), q is nondecreasing in α (a product by a positive constant)
+while p, h = |p − 2|/2 and p²/4 do not depend on α. Then
+
+* F_λ = (√max(p²/4 − q, 0) + h)² is nonincreasing in α (subtraction, max, √, +, square of a
+  nonnegative number: all monotone), and G_λ = q + (1 − p) is nondecreasing;
+* the kernel's ρ² = max_λ max(F_λ, G_λ) = max(F, G) with F = max_λ F_λ, G = max_λ G_λ
+  (max is exact), and ρ = √ρ² = max(√F, √G) (√ is monotone), so ρ < 1 ⟺ √F < 1 ∧ √G < 1: a
+  suffix of the sorted α's intersected with a prefix — an interval [s, e) per topology;
+* Theorem 1 at λ_max (`auvform.theorems.theorem1_holds_real`): Θ2 = β − α·T is nonincreasing
+  and Θ1 = (α·(T·T) − (2β)·T)·λ² + 4λ nondecreasing in α: again an interval.
+
+Each interval end is the first index where a monotone predicate turns true; it is found by
+evaluating the kernel's exact expression at the closed-form guess (in exact arithmetic ρ < 1 ⟺
+(2β − 4/(Tλ_max))/T < α < β/T, the same bounds as Theorem 1) and its neighbour, with a bisection
+for the rare rows where rounding moved it. The feasible and theorem counts are sums of interval
+lengths; the disagreements (theorem ≠ (ρ < 1), |ρ − 1| > `BOUNDARY`) lie in the symmetric
+differences of the two intervals and are evaluated point by point. The best points come from
+whole rows evaluated in increasing order of the row's lower bound √(h²) ≤ ρ (√F ≥ √(h·h) in
+floating point too, F being the square of a sum of h and a nonnegative number), stopping once
+the ``top``-th best value is at most the next row's bound. Every value reported is computed
+with the kernel's operations in the kernel's order, so the results are bit-identical
+(property-tested against the full kernel on random grids in tests/test_sweep.py); only ties in
+ρ at the ``top``-th place may pick different, equally good points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from auvform.sweep import BOUNDARY
+
+__all__ = ["RowCounts", "feasible_mask", "row_sweep"]
+
+RowCounts = tuple[int, int, int]
+"""(feasible, theorem_feasible, disagreements)."""
+
+_Pred = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _fg(
+    a: np.ndarray, b: np.ndarray, t: np.ndarray, lams: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """F = max_λ F_λ and G = max_λ G_λ with the operations of `auvform.sweep._rho2_real_both`."""
+    F = G = np.empty(0)
+    for n, lam in enumerate(lams):
+        p = b * (t * lam)
+        h = 0.5 * np.abs(p - 2.0)
+        p2 = 0.25 * (p * p)
+        q = a * (t * t * lam)
+        s1 = p2 - q
+        np.maximum(s1, 0.0, out=s1)
+        np.sqrt(s1, out=s1)
+        s1 += h
+        np.multiply(s1, s1, out=s1)
+        s2 = q + (1.0 - p)
+        F, G = (s1, s2) if n == 0 else (np.maximum(F, s1), np.maximum(G, s2))
+    return F, G
+
+
+def _rho(a: np.ndarray, b: np.ndarray, t: np.ndarray, lams: Sequence[float]) -> np.ndarray:
+    F, G = _fg(a, b, t, lams)
+    out: np.ndarray = np.sqrt(np.maximum(F, G))
+    return out
+
+
+def _first_true(pred: _Pred, guess: np.ndarray, cap: np.ndarray) -> np.ndarray:
+    """Per row r, the first index i in [0, cap_r) where the monotone (False…True) ``pred(r, i)``
+    holds, or cap_r if none: checked at the guess and its left neighbour, bisected otherwise."""
+    rows = np.arange(guess.size)
+    g = np.clip(guess, 0, cap)
+    out: np.ndarray = g.copy()
+    left_true = np.zeros(g.size, dtype=bool)
+    here_false = np.zeros(g.size, dtype=bool)
+    m = g > 0
+    if m.any():
+        left_true[m] = pred(rows[m], g[m] - 1)
+    m = g < cap
+    if m.any():
+        here_false[m] = ~pred(rows[m], g[m])
+    lo = np.where(here_false, g + 1, 0)
+    hi = np.where(left_true, g - 1, cap)
+    todo = np.nonzero(left_true | here_false)[0]
+    lo, hi = lo[todo], hi[todo]
+    done = lo >= hi
+    out[todo[done]] = lo[done]
+    todo, lo, hi = todo[~done], lo[~done], hi[~done]
+    while todo.size:  # invariant: the answer is in [lo, hi]
+        mid = (lo + hi) // 2
+        ok = pred(todo, mid)
+        hi = np.where(ok, mid, hi)
+        lo = np.where(ok, lo, mid + 1)
+        done = lo >= hi
+        out[todo[done]] = lo[done]
+        keep = ~done
+        todo, lo, hi = todo[keep], lo[keep], hi[keep]
+    return out
+
+
+def _segments(s1: np.ndarray, e1: np.ndarray, s2: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """(row, index) pairs of the symmetric difference of [s1, e1) and [s2, e2) per row."""
+    e1 = np.maximum(e1, s1)
+    e2 = np.maximum(e2, s2)
+    parts = [
+        (s1, np.minimum(e1, s2)),  # [s1, e1) left of [s2, e2)
+        (np.maximum(s1, e2), e1),  # … right of it
+        (s2, np.minimum(e2, s1)),
+        (np.maximum(s2, e1), e2),
+    ]
+    rows_l, idx_l = [], []
+    for lo, hi in parts:
+        n = np.maximum(hi - lo, 0)
+        if not n.any():
+            continue
+        r = np.repeat(np.arange(lo.size), n)
+        starts = np.repeat(lo, n)
+        first = np.repeat(np.cumsum(n) - n, n)
+        rows_l.append(r)
+        idx_l.append(starts + np.arange(r.size) - first)
+    if not rows_l:
+        return np.empty((2, 0), dtype=np.int64)
+    return np.vstack([np.concatenate(rows_l), np.concatenate(idx_l)])
+
+
+def _intervals(
+    A: np.ndarray, br: np.ndarray, tr: np.ndarray, spectra: Sequence[tuple[float, float]]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Per row: the feasible α-indices [s, e) (every topology ρ < 1), Theorem 1's [ts, te) (every
+    topology), and the number of disagreements (see the module doc). ``A`` is sorted."""
+    Na = A.size
+    n_rows = tr.size
+    cap = np.full(n_rows, Na)
+
+    def at(rows: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return A[idx], br[rows], tr[rows]
+
+    def g_out(lams: Sequence[float]) -> _Pred:  # √G ≥ 1: false … true along α
+        def p(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+            a, b, t = at(rows, idx)
+            # F ≥ 0, so max(F, G) = max(F, max(G, 0)): √ of the second part
+            return np.asarray(np.sqrt(np.maximum(_fg(a, b, t, lams)[1], 0.0)) >= 1.0)
+
+        return p
+
+    def f_in(lams: Sequence[float]) -> _Pred:  # √F < 1
+        def p(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+            a, b, t = at(rows, idx)
+            return np.asarray(np.sqrt(_fg(a, b, t, lams)[0]) < 1.0)
+
+        return p
+
+    def th2_out(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:  # not (13)
+        a, b, t = at(rows, idx)
+        return np.asarray(~(b - a * t > 0.0))
+
+    def th1_in(z: float) -> _Pred:  # (11) at λ_max
+        def p(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+            a, b, t = at(rows, idx)
+            c = a * (t * t) - 2.0 * b * t
+            theta = c * (z * z)
+            theta += 4.0 * z
+            return np.asarray(theta > 0.0)
+
+        return p
+
+    # closed-form guesses of the interval ends (exact arithmetic; fixed up in floating point)
+    g_end = np.searchsorted(A, br / tr, side="left")
+    th_e = _first_true(th2_out, g_end, cap)
+    feas_s = np.zeros(n_rows, dtype=np.int64)
+    feas_e = cap.copy()
+    th_s = np.zeros(n_rows, dtype=np.int64)
+    disagreements = 0
+    for lo, hi in spectra:
+        lams = (lo, hi)
+        s_guess = np.searchsorted(A, (2.0 * br - 4.0 / (tr * hi)) / tr, side="right")
+        e = _first_true(g_out(lams), g_end, cap)
+        s = _first_true(f_in(lams), s_guess, e)  # only [0, e) matters: empty beyond
+        ts = _first_true(th1_in(hi), s_guess, th_e)
+        feas_s = np.maximum(feas_s, s)
+        feas_e = np.minimum(feas_e, e)
+        th_s = np.maximum(th_s, ts)
+        rows, idx = _segments(s, e, ts, th_e)
+        if rows.size:
+            r = _rho(*at(rows, idx), lams)
+            disagreements += int(np.count_nonzero(np.abs(r - 1.0) > BOUNDARY))
+    return feas_s, feas_e, th_s, th_e, disagreements
+
+
+def _rows(
+    alpha: np.ndarray, beta: np.ndarray, T: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sorting permutation of α, sorted α, and β and T of every row (T-major)."""
+    order = np.argsort(alpha, kind="stable")
+    return order, alpha[order], np.tile(beta, T.size), np.repeat(T, beta.size)
+
+
+def feasible_mask(
+    alpha: np.ndarray, beta: np.ndarray, T: np.ndarray, spectra: Sequence[tuple[float, float]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(ρ < 1 for every topology, Theorem 1 for every topology) as (Na, Nb, Nt) masks, built from
+    the row intervals (the masks the grid kernel computes point by point)."""
+    order, A, br, tr = _rows(alpha, beta, T)
+    s, e, ts, te, _ = _intervals(A, br, tr, spectra)
+    i = np.arange(A.size)[:, None]
+    masks = []
+    for lo, hi in ((s, e), (ts, te)):
+        sorted_mask = (i >= lo[None, :]) & (i < hi[None, :])  # (Na, rows)
+        m = np.empty_like(sorted_mask)
+        m[order] = sorted_mask
+        masks.append(m.reshape(A.size, T.size, beta.size).transpose(0, 2, 1))
+    return masks[0], masks[1]
+
+
+def row_sweep(
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    T: np.ndarray,
+    spectra: Sequence[tuple[float, float]],
+    limit: float,
+    top: int,
+) -> tuple[RowCounts, list[tuple[float, float, float, float]]]:
+    """Counts and best points of the no-delay sweep for real spectra (see the module doc).
+
+    ``spectra`` holds (λ_min, λ_max) of B + L per topology, all positive; the grid values must
+    be finite and positive and ``limit`` at most 1 (`auvform.sweep.sweep` checks). Returns the
+    counts and up to ``top`` heap items (−ρ, α, β, T) with ρ < ``limit``, best first.
+    """
+    _order, A, br, tr = _rows(alpha, beta, T)
+    s, e, ts, te, disagreements = _intervals(A, br, tr, spectra)
+    feasible = int(np.maximum(e - s, 0).sum())
+    theorem_feasible = int(np.maximum(te - ts, 0).sum())
+    best = _best(A, br, tr, spectra, s, e, limit, top)
+    return (feasible, theorem_feasible, disagreements), best
+
+
+def _best(
+    A: np.ndarray,
+    br: np.ndarray,
+    tr: np.ndarray,
+    spectra: Sequence[tuple[float, float]],
+    s: np.ndarray,
+    e: np.ndarray,
+    limit: float,
+    top: int,
+) -> list[tuple[float, float, float, float]]:
+    """The ``top`` smallest worst-case ρ < limit over the feasible intervals [s, e) per row."""
+    if top <= 0:
+        return []
+    bound = np.zeros(br.size)
+    for lo, hi in spectra:
+        for lam in (lo, hi):
+            p = br * (tr * lam)
+            h = 0.5 * np.abs(p - 2.0)
+            np.maximum(bound, np.sqrt(h * h), out=bound)  # ≤ √F ≤ ρ, in floating point
+    cand = np.nonzero((e > s) & (bound < limit))[0]
+    cand = cand[np.argsort(bound[cand], kind="stable")]
+    cb = bound[cand]
+    vals = np.empty(0)
+    pts = np.empty((0, 3))
+    pos, batch = 0, 64
+    while pos < cand.size:
+        stop = cand.size
+        if vals.size >= top:  # only rows whose bound is below the top-th value can improve it
+            stop = int(np.searchsorted(cb, vals[top - 1], side="left"))
+        take = min(stop - pos, batch)
+        if take <= 0:
+            break
+        rows = cand[pos : pos + take]
+        pos += take
+        batch *= 2
+        n = e[rows] - s[rows]
+        r = np.repeat(rows, n)
+        idx = np.repeat(s[rows], n) + np.arange(r.size) - np.repeat(np.cumsum(n) - n, n)
+        a, b, t = A[idx], br[r], tr[r]
+        w = np.zeros(r.size)
+        for lo, hi in spectra:
+            np.maximum(w, _rho(a, b, t, (lo, hi)), out=w)
+        ok = np.nonzero(w < limit)[0]
+        vals = np.concatenate([vals, w[ok]])
+        pts = np.concatenate([pts, np.column_stack([a[ok], b[ok], t[ok]])])
+        if vals.size > top:  # the top smallest, ties broken by the order of evaluation
+            keep = np.argpartition(vals, top - 1)[:top]
+            keep.sort()
+            vals, pts = vals[keep], pts[keep]
+        keep = np.argsort(vals, kind="stable")
+        vals, pts = vals[keep], pts[keep]
+    return [
+        (-float(v), float(p[0]), float(p[1]), float(p[2])) for v, p in zip(vals, pts, strict=True)
+    ]
