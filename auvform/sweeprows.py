@@ -34,6 +34,7 @@ with the kernel's operations in the kernel's order, so the results are bit-ident
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -253,47 +254,81 @@ def _best(
     limit: float,
     top: int,
 ) -> list[tuple[float, float, float, float]]:
-    """The ``top`` smallest worst-case ρ < limit over the feasible intervals [s, e) per row."""
+    """The ``top`` smallest worst-case ρ < limit over the feasible intervals [s, e) per row.
+
+    Along a row, ρ = max(√F, √G) (every topology's F and G maxed) falls while G < F and rises
+    from the first index where G ≥ F: its minimum is at that crossing or just before it, and
+    {ρ ≤ c} is an interval for every c. So: the exact minimum of each row in increasing order of
+    the row's lower bound, until the ``top``-th smallest minimum c is below the next bound; then
+    every point with ρ ≤ c (at least ``top`` of them) from the rows whose minimum is ≤ c.
+    """
     if top <= 0:
         return []
     bound = np.zeros(br.size)
-    for lo, hi in spectra:
-        for lam in (lo, hi):
+    for pair in spectra:
+        for lam in pair:
             p = br * (tr * lam)
             h = 0.5 * np.abs(p - 2.0)
             np.maximum(bound, np.sqrt(h * h), out=bound)  # ≤ √F ≤ ρ, in floating point
     cand = np.nonzero((e > s) & (bound < limit))[0]
     cand = cand[np.argsort(bound[cand], kind="stable")]
-    cb = bound[cand]
-    vals = np.empty(0)
-    pts = np.empty((0, 3))
-    pos, batch = 0, 64
+
+    def fg(rows: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a, b, t = A[idx], br[rows], tr[rows]
+        F, G = _fg(a, b, t, spectra[0])
+        for lams in spectra[1:]:
+            F2, G2 = _fg(a, b, t, lams)
+            F, G = np.maximum(F, F2), np.maximum(G, G2)
+        return F, G
+
+    def worst(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        out: np.ndarray = np.sqrt(np.maximum(*fg(rows, idx)))
+        return out
+
+    cross = np.zeros(cand.size, dtype=np.int64)
+    mins = np.full(cand.size, np.inf)
+    pos, batch = 0, max(2 * top, 64)
+    c = math.inf
     while pos < cand.size:
-        stop = cand.size
-        if vals.size >= top:  # only rows whose bound is below the top-th value can improve it
-            stop = int(np.searchsorted(cb, vals[top - 1], side="left"))
-        take = min(stop - pos, batch)
-        if take <= 0:
-            break
-        rows = cand[pos : pos + take]
-        pos += take
+        if pos >= top:
+            c = float(np.partition(mins[:pos], top - 1)[top - 1])
+            if bound[cand[pos]] > c:
+                break  # no later row has a point ≤ c
+        sl = slice(pos, min(cand.size, pos + batch))
+        rows = cand[sl]
+        lo, hi = s[rows], e[rows]
+
+        def crossed(r: np.ndarray, i: np.ndarray, rows: np.ndarray = rows) -> np.ndarray:
+            F, G = fg(rows[r], i)
+            return np.asarray(G >= F)
+
+        x = _first_true(crossed, (lo + hi) // 2, hi)
+        cross[sl] = x
+        w1 = worst(rows, np.clip(x - 1, lo, hi - 1))
+        w2 = worst(rows, np.clip(x, lo, hi - 1))
+        mins[sl] = np.minimum(w1, w2)
+        pos = sl.stop
         batch *= 2
-        n = e[rows] - s[rows]
-        r = np.repeat(rows, n)
-        idx = np.repeat(s[rows], n) + np.arange(r.size) - np.repeat(np.cumsum(n) - n, n)
-        a, b, t = A[idx], br[r], tr[r]
-        w = np.zeros(r.size)
-        for lo, hi in spectra:
-            np.maximum(w, _rho(a, b, t, (lo, hi)), out=w)
-        ok = np.nonzero(w < limit)[0]
-        vals = np.concatenate([vals, w[ok]])
-        pts = np.concatenate([pts, np.column_stack([a[ok], b[ok], t[ok]])])
-        if vals.size > top:  # the top smallest, ties broken by the order of evaluation
-            keep = np.argpartition(vals, top - 1)[:top]
-            keep.sort()
-            vals, pts = vals[keep], pts[keep]
-        keep = np.argsort(vals, kind="stable")
-        vals, pts = vals[keep], pts[keep]
-    return [
-        (-float(v), float(p[0]), float(p[1]), float(p[2])) for v, p in zip(vals, pts, strict=True)
-    ]
+    if pos >= top:
+        c = float(np.partition(mins[:pos], top - 1)[top - 1])
+    keep = np.nonzero(mins[:pos] <= c)[0]
+    rows, x = cand[keep], cross[keep]
+    lo, hi = s[rows], e[rows]
+    if math.isfinite(c):  # {ρ ≤ c} ∩ [s, e): √F ≤ c from its start, √G > c from its end
+        thr = c
+
+        def f_le(r: np.ndarray, i: np.ndarray) -> np.ndarray:
+            return np.asarray(np.sqrt(fg(rows[r], i)[0]) <= thr)
+
+        def g_gt(r: np.ndarray, i: np.ndarray) -> np.ndarray:
+            return np.asarray(np.sqrt(np.maximum(fg(rows[r], i)[1], 0.0)) > thr)
+
+        lo = np.maximum(lo, _first_true(f_le, x, hi))
+        hi = _first_true(g_gt, x, hi)
+    n = np.maximum(hi - lo, 0)
+    r = np.repeat(rows, n)
+    idx = np.repeat(lo, n) + np.arange(r.size) - np.repeat(np.cumsum(n) - n, n)
+    w = worst(r, idx)
+    ok = np.nonzero(w < limit)[0]
+    ok = ok[np.argsort(w[ok], kind="stable")[:top]]
+    return [(-float(w[i]), float(A[idx[i]]), float(br[r[i]]), float(tr[r[i]])) for i in ok.tolist()]

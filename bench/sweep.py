@@ -75,8 +75,11 @@ def naive_delay_per_point(fleet, grid: Grid, delay: Delay, sample: int = 100) ->
     return (time.perf_counter() - t0) / sample
 
 
-def _ours_sweep(fleet, grid, repeat: int = 3):
-    return min((sweep(fleet, grid) for _ in range(repeat)), key=lambda r: r.seconds)
+def _ours_sweep(fleet, grid, repeat: int = 3, keep_arrays: bool | None = None):
+    return min(
+        (sweep(fleet, grid, keep_arrays=keep_arrays) for _ in range(repeat)),
+        key=lambda r: r.seconds,
+    )
 
 
 def naive_certify_walk(fleet, result, top: int = 5) -> tuple[float, int | None, int]:
@@ -110,16 +113,34 @@ def run(quick: bool = False) -> list:
     grid = Grid(*(parse_range(x, n) for x, n in zip(GRID, ("alpha", "beta", "T"))))
     M, lam = fleet.topologies[0].M, eigenvalues(fleet.topologies[0])
     naive = naive_per_point(grid, M, lam, sample=500 if quick else 3000) * grid.points
-    res = _ours_sweep(fleet, grid)
+    res = _ours_sweep(fleet, grid, repeat=5)
+    rows_res = _ours_sweep(fleet, grid, repeat=5, keep_arrays=False)
+    same = (rows_res.feasible, rows_res.theorem_feasible, rows_res.disagreements) == (
+        res.feasible,
+        res.theorem_feasible,
+        res.disagreements,
+    ) and rows_res.candidates == res.candidates
     pts = f"{grid.points:,}"
     rows.append(
         Row(
-            f"no-delay sweep, {pts} points (grid evaluation)",
+            f"no-delay sweep, {pts} points (grid evaluation, ρ array kept)",
             "`eigvals(P)` of (10) per point",
             naive,
-            "`sweep()`, best of 3",
+            "`sweep()`: every point, best of 5",
             res.seconds,
             f"{res.seconds / grid.points * 1e9:.1f} ns per point; disagreements {res.disagreements}",
+        )
+    )
+    rows.append(
+        Row(
+            f"no-delay sweep, {pts} points (counts and best points, no arrays)",
+            "`eigvals(P)` of (10) per point",
+            naive,
+            "`sweep(keep_arrays=False)`: α-intervals per row, best of 5",
+            rows_res.seconds,
+            f"feasible {rows_res.feasible:,}, theorem {rows_res.theorem_feasible:,}, "
+            f"disagreements {rows_res.disagreements}; "
+            f"{'identical to' if same else 'DIFFERENT FROM'} the every-point kernel",
         )
     )
     whole, out = whole_process(
