@@ -32,16 +32,17 @@ Example
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-from auvform.config import ConfigError, FleetConfig, Gains, SimulationSpec, simulation_spec
+from auvform.config import ConfigError, FleetConfig, SimulationSpec, simulation_spec
 from auvform.paths import leader_path
+from auvform.simcore import DIVERGED, simulate_core
 
 __all__ = [
     "Setup",
@@ -56,7 +57,6 @@ __all__ = [
 ]
 
 CHANNELS = ("x", "y", "z", "theta", "psi")
-DIVERGED = 1e8  # metres: a run past this error has diverged
 GROWING = 1.0005  # error growth per step over a run's second half that reads as diverging
 
 
@@ -86,7 +86,7 @@ class SimulationResult:
     def runs(self) -> int:
         return int(self.error.shape[0])
 
-    @property
+    @cached_property  # the summary reads it several times
     def final_error(self) -> np.ndarray:
         return np.array([self.error[r, self._last(r)] for r in range(self.runs)])
 
@@ -95,11 +95,11 @@ class SimulationResult:
             return int(self.error.shape[1]) - 1
         return round(float(self.diverged_at[r]) / self.T)
 
-    @property
+    @cached_property  # the summary reads it several times
     def diverged(self) -> np.ndarray:
         return np.asarray(~np.isnan(self.diverged_at), dtype=bool)
 
-    @property
+    @cached_property  # the summary reads it several times
     def growing(self) -> np.ndarray:
         """Runs whose error grows over the second half (by more than `GROWING` per step) and
         ends outside the tolerance band: diverging, even if they never reached `DIVERGED`."""
@@ -108,7 +108,7 @@ class SimulationResult:
             dtype=bool,
         )
 
-    @property
+    @cached_property  # the summary reads it several times
     def converged(self) -> np.ndarray:
         """Runs that stay inside the tolerance band from their settling time to the end and
         whose error does not grow."""
@@ -116,7 +116,7 @@ class SimulationResult:
             ~self.diverged & ~self.growing & ~np.isnan(self.settling_time), dtype=bool
         )
 
-    @property
+    @cached_property  # the summary reads it several times
     def settling_time(self) -> np.ndarray:
         """Time of the LAST entry into the tolerance band: from then on the largest follower
         error stays within it to the end of the run (NaN if it ends outside, or diverged).
@@ -135,7 +135,7 @@ class SimulationResult:
                 out[r] = first_in * self.T
         return out
 
-    @property
+    @cached_property  # the summary reads it several times
     def max_error_after_settling(self) -> np.ndarray:
         out = np.full(self.runs, np.nan)
         st = self.settling_time
@@ -144,7 +144,7 @@ class SimulationResult:
                 out[r] = float(self.error[r, round(st[r] / self.T) :].max())
         return out
 
-    @property
+    @cached_property  # the summary reads it several times
     def rms_error(self) -> np.ndarray:
         out = np.empty(self.runs)
         for r in range(self.runs):
@@ -152,7 +152,7 @@ class SimulationResult:
             out[r] = float(np.sqrt(np.mean(e * e)))
         return out
 
-    @property
+    @cached_property  # the summary reads it several times
     def growth(self) -> np.ndarray:
         """Average growth per step of the error over the second half of each run (or until divergence)."""
         return np.array([growth_of(self.error[r, : self._last(r) + 1]) for r in range(self.runs)])
@@ -223,249 +223,6 @@ def _finite_or_none(x: float) -> float | None:
 
 def _nan_none(x: float) -> float | None:
     return None if x is None or math.isnan(x) else float(x)
-
-
-# --------------------------------------------------------------------------- core loop
-
-
-def _combine(Z: np.ndarray, S: np.ndarray, W: np.ndarray, cz: bool, cs: bool) -> None:
-    """W = [cz]·Z + [cs]·S in place (W = α x̃ + β v in `simulate_core`'s scaled state)."""
-    if cz and cs:
-        np.add(Z, S, out=W)
-    elif cz:
-        W[...] = Z
-    elif cs:
-        W[...] = S
-    else:
-        W.fill(0.0)
-
-
-def simulate_core(
-    leader_links: np.ndarray,
-    adjacency: np.ndarray,
-    alpha: float,
-    beta: float,
-    T: float,
-    leader_x: np.ndarray,
-    leader_v: np.ndarray,
-    offsets: np.ndarray,
-    x0: np.ndarray,
-    v0: np.ndarray,
-    delays: np.ndarray | None,
-    topology: np.ndarray | None,
-    threshold: float = DIVERGED,
-    keep_run0: bool = True,
-    progress: Callable[[int], None] | None = None,
-) -> dict[str, np.ndarray]:
-    """Advance every run through K steps of (7) with controller (17) (or (9) when delays is None).
-
-    Shapes: leader_links (m, n) and adjacency (m, n, n) for m topologies; leader_x, leader_v
-    (K+1, c); offsets (K+1, n, c) or (n, c); x0, v0 (R, n, c); delays (R, K) ints or None;
-    topology (R, K) indices or None (topology 0 throughout). The position error uses the first
-    min(3, c) channels. Returns the arrays that `SimulationResult` is built from.
-
-    Internally the state is an (n, R·c) array: one row per follower, one column per (run,
-    channel), so the neighbour sums Σ_j a_ij x_j of every run and channel are one matrix product
-    and every broadcast runs along the long axis.
-    """
-    b_all = np.asarray(leader_links, dtype=float)
-    A_all = np.asarray(adjacency, dtype=float)
-    m, n = b_all.shape
-    K = leader_x.shape[0] - 1
-    R, _, c = x0.shape
-    B = R * c
-    deg_all = b_all + A_all.sum(axis=2)  # (m, n): b_i0 + Σ_j a_ij
-    pos = min(3, c)
-    cols = np.arange(B)
-    run_of = np.tile(np.arange(R), c)  # column -> run (channel-major columns: ch·R + r)
-    ch_of = np.repeat(np.arange(c), R)  # column -> channel
-
-    def to_cols(a: np.ndarray) -> np.ndarray:  # (R, n, c) -> (n, c·R)
-        return np.ascontiguousarray(a.transpose(1, 2, 0)).reshape(n, B)
-
-    # the loop works in shifted coordinates x̃ = x − Δ (Remark 1); a time-varying Δ enters
-    # through its increment
-    static_offsets = offsets.ndim == 2
-    if static_offsets:
-        off0 = np.repeat(offsets, R, axis=1)  # (n, B)
-    else:
-        off0 = np.repeat(offsets[0], R, axis=1)
-        doff = np.repeat(np.diff(offsets, axis=0), R, axis=2)  # (K, n, B)
-
-    switching = topology is not None and m > 1
-    d_max = 0 if delays is None else int(delays.max(initial=0))
-    Lbuf = d_max + 1
-    Xt = to_cols(x0.astype(float)) - off0
-    V = to_cols(v0.astype(float))
-    err_t = np.empty((K + 1, R))  # filled a chunk of rows at a time, transposed at the end
-    alive = np.ones(R, dtype=bool)
-    diverged_at = np.full(R, np.nan)
-    if keep_run0:
-        traj_x = np.empty((K + 1, n, c))
-        traj_v = np.empty((K + 1, n, c))
-    # Scaled state (fewer array passes per step, the arithmetic of (7) + (17) unchanged):
-    # Z = sa·x̃ and S = sb·v with sa = α, sb = β (1 when a gain is 0), W = α x̃ + β v = Z + S,
-    # and the control u enters as sb·T·u, so every gain matrix is premultiplied by sb·T.
-    sa = alpha if alpha != 0 else 1.0
-    sb = beta if beta != 0 else 1.0
-    cz, cs = alpha != 0, beta != 0  # W = [cz]·Z + [cs]·S
-    g = sb * T  # scale of the control increment
-    kz = sa * T / sb  # Z(k+1) = Z(k) + kz·S(k)  (x̃(k+1) = x̃(k) + T v(k))
-    bS_all = g * b_all  # (m, n)
-    degS_all = g * deg_all
-    AS_all = g * A_all
-    b_col = bS_all[0][:, None]
-    deg_col = degS_all[0][:, None]
-    A0 = AS_all[0]
-    A0_minus_deg = A0 - np.diag(degS_all[0])
-    aT = alpha * T
-    # state and delay line hold [W; S] stacked: one gather and one store per step
-    WS = np.empty((2 * n, B))
-    Z = sa * Xt
-    W, S = WS[:n], WS[n:]
-    np.multiply(V, sb, out=S)
-    _combine(Z, S, W, cz, cs)
-    tmp = np.empty((n, B))
-    tmp2 = np.empty((n, B))
-    buf = np.tile(WS, (1, Lbuf))  # (2n, Lbuf·B): history = initial state
-    lead = alpha * leader_x + beta * leader_v  # (K+1, c): the leader's α x0 + β v0
-    lead_flat = lead.ravel()
-    chunk = 64
-    hist = np.empty((chunk + 1, n, B))  # Z = sa·x̃ over the chunk, for errors and divergence
-    hist[0] = Z
-    ev_e2 = np.empty((chunk + 1, n, R))  # scratch of `evaluate`
-    ev_e = np.empty((chunk + 1, n, R))
-    G = np.empty((2 * n, B))  # the delayed [W; S], gathered in place
-    if keep_run0:
-        hist_v = np.empty((chunk + 1, n, c))
-        hist_v[0] = V[:, ::R]
-
-    def evaluate(k0: int, k1: int) -> None:
-        """Errors of steps k0..k1−1 from hist[0 : k1−k0]; freeze runs that diverged."""
-        steps = k1 - k0
-        h = hist[:steps].reshape(steps, n, c, R)  # sa·x̃
-        slx = sa * leader_x[k0:k1]
-        e2, e = ev_e2[:steps], ev_e[:steps]
-        # errors in the scaled units, sa·(x̃ − x0), squared and summed over the channels
-        np.subtract(h[:, :, 0, :], slx[:, None, 0, None], out=e2)
-        np.multiply(e2, e2, out=e2)
-        for ch in range(1, pos):
-            np.subtract(h[:, :, ch, :], slx[:, None, ch, None], out=e)
-            np.multiply(e, e, out=e)
-            e2 += e
-        vals = np.sqrt(e2.max(axis=1))  # (steps, R)
-        vals *= 1.0 / abs(sa)
-        over = ~(vals < threshold)  # NaN and inf count as diverged
-        newly = alive & over.any(axis=0)
-        if newly.any():
-            first = over[:, newly].argmax(axis=0)
-            diverged_at[newly] = (k0 + first) * T
-            for r, f in zip(np.nonzero(newly)[0], first):
-                vals[f:, r] = threshold
-            alive[newly] = False
-        done = ~alive & ~newly
-        if done.any():
-            vals[:, done] = threshold
-        err_t[k0:k1] = vals
-        if keep_run0:
-            traj_x[k0:k1] = h[:, :, :, 0] / sa + (
-                offsets[:, :c] if static_offsets else offsets[k0:k1]
-            )
-            traj_v[k0:k1] = hist_v[: k1 - k0]
-
-    j = 1  # next row of hist
-    k0 = 0  # step of hist[0]
-    with np.errstate(over="ignore", invalid="ignore"):
-        for c0 in range(0, K, chunk):
-            ks = np.arange(c0, min(K, c0 + chunk))
-            if delays is not None:
-                dch = delays[:, ks].T[:, run_of]  # (steps, B)
-                flat_ch = ((ks[:, None] - dch) % Lbuf) * B + cols
-                ld_ch = np.take(lead_flat, np.maximum(ks[:, None] - dch, 0) * c + ch_of)
-                # compensation α d T (b_i0 + Σ a_ij) v_i(k−d), on S = sb·v, times sb·T
-                comp = (aT / sb) * dch  # (steps, B)
-            else:
-                ld_ch = lead[ks][:, ch_of]  # (steps, B)
-            for i, k in enumerate(ks):
-                if delays is None:
-                    Wd, Sd = W, S
-                else:
-                    np.take(buf, flat_ch[i], axis=1, out=G)  # [W; S](k − d) per column
-                    Wd, Sd = G[:n], G[n:]
-                if topology is not None and switching:
-                    sw = topology[:, k][run_of]  # (B,)
-                    nb = np.stack([AS_all[q] @ Wd for q in range(m)])[sw, :, cols].T
-                    b_r = bS_all[sw].T
-                    deg_r = degS_all[sw].T
-                    # sb·T·u = b (α x0 + β v0)(k−d) + Σ a_ij W_j(k−d) − deg W_i(k) + comp
-                    np.multiply(deg_r, W, out=tmp2)
-                    if delays is not None:
-                        np.multiply(deg_r * comp[i], Sd, out=tmp)
-                        tmp -= tmp2
-                    else:
-                        np.negative(tmp2, out=tmp)
-                    tmp += nb
-                    np.multiply(b_r, ld_ch[i], out=tmp2)
-                    tmp += tmp2
-                elif delays is not None:
-                    # deg ∘ (comp ∘ S(k−d) − W(k)) + A W(k−d) + b (α x0 + β v0)(k−d)
-                    np.multiply(Sd, comp[i], out=tmp2)
-                    tmp2 -= W
-                    tmp2 *= deg_col
-                    np.matmul(A0, Wd, out=tmp)
-                    tmp += tmp2
-                    np.multiply(b_col, ld_ch[i], out=tmp2)
-                    tmp += tmp2
-                else:  # (A − deg) W(k) + b (α x0 + β v0)(k): one product
-                    np.matmul(A0_minus_deg, W, out=tmp)
-                    np.multiply(b_col, ld_ch[i], out=tmp2)
-                    tmp += tmp2
-                # (7): x̃(k+1) = x̃(k) + T v(k), then v(k+1) = v(k) + T u(k)
-                np.multiply(S, kz, out=tmp2)
-                Z += tmp2
-                if not static_offsets:
-                    Z -= sa * doff[k]
-                S += tmp
-                _combine(Z, S, W, cz, cs)
-                if delays is not None:
-                    o = ((k + 1) % Lbuf) * B
-                    buf[:, o : o + B] = WS
-                hist[j] = Z
-                if keep_run0:
-                    hist_v[j] = S[:, ::R] / sb
-                j += 1
-            # errors of the chunk; runs that diverged are frozen at zero (they stay reported)
-            evaluate(k0, k0 + j - 1)
-            if progress is not None:
-                progress(j - 1)
-            hist[0] = hist[j - 1]
-            if keep_run0:
-                hist_v[0] = hist_v[j - 1]
-            k0 += j - 1
-            j = 1
-            if not alive.all():
-                dead = ~alive[run_of]
-                Z[:, dead] = 0.0
-                WS[:, dead] = 0.0
-                buf.reshape(2 * n, Lbuf, B)[:, :, dead] = 0.0
-                if not alive.any():
-                    break
-        j_last = k0
-        hist_rows = 1
-        evaluate(j_last, j_last + hist_rows)
-    if k0 < K:  # every run diverged: the rest stays at the threshold
-        err_t[k0 + 1 :] = threshold
-        if keep_run0:
-            traj_x[k0 + 1 :] = np.nan
-            traj_v[k0 + 1 :] = np.nan
-    if keep_run0 and not alive[0]:
-        cut = round(diverged_at[0] / T)
-        traj_x[cut:] = np.nan
-        traj_v[cut:] = np.nan
-    out = {"error": np.ascontiguousarray(err_t.T), "diverged_at": diverged_at}
-    if keep_run0:
-        out["traj_x"], out["traj_v"] = traj_x, traj_v
-    return out
 
 
 # --------------------------------------------------------------------------- from a fleet file
@@ -547,48 +304,6 @@ def dwell_schedule(rng: np.random.Generator, m: int, K: int, dwell: int) -> np.n
         row[k : k + hold] = rng.integers(0, m)
         k += hold
     return row
-
-
-def _positions_in_parallel(
-    links: np.ndarray,
-    adj: np.ndarray,
-    g: Gains,
-    lx: np.ndarray,
-    lv: np.ndarray,
-    offsets: np.ndarray,
-    x0: np.ndarray,
-    v0: np.ndarray,
-    delays: np.ndarray | None,
-    topo: np.ndarray | None,
-    threshold: float,
-    progress: Callable[[int], None] | None = None,
-) -> dict[str, np.ndarray]:
-    """Run the core on halves of the runs in two threads (NumPy releases the GIL in the loop's
-    array operations); run 0's trajectories come from the first half."""
-    R = x0.shape[0]
-    if R < 64 or (os.cpu_count() or 1) < 2:
-        parts = [slice(0, R)]
-    else:
-        parts = [slice(0, R // 2), slice(R // 2, R)]
-
-    assert g.alpha is not None and g.beta is not None and g.T is not None
-
-    def job(i: int) -> dict[str, np.ndarray]:
-        assert g.alpha is not None and g.beta is not None and g.T is not None
-        sl = parts[i]
-        return simulate_core(
-            links, adj, g.alpha, g.beta, g.T, lx, lv, offsets, x0[sl], v0[sl],
-            None if delays is None else delays[sl], None if topo is None else topo[sl],
-            threshold, keep_run0=(i == 0), progress=progress if i == 0 else None,
-        )  # fmt: skip
-
-    if len(parts) == 1:
-        return job(0)
-    with ThreadPoolExecutor(max_workers=2) as ex:
-        first, second = ex.map(job, range(2))
-    first["error"] = np.concatenate([first["error"], second["error"]])
-    first["diverged_at"] = np.concatenate([first["diverged_at"], second["diverged_at"]])
-    return first
 
 
 @dataclass(frozen=True, eq=False)
@@ -729,36 +444,42 @@ def simulate(
     adj = np.array([tp.adjacency for tp in fleet.topologies])
     topo_arg = s.topology if len(fleet.topologies) > 1 else None
     delays = s.delays
-    # positions of every run; the angle channels (zero offsets) of run 0 only
-    core = _positions_in_parallel(
-        links,
-        adj,
-        g,
-        s.leader_x[:, :3],
-        s.leader_v[:, :3],
-        s.offsets[..., :3],
-        s.x0[..., :3],
-        V0[..., :3],
-        delays,
-        topo_arg,
-        threshold,
-        progress=None if progress is None else (lambda k: progress(k, s.K)),
-    )
-    ang_core = simulate_core(
-        links,
-        adj,
-        g.alpha,
-        g.beta,
-        g.T,
-        s.leader_x[:, 3:],
-        s.leader_v[:, 3:],
-        np.zeros((n, 2)),
-        s.x0[:1, :, 3:],
-        V0[:1, :, 3:],
-        None if delays is None else delays[:1],
-        None if topo_arg is None else topo_arg[:1],
-        threshold=threshold,
-    )
+    # positions of every run; the angle channels (zero offsets) of run 0 only, in a thread of
+    # their own (a one-run loop is all per-step overhead: it overlaps the positions' blocks)
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        angles = ex.submit(
+            simulate_core,
+            links,
+            adj,
+            g.alpha,
+            g.beta,
+            g.T,
+            s.leader_x[:, 3:],
+            s.leader_v[:, 3:],
+            np.zeros((n, 2)),
+            s.x0[:1, :, 3:],
+            V0[:1, :, 3:],
+            None if delays is None else delays[:1],
+            None if topo_arg is None else topo_arg[:1],
+            threshold=threshold,
+        )
+        core = simulate_core(
+            links,
+            adj,
+            g.alpha,
+            g.beta,
+            g.T,
+            s.leader_x[:, :3],
+            s.leader_v[:, :3],
+            s.offsets[..., :3],
+            s.x0[..., :3],
+            V0[..., :3],
+            delays,
+            topo_arg,
+            threshold=threshold,
+            progress=None if progress is None else (lambda k: progress(k, s.K)),
+        )
+        ang_core = angles.result()
     traj_x = np.concatenate([core["traj_x"], ang_core["traj_x"]], axis=2)
     traj_v = np.concatenate([core["traj_v"], ang_core["traj_v"]], axis=2)
     return build_result(s, traj_x, traj_v, core["error"], core["diverged_at"])

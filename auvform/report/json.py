@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvform.certification import CertifyResult
-from auvform.report.evidence import witness_to_dict
+if TYPE_CHECKING:  # annotations only: `jsonable` must not import the certification stack
+    from auvform.certification import CertifyResult
 
 VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 
@@ -36,6 +36,8 @@ def jsonable(x: Any) -> Any:
 
 
 def result_to_dict(r: CertifyResult) -> dict[str, Any]:
+    from auvform.report.evidence import witness_to_dict  # the certification stack, on use
+
     out: dict[str, Any] = {
         "file": r.file,
         "name": r.name,
