@@ -149,7 +149,7 @@ class _Block:
         self.L = d_max + 1
         Xt = self._to_cols(x0.astype(float)) - off0
         V = self._to_cols(v0.astype(float))
-        self.err = np.empty((R, lp.K + 1))  # filled a chunk of steps at a time
+        self.err_t = np.empty((lp.K + 1, R))  # filled a chunk of rows at a time, transposed last
         self.alive = np.ones(R, dtype=bool)
         self.diverged_at = np.full(R, np.nan)
         self.hist = np.empty((CHUNK + 1, n, B))  # Z = sa·x̃ over the chunk
@@ -349,7 +349,7 @@ class _Block:
         done = ~alive & ~newly
         if done.any():
             vals[:, done] = lp.threshold
-        self.err[:, k0:k1] = vals.T
+        self.err_t[k0:k1] = vals
         if self.keep_run0:
             off = lp.offsets[:, :c] if self.static else lp.offsets[k0:k1]
             self.traj_x[k0:k1] = h[:, :, :, 0] / lp.sa + off
@@ -358,7 +358,7 @@ class _Block:
     def finish(self, k0: int) -> dict[str, np.ndarray]:
         lp = self.lp
         if k0 < lp.K:  # every run diverged: the rest stays at the threshold
-            self.err[:, k0 + 1 :] = lp.threshold
+            self.err_t[k0 + 1 :] = lp.threshold
             if self.keep_run0:
                 self.traj_x[k0 + 1 :] = np.nan
                 self.traj_v[k0 + 1 :] = np.nan
@@ -366,10 +366,24 @@ class _Block:
             cut = round(self.diverged_at[0] / lp.T)
             self.traj_x[cut:] = np.nan
             self.traj_v[cut:] = np.nan
-        out = {"error": self.err, "diverged_at": self.diverged_at}
+        out = {"error": np.ascontiguousarray(self.err_t.T), "diverged_at": self.diverged_at}
         if self.keep_run0:
             out["traj_x"], out["traj_v"] = self.traj_x, self.traj_v
         return out
+
+
+def _block_bounds(R: int, c: int, block_columns: int) -> list[int]:
+    """Run indices where the blocks start (and R): at most ``block_columns`` columns each, two
+    blocks at least when there are two cores, and never a block of a single column unless
+    the whole problem has one — NumPy multiplies an (n, 1) block by a matrix-vector routine
+    whose rounding differs from the matrix-matrix one (tests/test_simulate.py)."""
+    per = max(1, block_columns // max(1, c), 2 if c == 1 else 1)
+    if R > per and (os.cpu_count() or 1) >= 2:
+        per = min(per, -(-R // 2))  # at least two blocks for the two threads
+    bounds = [*range(0, R, per), R]
+    if c == 1 and len(bounds) > 2 and bounds[-1] - bounds[-2] == 1:
+        del bounds[-2]  # the last run joins the block before it
+    return bounds
 
 
 def simulate_core(
@@ -401,10 +415,7 @@ def simulate_core(
     """
     lp = _loop(leader_links, adjacency, (alpha, beta, T), leader_x, leader_v, offsets, threshold)
     R = x0.shape[0]
-    per = max(1, block_columns // max(1, lp.c))
-    if R > per and (os.cpu_count() or 1) >= 2:
-        per = min(per, -(-R // 2))  # at least two blocks for the two threads
-    bounds = [*range(0, R, per), R]
+    bounds = _block_bounds(R, lp.c, block_columns)
 
     def job(i: int) -> dict[str, np.ndarray]:
         sl = slice(bounds[i], bounds[i + 1])

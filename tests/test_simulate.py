@@ -374,3 +374,52 @@ def test_core_matches_plain_reading(n, R, c, dmax, switch, rotate, seed):
     alive = ~np.isnan(out["traj_x"][:, 0, 0])
     np.testing.assert_allclose(out["traj_x"][alive], tx[alive], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(out["traj_v"][alive], tv[alive], rtol=1e-9, atol=1e-9)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(1, 4),
+    st.integers(1, 7),
+    st.integers(1, 3),
+    st.sampled_from([None, 0, 1, 3]),
+    st.booleans(),
+    st.booleans(),
+    st.sampled_from([(0.4, 0.9), (0.0, 0.9), (0.4, 0.0), (1.2, 0.1)]),
+    st.integers(1, 9),
+    st.sampled_from([1, 5, 16, 64]),
+    st.integers(0, 2**31),
+)
+def test_core_blocks_chunks_and_threads_change_no_bit(
+    n, R, c, dmax, switch, rotate, ab, block, chunk, seed
+):
+    """`auvform.simcore` cuts the runs into blocks (run on two threads) and the steps into
+    chunks: any cut gives the same bits as one block and the default chunk."""
+    from auvform import simcore
+
+    rng = np.random.default_rng(seed)
+    K = int(rng.integers(5, 70))
+    m = 3 if switch else 1
+    links = (rng.random((m, n)) < 0.6).astype(float)
+    adj = (rng.random((m, n, n)) < 0.5).astype(float)
+    for q in range(m):
+        np.fill_diagonal(adj[q], 0.0)
+    alpha, beta = ab
+    T = rng.uniform(0.05, 0.5)
+    lx = np.cumsum(rng.normal(size=(K + 1, c)), axis=0)
+    lv = rng.normal(size=(K + 1, c))
+    offsets = rng.normal(size=(K + 1, n, c)) if rotate else rng.normal(size=(n, c))
+    x0 = rng.normal(size=(R, n, c)) * 3
+    v0 = rng.normal(size=(R, n, c))
+    delays = None if dmax is None else rng.integers(0, dmax + 1, size=(R, K))
+    topo = rng.integers(0, m, size=(R, K)) if switch else None
+    args = (links, adj, alpha, beta, T, lx, lv, offsets, x0, v0, delays, topo)
+    ref = simulate_core(*args, threshold=30.0, block_columns=10**9)
+    saved = simcore.CHUNK
+    try:
+        simcore.CHUNK = chunk
+        got = simulate_core(*args, threshold=30.0, block_columns=block)
+    finally:
+        simcore.CHUNK = saved
+    assert set(got) == set(ref)
+    for key in ref:
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=key)
