@@ -49,30 +49,49 @@ RowCounts = tuple[int, int, int]
 _Pred = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
-def _fg(
-    a: np.ndarray, b: np.ndarray, t: np.ndarray, lams: Sequence[float]
-) -> tuple[np.ndarray, np.ndarray]:
-    """F = max_λ F_λ and G = max_λ G_λ with the operations of `auvform.sweep._rho2_real_both`."""
-    F = G = np.empty(0)
-    for n, lam in enumerate(lams):
-        p = b * (t * lam)
-        h = 0.5 * np.abs(p - 2.0)
-        p2 = 0.25 * (p * p)
-        q = a * (t * t * lam)
-        s1 = p2 - q
-        np.maximum(s1, 0.0, out=s1)
-        np.sqrt(s1, out=s1)
-        s1 += h
-        np.multiply(s1, s1, out=s1)
-        s2 = q + (1.0 - p)
-        F, G = (s1, s2) if n == 0 else (np.maximum(F, s1), np.maximum(G, s2))
-    return F, G
+class _Rows:
+    """Per row (one β, one T), the α-free parts of the kernel's expressions for every topology
+    and λ, computed once with the kernel's operations: p = β·(Tλ), h = |p − 2|/2, p²/4,
+    (T·T)·λ and 1 − p. Then q = α·((T·T)·λ), F_λ and G_λ cost a few operations per point."""
 
+    def __init__(
+        self, A: np.ndarray, br: np.ndarray, tr: np.ndarray, spectra: Sequence[tuple[float, float]]
+    ) -> None:
+        self.A = A
+        self.parts: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]] = []
+        for pair in spectra:
+            per = []
+            for lam in pair:
+                p = br * (tr * lam)
+                per.append((tr * tr * lam, 0.25 * (p * p), 0.5 * np.abs(p - 2.0), 1.0 - p))
+            self.parts.append(per)
 
-def _rho(a: np.ndarray, b: np.ndarray, t: np.ndarray, lams: Sequence[float]) -> np.ndarray:
-    F, G = _fg(a, b, t, lams)
-    out: np.ndarray = np.sqrt(np.maximum(F, G))
-    return out
+    def F(self, rows: np.ndarray, idx: np.ndarray, tops: Sequence[int]) -> np.ndarray:
+        """max over the topologies ``tops`` and their λ of F_λ = (√max(p²/4 − q, 0) + h)²."""
+        a = self.A[idx]
+        out = np.empty(0)
+        for n, (ttl, p2, h, _) in enumerate(x for t in tops for x in self.parts[t]):
+            s1 = p2[rows] - a * ttl[rows]
+            np.maximum(s1, 0.0, out=s1)
+            np.sqrt(s1, out=s1)
+            s1 += h[rows]
+            np.multiply(s1, s1, out=s1)
+            out = s1 if n == 0 else np.maximum(out, s1)
+        return out
+
+    def G(self, rows: np.ndarray, idx: np.ndarray, tops: Sequence[int]) -> np.ndarray:
+        """max over the topologies ``tops`` and their λ of G_λ = q + (1 − p)."""
+        a = self.A[idx]
+        out = np.empty(0)
+        for n, (ttl, _, _, omp) in enumerate(x for t in tops for x in self.parts[t]):
+            s2 = a * ttl[rows] + omp[rows]
+            out = s2 if n == 0 else np.maximum(out, s2)
+        return out
+
+    def rho(self, rows: np.ndarray, idx: np.ndarray, tops: Sequence[int]) -> np.ndarray:
+        """The kernel's worst-case ρ over ``tops``: max_t √max(F_t, G_t) = √max(F, G)."""
+        out: np.ndarray = np.sqrt(np.maximum(self.F(rows, idx, tops), self.G(rows, idx, tops)))
+        return out
 
 
 def _first_true(pred: _Pred, guess: np.ndarray, cap: np.ndarray) -> np.ndarray:
@@ -134,10 +153,11 @@ def _segments(s1: np.ndarray, e1: np.ndarray, s2: np.ndarray, e2: np.ndarray) ->
 
 
 def _intervals(
-    A: np.ndarray, br: np.ndarray, tr: np.ndarray, spectra: Sequence[tuple[float, float]]
+    rw: _Rows, br: np.ndarray, tr: np.ndarray, spectra: Sequence[tuple[float, float]]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """Per row: the feasible α-indices [s, e) (every topology ρ < 1), Theorem 1's [ts, te) (every
-    topology), and the number of disagreements (see the module doc). ``A`` is sorted."""
+    topology), and the number of disagreements (see the module doc). ``rw.A`` is sorted."""
+    A = rw.A
     Na = A.size
     n_rows = tr.size
     cap = np.full(n_rows, Na)
@@ -145,18 +165,16 @@ def _intervals(
     def at(rows: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return A[idx], br[rows], tr[rows]
 
-    def g_out(lams: Sequence[float]) -> _Pred:  # √G ≥ 1: false … true along α
+    def g_out(ti: int) -> _Pred:  # √G ≥ 1: false … true along α
         def p(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
-            a, b, t = at(rows, idx)
             # F ≥ 0, so max(F, G) = max(F, max(G, 0)): √ of the second part
-            return np.asarray(np.sqrt(np.maximum(_fg(a, b, t, lams)[1], 0.0)) >= 1.0)
+            return np.asarray(np.sqrt(np.maximum(rw.G(rows, idx, (ti,)), 0.0)) >= 1.0)
 
         return p
 
-    def f_in(lams: Sequence[float]) -> _Pred:  # √F < 1
+    def f_in(ti: int) -> _Pred:  # √F < 1
         def p(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
-            a, b, t = at(rows, idx)
-            return np.asarray(np.sqrt(_fg(a, b, t, lams)[0]) < 1.0)
+            return np.asarray(np.sqrt(rw.F(rows, idx, (ti,))) < 1.0)
 
         return p
 
@@ -181,18 +199,17 @@ def _intervals(
     feas_e = cap.copy()
     th_s = np.zeros(n_rows, dtype=np.int64)
     disagreements = 0
-    for lo, hi in spectra:
-        lams = (lo, hi)
+    for ti, (_lo, hi) in enumerate(spectra):
         s_guess = np.searchsorted(A, (2.0 * br - 4.0 / (tr * hi)) / tr, side="right")
-        e = _first_true(g_out(lams), g_end, cap)
-        s = _first_true(f_in(lams), s_guess, e)  # only [0, e) matters: empty beyond
+        e = _first_true(g_out(ti), g_end, cap)
+        s = _first_true(f_in(ti), s_guess, e)  # only [0, e) matters: empty beyond
         ts = _first_true(th1_in(hi), s_guess, th_e)
         feas_s = np.maximum(feas_s, s)
         feas_e = np.minimum(feas_e, e)
         th_s = np.maximum(th_s, ts)
         rows, idx = _segments(s, e, ts, th_e)
         if rows.size:
-            r = _rho(*at(rows, idx), lams)
+            r = rw.rho(rows, idx, (ti,))
             disagreements += int(np.count_nonzero(np.abs(r - 1.0) > BOUNDARY))
     return feas_s, feas_e, th_s, th_e, disagreements
 
@@ -211,7 +228,7 @@ def feasible_mask(
     """(ρ < 1 for every topology, Theorem 1 for every topology) as (Na, Nb, Nt) masks, built from
     the row intervals (the masks the grid kernel computes point by point)."""
     order, A, br, tr = _rows(alpha, beta, T)
-    s, e, ts, te, _ = _intervals(A, br, tr, spectra)
+    s, e, ts, te, _ = _intervals(_Rows(A, br, tr, spectra), br, tr, spectra)
     i = np.arange(A.size)[:, None]
     masks = []
     for lo, hi in ((s, e), (ts, te)):
@@ -237,15 +254,16 @@ def row_sweep(
     counts and up to ``top`` heap items (−ρ, α, β, T) with ρ < ``limit``, best first.
     """
     _order, A, br, tr = _rows(alpha, beta, T)
-    s, e, ts, te, disagreements = _intervals(A, br, tr, spectra)
+    rw = _Rows(A, br, tr, spectra)
+    s, e, ts, te, disagreements = _intervals(rw, br, tr, spectra)
     feasible = int(np.maximum(e - s, 0).sum())
     theorem_feasible = int(np.maximum(te - ts, 0).sum())
-    best = _best(A, br, tr, spectra, s, e, limit, top)
+    best = _best(rw, br, tr, spectra, s, e, limit, top)
     return (feasible, theorem_feasible, disagreements), best
 
 
 def _best(
-    A: np.ndarray,
+    rw: _Rows,
     br: np.ndarray,
     tr: np.ndarray,
     spectra: Sequence[tuple[float, float]],
@@ -264,26 +282,20 @@ def _best(
     """
     if top <= 0:
         return []
+    A = rw.A
+    tops = range(len(spectra))
     bound = np.zeros(br.size)
-    for pair in spectra:
-        for lam in pair:
-            p = br * (tr * lam)
-            h = 0.5 * np.abs(p - 2.0)
+    for per in rw.parts:
+        for _ttl, _p2, h, _omp in per:
             np.maximum(bound, np.sqrt(h * h), out=bound)  # ≤ √F ≤ ρ, in floating point
     cand = np.nonzero((e > s) & (bound < limit))[0]
     cand = cand[np.argsort(bound[cand], kind="stable")]
 
     def fg(rows: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        a, b, t = A[idx], br[rows], tr[rows]
-        F, G = _fg(a, b, t, spectra[0])
-        for lams in spectra[1:]:
-            F2, G2 = _fg(a, b, t, lams)
-            F, G = np.maximum(F, F2), np.maximum(G, G2)
-        return F, G
+        return rw.F(rows, idx, tops), rw.G(rows, idx, tops)
 
     def worst(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        out: np.ndarray = np.sqrt(np.maximum(*fg(rows, idx)))
-        return out
+        return rw.rho(rows, idx, tops)
 
     cross = np.zeros(cand.size, dtype=np.int64)
     mins = np.full(cand.size, np.inf)
