@@ -1,21 +1,26 @@
 """Vectorized core of the closed-loop simulation: (7) with controller (17), or (9) without delay.
 
 `simulate_core` advances every Monte-Carlo run together. The runs are independent, so they are
-cut into blocks (at most `BLOCK_COLUMNS` state columns each, small enough for the working set
-to stay in a core's cache) that two threads advance in parallel — NumPy releases the GIL in
-each array operation. Within a block the arithmetic is element for element the one of the
-original single-array loop (same operations, same order, same rounding; the neighbour sums are
-the same BLAS product per column), so the results do not depend on the blocking
-(tests/test_simulate.py checks blockings against each other bit for bit and against a
-straightforward per-run implementation of (7) + (17) kept in tests/sim_reference.py).
+cut into blocks (at most `BLOCK_COLUMNS` state columns each, so a block's working set stays in
+a core's cache) that two threads advance in parallel — NumPy releases the GIL in each array
+operation. Within a block the arithmetic is element for element the one of the single-array
+loop it replaces (the same operations in the same order, so the same rounding), and the
+neighbour sums are the same BLAS matrix product per column: OpenBLAS's matrix-matrix product
+gives every column the same bits whatever the number of columns, but NumPy sends a one-column
+product to a matrix-vector routine that rounds differently, so no block has a single column
+unless the whole problem does (`_block_bounds`). The results therefore do not depend on the
+blocking, the chunking or the threads (tests/test_simulate.py checks random cuts bit for bit,
+and the core against a straightforward per-step reading of (7) + (17) kept in the test).
 
 State layout of a block: an (n, B) array per quantity, one row per follower and one column per
 (channel, run) pair (channel-major: column ch·R + r), so Σ_j a_ij x_j over every run and channel
 is one matrix product. Scaled state (fewer passes per step, the arithmetic of (7) + (17)
 unchanged): Z = sa·x̃, S = sb·v with sa = α, sb = β (1 when a gain is 0), W = α x̃ + β v (= Z + S),
 and the control enters as sb·T·u, so every gain matrix is premultiplied by sb·T. The delay line
-is a ring of the last d_max + 1 values of [W; S], written in place by each step and read with
-one gather per step (column by column at its own delay).
+is a ring of the last d_max + 1 values of [W; S] (column blocks of B), read with one gather per
+step, each column at its own delay. What a step needs from the schedules (the ring column each
+state column reads, the leader's α x0 + β v0 at k − d, the compensation factor (α T / sb)·d) is
+prepared once per chunk of `CHUNK` steps into preallocated, C-ordered arrays.
 """
 
 from __future__ import annotations
@@ -166,7 +171,6 @@ class _Block:
         self.ld = np.empty((CHUNK, B))  # the leader's α x0 + β v0 each column reads
         self.bld = np.empty((CHUNK, n, B))  # b ∘ ld
         if delays is not None:
-            self.dT = np.ascontiguousarray(delays.T)  # (K, R): delays by step, contiguous
             L = self.L
             # (k − d) mod L = ((k mod L) − d) mod L, looked up: no integer division per column
             self.slot_of = ((np.arange(2 * L - 1) - (L - 1)) % L) * B
@@ -225,7 +229,8 @@ class _Block:
         ld3 = ld.reshape(steps, c, R)  # columns are (channel, run), channel-major
         flat = comp = None
         if self.delays is not None:
-            d = self.dT[ks[0] : ks[-1] + 1]  # (steps, R)
+            # (steps, R), C-ordered: a transposed view would make every array below F-ordered
+            d = np.ascontiguousarray(self.delays[:, ks[0] : ks[-1] + 1].T)
             # the ring slot of step k − d, as a column index into the delay line
             idx = (ks % self.L)[:, None] - d
             idx += self.L - 1

@@ -268,10 +268,13 @@ def _delay_rows(
     if ds.startswith("constant"):
         d = int(ds.split(":", 1)[1]) if ":" in ds else hi
         return np.full((R, K), d, dtype=np.int64)
-    if not fleet.delay.varying:
-        # constant unknown delay: each run draws one value
-        return np.array([np.full(K, rng.integers(lo, hi + 1)) for rng in rngs], dtype=np.int64)
-    return np.array([rng.integers(lo, hi + 1, size=K) for rng in rngs], dtype=np.int64)
+    out = np.empty((R, K), dtype=np.int64)  # filled row by row: no list of rows to copy
+    for r, rng in enumerate(rngs):
+        if not fleet.delay.varying:  # constant unknown delay: each run draws one value
+            out[r] = rng.integers(lo, hi + 1)
+        else:
+            out[r] = rng.integers(lo, hi + 1, size=K)
+    return out
 
 
 def _topology_rows(

@@ -83,29 +83,54 @@ def ours(repeat: int = 3) -> float:
     return secs
 
 
+def in_process(repeat: int = 3) -> tuple[float, float]:
+    """Best wall and CPU seconds of `auvform.simulate.simulate` (no imports, no output)."""
+    from auvform.config import load
+    from auvform.simulate import simulate, spec_from_fleet
+
+    fleet = load(ROOT / "configs" / "paper-example-3.yaml")
+    spec = spec_from_fleet(fleet, runs=RUNS)
+    best = (float("inf"), float("inf"))
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        simulate(fleet, spec).summary()
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
+
+
 def run(quick: bool = False) -> list:
     """Rows for bench/run.py (see its docstring)."""
     from _common import Row
 
     sample = 1 if quick else SAMPLE
     ours_s = ours(1 if quick else 3)
+    lib_s, lib_cpu = in_process(1 if quick else 3)
     plain = plain_loop(sample) / sample * RUNS
+    base = f"per-vehicle Python loop ({sample} run{'s' if sample > 1 else ''}, scaled)"
     return [
         Row(
             f"simulate Example 3, {RUNS:,} runs × 5,200 steps (whole process)",
-            f"per-vehicle Python loop ({sample} run{'s' if sample > 1 else ''}, scaled)",
+            base,
             plain,
             f"`auvform simulate --runs {RUNS}`" + ("" if quick else ", best of 3"),
             ours_s,
-        )
+        ),
+        Row(
+            f"simulate Example 3, {RUNS:,} runs × 5,200 steps (in process)",
+            base,
+            plain,
+            "`simulate()` + `summary()`: blocks of runs on two threads",
+            lib_s,
+            f"CPU {lib_cpu:.2f} s for {lib_s:.2f} s wall",
+        ),
     ]
 
 
 def main() -> None:
-    (r,) = run(quick="--quick" in sys.argv)
-    print(f"{r.baseline}: {r.baseline_seconds:.0f} s for {RUNS} runs")
-    print(f"{r.ours}: {r.ours_seconds:.2f} s")
-    print(f"ratio plain / auvform: {r.ratio:.0f}x")
+    rows = run(quick="--quick" in sys.argv)
+    print(f"{rows[0].baseline}: {rows[0].baseline_seconds:.0f} s for {RUNS} runs")
+    for r in rows:
+        print(f"{r.ours}: {r.ours_seconds:.2f} s, ratio plain / auvform {r.ratio:.0f}x {r.note}")
 
 
 if __name__ == "__main__":
