@@ -45,6 +45,7 @@ from auvform.paths import leader_path
 from auvform.simcore import DIVERGED, simulate_core
 
 __all__ = [
+    "DIVERGED",
     "Setup",
     "SimulationResult",
     "SimulationSpec",
