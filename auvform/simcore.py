@@ -274,20 +274,34 @@ class _Block:
         self, ks: np.ndarray, bld: np.ndarray, flat: np.ndarray, comp: np.ndarray
     ) -> None:
         """One topology, delays: deg ∘ (comp ∘ S(k−d) − W(k)) + A W(k−d) + b (α x0 + β v0)(k−d)."""
-        n, c, R, G, tmp, tmp2 = self.lp.n, self.lp.c, self.R, self.G, self.tmp, self.tmp2
-        A0, deg_col = self.lp.AS[0], self.lp.degS[0][:, None]
+        lp, n, c, R, B = self.lp, self.lp.n, self.lp.c, self.R, self.B
+        G, tmp, tmp2, hist, WS, W, S, buf = (
+            self.G, self.tmp, self.tmp2, self.hist, self.WS, self.W, self.S, self.buf
+        )  # fmt: skip
+        A0 = lp.AS[0]
+        deg = np.broadcast_to(lp.degS[0][:, None], (n, B)).copy()  # same-shape products
         Wd, Sd = G[:n], G[n:]
         Sd3, tmp2_3 = Sd.reshape(n, c, R), tmp2.reshape(n, c, R)
-        W, buf = self.W, self.buf
+        fast = self.static and not self.keep_run0 and lp.cz and lp.cs
         for i, k in enumerate(ks.tolist()):
             np.take(buf, flat[i], axis=1, out=G, mode="clip")  # [W; S](k − d) per column
             np.multiply(Sd3, comp[i], out=tmp2_3)
             tmp2 -= W
-            tmp2 *= deg_col
+            tmp2 *= deg
             np.matmul(A0, Wd, out=tmp)
             tmp += tmp2
             tmp += bld[i]
-            self._advance(i + 1, k)
+            if not fast:
+                self._advance(i + 1, k)
+                continue
+            # `_advance` inlined (the common case: fixed offsets, both gains, not run 0's block)
+            np.multiply(S, lp.kz, out=tmp2)
+            Zn = hist[i + 1]
+            np.add(hist[i], tmp2, out=Zn)
+            S += tmp
+            np.add(Zn, S, out=W)
+            o = ((k + 1) % self.L) * B
+            buf[:, o : o + B] = WS
 
     def _free_steps(self, ks: np.ndarray, bld: np.ndarray) -> None:
         """One topology, no delay: (A − deg) W(k) + b (α x0 + β v0)(k), one product."""
