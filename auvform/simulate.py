@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
@@ -448,42 +447,39 @@ def simulate(
     adj = np.array([tp.adjacency for tp in fleet.topologies])
     topo_arg = s.topology if len(fleet.topologies) > 1 else None
     delays = s.delays
-    # positions of every run; the angle channels (zero offsets) of run 0 only, in a thread of
-    # their own (a one-run loop is all per-step overhead: it overlaps the positions' blocks)
-    with ThreadPoolExecutor(max_workers=1) as ex:
-        angles = ex.submit(
-            simulate_core,
-            links,
-            adj,
-            g.alpha,
-            g.beta,
-            g.T,
-            s.leader_x[:, 3:],
-            s.leader_v[:, 3:],
-            np.zeros((n, 2)),
-            s.x0[:1, :, 3:],
-            V0[:1, :, 3:],
-            None if delays is None else delays[:1],
-            None if topo_arg is None else topo_arg[:1],
-            threshold=threshold,
-        )
-        core = simulate_core(
-            links,
-            adj,
-            g.alpha,
-            g.beta,
-            g.T,
-            s.leader_x[:, :3],
-            s.leader_v[:, :3],
-            s.offsets[..., :3],
-            s.x0[..., :3],
-            V0[..., :3],
-            delays,
-            topo_arg,
-            threshold=threshold,
-            progress=None if progress is None else (lambda k: progress(k, s.K)),
-        )
-        ang_core = angles.result()
+    # positions of every run; the angle channels (zero offsets) of run 0 only, afterwards (in a
+    # third thread beside the positions' two, this one-run loop of per-step overhead slows them)
+    core = simulate_core(
+        links,
+        adj,
+        g.alpha,
+        g.beta,
+        g.T,
+        s.leader_x[:, :3],
+        s.leader_v[:, :3],
+        s.offsets[..., :3],
+        s.x0[..., :3],
+        V0[..., :3],
+        delays,
+        topo_arg,
+        threshold=threshold,
+        progress=None if progress is None else (lambda k: progress(k, s.K)),
+    )
+    ang_core = simulate_core(
+        links,
+        adj,
+        g.alpha,
+        g.beta,
+        g.T,
+        s.leader_x[:, 3:],
+        s.leader_v[:, 3:],
+        np.zeros((n, 2)),
+        s.x0[:1, :, 3:],
+        V0[:1, :, 3:],
+        None if delays is None else delays[:1],
+        None if topo_arg is None else topo_arg[:1],
+        threshold=threshold,
+    )
     traj_x = np.concatenate([core["traj_x"], ang_core["traj_x"]], axis=2)
     traj_v = np.concatenate([core["traj_v"], ang_core["traj_v"]], axis=2)
     return build_result(s, traj_x, traj_v, core["error"], core["diverged_at"])
