@@ -487,7 +487,9 @@ def sweep(
     ``delay`` overrides the file's; ``margin`` ranks only points with worst-case ρ ≤ 1 − margin;
     ``keep_arrays`` keeps the (float32) ρ grid and the paper's verdict (default: when the grid has
     at most 2·10⁷ points). ``progress(points, total)`` is called after each chunk with the number of
-    points just evaluated (possibly from two threads).
+    points just evaluated (possibly from two threads). Without delay, arrays or a complex spectrum,
+    the row kernel `auvform.sweeprows` gives the same counts and best points bit for bit from a
+    few evaluations per row of α (docs/theory.md §9).
     """
     delay = delay if delay is not None else fleet.delay
     Na, Nb, Nt = grid.shape

@@ -469,15 +469,19 @@ def test_row_kernel_equals_grid_kernel(tops, na, nb, nt, order, top, margin, see
         assert set(fast.candidates) == set(full.candidates)
 
 
-@given(st.lists(st.integers(0, 30), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
-def test_first_true_finds_every_boundary(firsts, seed):
+@given(
+    st.lists(st.integers(0, 600), min_size=1, max_size=40),
+    st.integers(1, 600),
+    st.integers(0, 2**32 - 1),
+)
+def test_first_true_finds_every_boundary(firsts, top, seed):
     """The guess-and-bisect search returns the first true index whatever the guess."""
     from auvform.sweeprows import _first_true
 
     first = np.array(firsts)
     rng = np.random.default_rng(seed)
-    cap = np.minimum(first + rng.integers(0, 5, first.size), 30)
-    guess = rng.integers(-3, 34, first.size)
+    cap = np.minimum(first + rng.integers(0, 5, first.size), top)
+    guess = rng.integers(-3, top + 4, first.size)
     got = _first_true(lambda rows, idx: idx >= first[rows], guess, cap)
     np.testing.assert_array_equal(got, np.minimum(first, cap))
 
