@@ -1,9 +1,10 @@
 """Vectorized core of the closed-loop simulation: (7) with controller (17), or (9) without delay.
 
 `simulate_core` advances every Monte-Carlo run together. The runs are independent, so they are
-cut into blocks (at most `BLOCK_COLUMNS` state columns each, so a block's working set stays in
-a core's cache) that two threads advance in parallel — NumPy releases the GIL in each array
-operation. Within a block the arithmetic is element for element the one of the single-array
+cut into blocks (one per thread, at most `BLOCK_COLUMNS` state columns each) that two threads
+advance in parallel when a second core is idle (`threads`) — NumPy releases the GIL in each
+array operation, and holds it between them, so on a busy core one thread on one block is
+faster. Within a block the arithmetic is element for element the one of the single-array
 loop it replaces (the same operations in the same order, so the same rounding), and the
 neighbour sums are the same BLAS matrix product per column: OpenBLAS's matrix-matrix product
 gives every column the same bits whatever the number of columns, but NumPy sends a one-column
@@ -32,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BLOCK_COLUMNS", "DIVERGED", "simulate_core"]
+__all__ = ["BLOCK_COLUMNS", "DIVERGED", "simulate_core", "threads"]
 
 DIVERGED = 1e8  # metres: a run past this error has diverged
-BLOCK_COLUMNS = 1536  # state columns (runs × channels) per block
+BLOCK_COLUMNS = 8192  # state columns (runs × channels) per block at most
 CHUNK = 16  # steps between error evaluations (and divergence checks)
 
 
@@ -391,14 +392,28 @@ class _Block:
         return out
 
 
-def _block_bounds(R: int, c: int, block_columns: int) -> list[int]:
-    """Run indices where the blocks start (and R): at most ``block_columns`` columns each, two
-    blocks at least when there are two cores, and never a block of a single column unless
-    the whole problem has one — NumPy multiplies an (n, 1) block by a matrix-vector routine
-    whose rounding differs from the matrix-matrix one (tests/test_simulate.py)."""
+def threads() -> int:
+    """Threads for the blocks: 2 when a second core is idle (the one-minute load average leaves
+    a core free), else 1. The GIL is held between NumPy calls, so a second thread on a busy
+    core costs more than it gives; no result depends on this choice (see the module doc)."""
+    cpus = os.cpu_count() or 1
+    if cpus < 2:
+        return 1
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):  # not on every platform
+        return 2
+    return 2 if cpus - load >= 1.0 else 1
+
+
+def _block_bounds(R: int, c: int, block_columns: int, workers: int) -> list[int]:
+    """Run indices where the blocks start (and R): one block per worker, at most
+    ``block_columns`` columns each, and never a block of a single column unless the whole
+    problem has one — NumPy multiplies an (n, 1) block by a matrix-vector routine whose
+    rounding differs from the matrix-matrix one (tests/test_simulate.py)."""
     per = max(1, block_columns // max(1, c), 2 if c == 1 else 1)
-    if R > per and (os.cpu_count() or 1) >= 2:
-        per = min(per, -(-R // 2))  # at least two blocks for the two threads
+    if workers > 1 and R > 1:
+        per = min(per, -(-R // workers))
     bounds = [*range(0, R, per), R]
     if c == 1 and len(bounds) > 2 and bounds[-1] - bounds[-2] == 1:
         del bounds[-2]  # the last run joins the block before it
@@ -422,6 +437,7 @@ def simulate_core(
     keep_run0: bool = True,
     progress: Callable[[int], None] | None = None,
     block_columns: int = BLOCK_COLUMNS,
+    workers: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Advance every run through K steps of (7) with controller (17) (or (9) when delays is None).
 
@@ -430,11 +446,13 @@ def simulate_core(
     topology (R, K) indices or None (topology 0 throughout). The position error uses the first
     min(3, c) channels. A run whose error passes ``threshold`` is frozen there and its time
     reported. Returns ``error`` (R, K+1), ``diverged_at`` (R,) and, with ``keep_run0``, run 0's
-    ``traj_x`` and ``traj_v`` (K+1, n, c). ``progress(steps)`` follows the first block.
+    ``traj_x`` and ``traj_v`` (K+1, n, c). ``progress(steps)`` follows the first block;
+    ``workers`` threads advance the blocks (default `threads`).
     """
     lp = _loop(leader_links, adjacency, (alpha, beta, T), leader_x, leader_v, offsets, threshold)
     R = x0.shape[0]
-    bounds = _block_bounds(R, lp.c, block_columns)
+    workers = threads() if workers is None else workers
+    bounds = _block_bounds(R, lp.c, block_columns, workers)
 
     def job(i: int) -> dict[str, np.ndarray]:
         sl = slice(bounds[i], bounds[i + 1])
@@ -449,7 +467,7 @@ def simulate_core(
         return block.run(progress if i == 0 else None)
 
     nb = len(bounds) - 1
-    if nb == 1 or (os.cpu_count() or 1) < 2:
+    if nb == 1 or workers < 2:
         parts = [job(i) for i in range(nb)]
     else:
         with ThreadPoolExecutor(max_workers=2) as ex:

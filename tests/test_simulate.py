@@ -387,10 +387,11 @@ def test_core_matches_plain_reading(n, R, c, dmax, switch, rotate, seed):
     st.sampled_from([(0.4, 0.9), (0.0, 0.9), (0.4, 0.0), (1.2, 0.1)]),
     st.integers(1, 9),
     st.sampled_from([1, 5, 16, 64]),
+    st.sampled_from([1, 2]),
     st.integers(0, 2**31),
 )
 def test_core_blocks_chunks_and_threads_change_no_bit(
-    n, R, c, dmax, switch, rotate, ab, block, chunk, seed
+    n, R, c, dmax, switch, rotate, ab, block, chunk, workers, seed
 ):
     """`auvform.simcore` cuts the runs into blocks (run on two threads) and the steps into
     chunks: any cut gives the same bits as one block and the default chunk."""
@@ -413,11 +414,11 @@ def test_core_blocks_chunks_and_threads_change_no_bit(
     delays = None if dmax is None else rng.integers(0, dmax + 1, size=(R, K))
     topo = rng.integers(0, m, size=(R, K)) if switch else None
     args = (links, adj, alpha, beta, T, lx, lv, offsets, x0, v0, delays, topo)
-    ref = simulate_core(*args, threshold=30.0, block_columns=10**9)
+    ref = simulate_core(*args, threshold=30.0, block_columns=10**9, workers=1)
     saved = simcore.CHUNK
     try:
         simcore.CHUNK = chunk
-        got = simulate_core(*args, threshold=30.0, block_columns=block)
+        got = simulate_core(*args, threshold=30.0, block_columns=block, workers=workers)
     finally:
         simcore.CHUNK = saved
     assert set(got) == set(ref)
