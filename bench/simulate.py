@@ -102,6 +102,8 @@ def run(quick: bool = False) -> list:
     """Rows for bench/run.py (see its docstring)."""
     from _common import Row
 
+    from auvform.simcore import threads
+
     sample = 1 if quick else SAMPLE
     ours_s = ours(1 if quick else 3)
     lib_s, lib_cpu = in_process(1 if quick else 3)
@@ -119,9 +121,9 @@ def run(quick: bool = False) -> list:
             f"simulate Example 3, {RUNS:,} runs × 5,200 steps (in process)",
             base,
             plain,
-            "`simulate()` + `summary()`: blocks of runs on two threads",
+            "`simulate()` + `summary()`: one block per free core",
             lib_s,
-            f"CPU {lib_cpu:.2f} s for {lib_s:.2f} s wall",
+            f"CPU {lib_cpu:.2f} s for {lib_s:.2f} s wall; {threads()} thread(s) at this load",
         ),
     ]
 
