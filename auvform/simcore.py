@@ -283,7 +283,8 @@ class _Block:
         deg = np.broadcast_to(lp.degS[0][:, None], (n, B)).copy()  # same-shape products
         Wd, Sd = G[:n], G[n:]
         Sd3, tmp2_3 = Sd.reshape(n, c, R), tmp2.reshape(n, c, R)
-        fast = self.static and not self.keep_run0 and lp.cz and lp.cs
+        fast = self.static and lp.cz and lp.cs
+        keep = self.keep_run0
         for i, k in enumerate(ks.tolist()):
             np.take(buf, flat[i], axis=1, out=G, mode="clip")  # [W; S](k − d) per column
             np.multiply(Sd3, comp[i], out=tmp2_3)
@@ -295,7 +296,7 @@ class _Block:
             if not fast:
                 self._advance(i + 1, k)
                 continue
-            # `_advance` inlined (the common case: fixed offsets, both gains, not run 0's block)
+            # `_advance` inlined (the common case: fixed offsets, both gains nonzero)
             np.multiply(S, lp.kz, out=tmp2)
             Zn = hist[i + 1]
             np.add(hist[i], tmp2, out=Zn)
@@ -303,6 +304,8 @@ class _Block:
             np.add(Zn, S, out=W)
             o = ((k + 1) % self.L) * B
             buf[:, o : o + B] = WS
+            if keep:
+                self.hist_v[i + 1] = S[:, ::R] / lp.sb
 
     def _free_steps(self, ks: np.ndarray, bld: np.ndarray) -> None:
         """One topology, no delay: (A − deg) W(k) + b (α x0 + β v0)(k), one product."""
