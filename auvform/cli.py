@@ -20,7 +20,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
@@ -92,6 +92,16 @@ TextJsonFormat = Annotated[
 ]
 FleetFileArgument = Annotated[Path, typer.Argument(help="A fleet file.")]
 GridAxisOption = Annotated[str | None, typer.Option(help="START:STOP:NUM (inclusive) or a value.")]
+QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
+]
+ProgressOption = Annotated[
+    bool | None,
+    typer.Option(
+        "--progress/--no-progress",
+        help="Progress on stderr (default: only when stderr is a terminal).",
+    ),
+]
 
 
 def _version(value: bool) -> None:
@@ -221,15 +231,10 @@ def _write_or_fail(fn: Any, *args: Any) -> Any:
 
 def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:
     """The --alpha/--beta/--T overrides, with the fleet file's bounds."""
-    from auvform.limits import MAX_GAIN, MAX_PERIOD
-    from auvform.options import OptionError, parse_number
+    from auvform.options import OptionError, parse_gain
 
     try:
-        return (
-            parse_number(alpha, "--alpha", hi=MAX_GAIN),
-            parse_number(beta, "--beta", hi=MAX_GAIN),
-            parse_number(T, "--T", hi=MAX_PERIOD),
-        )
+        return (parse_gain(alpha, "--alpha"), parse_gain(beta, "--beta"), parse_gain(T, "--T"))
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
 
@@ -250,25 +255,12 @@ def _load(file: str, large: bool = False) -> FleetConfig:
     return fleet
 
 
-class _Progress:
-    """Progress of a long phase on stderr: a spinner on a terminal, plain lines when asked for
-    with --progress elsewhere, nothing with -q or when stderr is not a terminal."""
+def _progress_view(quiet: bool, forced: bool | None) -> Any:
+    """Progress of the long phases on stderr (`auvform.report.progress.ProgressView`): bars on
+    a terminal, plain lines with --progress elsewhere, nothing with -q or --no-progress."""
+    from auvform.report.progress import ProgressView
 
-    def __init__(self, quiet: bool, forced: bool | None) -> None:
-        err = _err()
-        self.on = not quiet and (forced if forced is not None else err.is_terminal)
-        self.live = self.on and err.is_terminal
-
-    @contextlib.contextmanager
-    def phase(self, text: str) -> Iterator[None]:
-        if not self.on:
-            yield
-        elif self.live:
-            with _err().status(text):
-                yield
-        else:
-            _say(f"auvform: {text}")
-            yield
+    return ProgressView(_err(), quiet, forced)
 
 
 # --------------------------------------------------------------------------- certify
@@ -334,16 +326,8 @@ def certify(
             "ones, venv, node_modules and __pycache__ are always skipped.",
         ),
     ] = None,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", "-q", help="No progress and no summary line.")
-    ] = False,
-    progress: Annotated[
-        bool | None,
-        typer.Option(
-            "--progress/--no-progress",
-            help="Progress on stderr (default: only when stderr is a terminal).",
-        ),
-    ] = None,
+    quiet: QuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Certify that each fleet holds formation: certified, rejected (with a witness) or inconclusive.
 
@@ -366,7 +350,7 @@ def certify(
     )
     opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
     results, fleets = _certify_files(
-        files, fmt, gains, opts, output, certificates, _Progress(quiet, progress)
+        files, fmt, gains, opts, output, certificates, _progress_view(quiet, progress)
     )
     if save_certificate is not None:
         _store_certificates(results, fleets, save_certificate)
@@ -456,7 +440,7 @@ def _certify_files(
             results.append(r)
             if stream.certificate_status is not None:
                 stream.certificate_status.append(status)
-            stream.add(r)
+            stream.add(r, fleets.get(i - 1))
         stream.finish(results, seconds, warnings)
     return results, fleets
 
@@ -571,6 +555,7 @@ class _ResultStream:
         self.sink = sink
         self.output = output
         self.certificate_status: list[str | None] | None = None
+        self.delays: list[dict[str, Any] | None] = []  # delays given in seconds, per result
         if fmt == "text" and sink is not None:
             from rich.console import Console
 
@@ -600,12 +585,18 @@ class _ResultStream:
         if text:
             fh.write(text if text.endswith("\n") else text + "\n")
 
-    def add(self, r: Any) -> None:
+    def add(self, r: Any, fleet: FleetConfig | None = None) -> None:
+        about = None  # a delay given in seconds: the samples it became, said with the result
+        if fleet is not None and fleet.delay is not None and fleet.delay.seconds is not None:
+            from auvform.report.json import delay_to_dict
+
+            about = delay_to_dict(fleet.delay, fleet.gains.T)
+        self.delays.append(about)
         with self._writing():
             if self.fmt == "text":
                 from auvform.report.text import render_result
 
-                render_result(r, self.console)
+                render_result(r, self.console, [about["text"]] if about else [])
             elif self.fmt == "github":
                 from auvform.report.github import render_github
 
@@ -617,12 +608,15 @@ class _ResultStream:
                 from auvform.report.json import results_to_json
 
                 text = results_to_json(results, warnings)
-                if self.certificate_status is not None:
+                if self.certificate_status is not None or any(self.delays):
                     import json
 
                     doc = json.loads(text)
-                    for entry, status in zip(doc["results"], self.certificate_status):
+                    for entry, status in zip(doc["results"], self.certificate_status or []):
                         entry["certificate"] = status
+                    for entry, delay in zip(doc["results"], self.delays):
+                        if delay is not None:
+                            entry["delay"] = delay
                     text = json.dumps(doc, indent=2, allow_nan=False)
                 self._write(text)
             elif self.fmt == "junit":
@@ -729,86 +723,108 @@ def main() -> None:
 # --------------------------------------------------------------------------- simulate
 
 
+# simulate's options, declared once here so the command stays a short list of names
+RunsOption = Annotated[
+    str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–10000.")
+]
+PlotDirOption = Annotated[
+    Path | None,
+    typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
+]
+SaveOption = Annotated[
+    Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
+]
+PathOption = Annotated[
+    str | None,
+    typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
+]
+DurationOption = Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")]
+SeedOption = Annotated[
+    str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
+]
+DelayScheduleOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="S",
+        help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
+    ),
+]
+TopologyScheduleOption = Annotated[
+    str | None,
+    typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
+]
+ToleranceOption = Annotated[
+    str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
+]
+PlantOption = Annotated[
+    str,
+    typer.Option(
+        metavar="double-integrator|remus100",
+        help="double-integrator (the paper's model (7)) or remus100.",
+    ),
+]
+ParamsOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="prestero|prestero-neutral|fossen",
+        help="REMUS parameter set (default prestero-neutral with real actuators, prestero "
+        "with --actuation full).",
+    ),
+]
+SaturationOption = Annotated[
+    bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
+]
+LagOption = Annotated[
+    str | None,
+    typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
+]
+SubstepsOption = Annotated[
+    str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
+]
+ActuationOption = Annotated[
+    str,
+    typer.Option(
+        metavar="real|full",
+        help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
+        "or full (the paper's linearization with virtual sway and heave thrusters).",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="ADDRESS",
+        help="Dask distributed scheduler: run the remus100 runs there in chunks "
+        "(needs the 'cluster' extra).",
+    ),
+]
+SimulateQuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress on stderr.")]
+
+
 @app.command()
 def simulate(
     file: FleetFileArgument,
-    runs: Annotated[
-        str | None, typer.Option(metavar="N", help="Monte-Carlo runs (seeded), 1–100000.")
-    ] = None,
-    plot: Annotated[
-        Path | None,
-        typer.Option(help="Write PNG and SVG figures into this folder (created, not its parents)."),
-    ] = None,
-    save: Annotated[
-        Path | None, typer.Option(help="Write run 0's trajectories to FILE.npz or FILE.csv.")
-    ] = None,
+    runs: RunsOption = None,
+    plot: PlotDirOption = None,
+    save: SaveOption = None,
     format: TextJsonFormat = "text",
-    path: Annotated[
-        str | None,
-        typer.Option(metavar="P", help="Leader path: paper-2d, paper-3d, line, waypoints."),
-    ] = None,
-    duration: Annotated[str | None, typer.Option(metavar="S", help="Seconds to simulate.")] = None,
-    seed: Annotated[
-        str | None, typer.Option(metavar="K", help="Seed for initial states and delay draws.")
-    ] = None,
-    delay_schedule: Annotated[
-        str | None,
-        typer.Option(
-            metavar="S",
-            help="random, max, constant, constant:D, witness, or a comma list like 3,4,2.",
-        ),
-    ] = None,
-    topology_schedule: Annotated[
-        str | None,
-        typer.Option(metavar="S", help="random, witness, or name:samples,name:samples."),
-    ] = None,
-    tolerance: Annotated[
-        str | None, typer.Option(metavar="M", help="Formation tolerance in metres.")
-    ] = None,
+    path: PathOption = None,
+    duration: DurationOption = None,
+    seed: SeedOption = None,
+    delay_schedule: DelayScheduleOption = None,
+    topology_schedule: TopologyScheduleOption = None,
+    tolerance: ToleranceOption = None,
     alpha: AlphaOption = None,
     beta: BetaOption = None,
     T: PeriodOption = None,
-    plant: Annotated[
-        str,
-        typer.Option(
-            metavar="double-integrator|remus100",
-            help="double-integrator (the paper's model (7)) or remus100.",
-        ),
-    ] = "double-integrator",
-    params: Annotated[
-        str | None,
-        typer.Option(
-            metavar="prestero|prestero-neutral|fossen",
-            help="REMUS parameter set (default prestero-neutral with real actuators, prestero "
-            "with --actuation full).",
-        ),
-    ] = None,
-    saturation: Annotated[
-        bool, typer.Option("--saturation/--no-saturation", help="Fin and thrust limits (remus100).")
-    ] = True,
-    lag: Annotated[
-        str | None,
-        typer.Option(metavar="S", help="First-order actuator lag in seconds (remus100)."),
-    ] = None,
-    substeps: Annotated[
-        str, typer.Option(metavar="N", help="RK4 substeps per sample period (remus100), 1–1000.")
-    ] = "4",
-    actuation: Annotated[
-        str,
-        typer.Option(
-            metavar="real|full",
-            help="remus100: real (propeller, rudder, stern planes under guidance and autopilots) "
-            "or full (the paper's linearization with virtual sway and heave thrusters).",
-        ),
-    ] = "real",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            metavar="ADDRESS",
-            help="Dask distributed scheduler: run the remus100 runs there in chunks "
-            "(needs the 'cluster' extra).",
-        ),
-    ] = None,
+    plant: PlantOption = "double-integrator",
+    params: ParamsOption = None,
+    saturation: SaturationOption = True,
+    lag: LagOption = None,
+    substeps: SubstepsOption = "4",
+    actuation: ActuationOption = "real",
+    scheduler: SchedulerOption = None,
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Simulate the fleet in closed loop: trajectories, errors and honest formation metrics.
 
@@ -848,7 +864,7 @@ def simulate(
         except ValueError as exc:
             _fail(str(exc), o.fmt)
         raise typer.Exit(code)
-    result = _run_simulation(file, fleet, o, warnings)
+    result = _run_simulation(file, fleet, o, warnings, _progress_view(quiet, progress))
     summary = _write_simulation_outputs(result, fleet, warnings, plot, save, o.fmt)
     raise typer.Exit(0 if summary["converged"] else 1)
 
@@ -884,9 +900,9 @@ def _parse_simulate_options(
     from auvform.options import (
         OptionError,
         parse_choice,
-        parse_delay_schedule,
         parse_integer,
         parse_number,
+        parse_simulation_option,
     )
 
     runs, duration, seed, tolerance, path = spec_texts
@@ -895,11 +911,15 @@ def _parse_simulate_options(
     fmt = _format(format, FORMATS_TEXT_JSON)
     a, b, t = _gains(*gain_texts, fmt)
     try:
+        # the rules of the file's simulation section (auvform.options, shared with config)
         overrides: dict[str, Any] = {
-            "runs": parse_integer(runs, "--runs", lo=1, hi=100_000),
-            "duration": parse_number(duration, "--duration", hi=1e7),
-            "seed": parse_integer(seed, "--seed", lo=0, hi=2**63 - 1),
-            "tolerance": parse_number(tolerance, "--tolerance", hi=1e9),
+            key: parse_simulation_option(f"--{key}", text)
+            for key, text in (
+                ("runs", runs),
+                ("duration", duration),
+                ("seed", seed),
+                ("tolerance", tolerance),
+            )
         }
         plant_v = parse_choice(plant, "--plant", ("double-integrator", "remus100"))
         actuation_v = parse_choice(actuation, "--actuation", ("real", "full"))
@@ -917,8 +937,8 @@ def _parse_simulate_options(
         if path is not None:
             from auvform.paths import PATHS
 
-            overrides["path"] = parse_choice(path, "--path", PATHS)
-        delay_v = None if delay_schedule is None else parse_delay_schedule(delay_schedule)
+            overrides["path"] = parse_simulation_option("--path", path, paths=PATHS)
+        delay_v = parse_simulation_option("--delay-schedule", delay_schedule)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     assert plant_v is not None and actuation_v is not None
@@ -982,9 +1002,10 @@ def _simulation_fleet(file: Path, o: _SimulateOptions) -> tuple[FleetConfig, lis
 
 
 def _run_simulation(
-    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str]
+    file: Path, fleet: FleetConfig, o: _SimulateOptions, warnings: list[str], view: Any
 ) -> Any:
-    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2)."""
+    """Run the fleet through the chosen plant (a bad spec or witness: one line, exit 2), with
+    progress on stderr as ``view`` decides (`auvform.report.progress`)."""
     from auvform.config import ConfigError
     from auvform.simulate import simulate as run_simulation
     from auvform.simulate import spec_from_fleet
@@ -993,53 +1014,56 @@ def _run_simulation(
         if "witness" in (o.delay_schedule or "", o.topology_schedule or ""):
             o.overrides["witness"] = _witness_for(fleet)
         spec = spec_from_fleet(fleet, **o.overrides)
-        if o.plant == "remus100" and o.actuation == "real":
-            from auvform.plants.bridge import run_guided
-
-            with _Progress(False, None).phase(
-                f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"
-            ):
-                result = run_guided(
-                    fleet,
-                    spec,
-                    o.params,
-                    substeps=o.substeps,
-                    lag=o.lag or None,
-                    scheduler=o.scheduler,
-                )
-            for w in result.meta.get("warnings", []):
-                _say(f"auvform: warning: {w}")
-        elif o.plant == "remus100":
-            from auvform.plants.closed_loop import run_plant
-
-            if spec.runs > 1:
-                _say("auvform: warning: --plant remus100 simulates run 0 only")
-                warnings.append("--plant remus100 simulates run 0 only")
-            with _Progress(False, None).phase("simulating through the REMUS 100 plant"):
-                result = run_plant(
-                    fleet,
-                    spec,
-                    "remus100",
-                    o.params,
-                    saturation=o.saturation,
-                    lag=o.lag or None,
-                    substeps=o.substeps,
-                )
-            for w in result.meta.get("warnings", []):
-                _say(f"auvform: warning: {w}")
+        if o.plant == "remus100":
+            result = _run_remus(fleet, spec, o, warnings, view)
         else:
-            from rich.progress import Progress
-
-            err = _err()
-            with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
-                task = bar.add_task(f"simulating {spec.runs} run(s)", total=None)
+            with view.phase(f"simulating {spec.runs} run(s)") as handle:
+                # the callback runs in the simulation's worker thread, where ticks are silent
                 result = run_simulation(
-                    fleet, spec, progress=lambda k, total: bar.update(task, advance=k, total=total)
+                    fleet, spec, progress=lambda k, total: handle.add("simulation", k, total)
                 )
     except ConfigError as exc:
         _fail(str(exc), o.fmt, exc)
     except ValueError as exc:
         _fail(f"{file}: {exc}", o.fmt)
+    return result
+
+
+def _run_remus(
+    fleet: FleetConfig, spec: Any, o: _SimulateOptions, warnings: list[str], view: Any
+) -> Any:
+    """``--plant remus100``: the guided runs (real actuators) or run 0 under the paper's
+    linearization (full actuation); the plant's warnings told on stderr."""
+    if o.actuation == "real":
+        from auvform.plants.bridge import run_guided
+
+        with view.phase(f"simulating {spec.runs} run(s) through the REMUS 100 autopilots"):
+            result = run_guided(
+                fleet,
+                spec,
+                o.params,
+                substeps=o.substeps,
+                lag=o.lag or None,
+                scheduler=o.scheduler,
+            )
+    else:
+        from auvform.plants.closed_loop import run_plant
+
+        if spec.runs > 1:
+            _say("auvform: warning: --plant remus100 simulates run 0 only")
+            warnings.append("--plant remus100 simulates run 0 only")
+        with view.phase("simulating through the REMUS 100 plant"):
+            result = run_plant(
+                fleet,
+                spec,
+                "remus100",
+                o.params,
+                saturation=o.saturation,
+                lag=o.lag or None,
+                substeps=o.substeps,
+            )
+    for w in result.meta.get("warnings", []):
+        _say(f"auvform: warning: {w}")
     return result
 
 
@@ -1054,6 +1078,11 @@ def _write_simulation_outputs(
     """The figures (``--plot``), trajectories (``--save``) and the summary on stdout (returned)."""
     summary: dict[str, Any] = result.summary()
     summary["file"] = fleet.path
+    if fleet.delay is not None and fleet.delay.seconds is not None:
+        from auvform.report.json import delay_to_dict
+
+        summary["delay"] = delay_to_dict(fleet.delay, fleet.gains.T)  # the samples it became
+        _say(f"auvform: {summary['delay']['text']}")
     summary["warnings"] = warnings + [
         w for w in result.meta.get("warnings", []) if w not in warnings
     ]
@@ -1249,6 +1278,8 @@ def sweep(
             help="Optional wall-clock limit (s) for certifying; its expiry is reported.",
         ),
     ] = None,
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
@@ -1261,7 +1292,7 @@ def sweep(
         format, top, margin, (budget, time_limit), delay, out_file, plot
     )
     t_start = time.perf_counter()
-    fleet, grid = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    fleet, grid, about = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
     if fleet.sparse:  # a large fleet: the grid on the sparse enclosure (auvform.large)
         from auvform.report.large import large_sweep
 
@@ -1275,10 +1306,14 @@ def sweep(
         except ValueError as exc:
             _fail(str(exc), fmt)
         raise typer.Exit(code)
-    result = _run_sweep(fleet, grid, top_v, margin_v)
+    view = _progress_view(quiet, progress)
+    result = _run_sweep(fleet, grid, top_v, margin_v, view)
     from auvform.tuning import sweep_document
 
-    doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    with view.phase("certifying the best points" if certify_best else "ranking the points"):
+        doc = sweep_document(fleet, result, top_v, certify_best, budget)
+    if about is not None:  # the delay was given in seconds: say what it became
+        doc["delay"] = about
     _warn(doc["warnings"])
     _write_sweep_outputs(result, fleet, doc, out_file, plot)
     doc["process_seconds"] = time.perf_counter() - t_start
@@ -1342,8 +1377,9 @@ def _sweep_fleet_and_grid(
     delay: str | None,
     delay_v: tuple[int, int] | None,
     varying: bool | None,
-) -> tuple[FleetConfig, Any]:
-    """The fleet with the delay overrides, and the (α, β, T) grid (defaults by delay)."""
+) -> tuple[FleetConfig, Any, dict[str, Any] | None]:
+    """The fleet with the delay overrides, the (α, β, T) grid (defaults by delay), and for a
+    delay given in seconds what it became (`_sweep_delay_in_samples`)."""
     import numpy as np
 
     from auvform.config import ConfigError, Delay
@@ -1359,7 +1395,7 @@ def _sweep_fleet_and_grid(
     if delay is not None:
         d = None if delay_v is None else Delay(*delay_v, True if varying is None else varying)
     if d is not None and varying is not None:
-        d = Delay(d.min, d.max, varying)
+        d = replace(d, varying=varying)
     fleet = fleet.with_delay(d)
     defaults = (
         ("0.01:1:100", "0.01:2:100", "0.05:0.5:100")
@@ -1383,6 +1419,10 @@ def _sweep_fleet_and_grid(
         _fail(str(exc), fmt)
     if grid.points > 10**9:
         _fail(f"grid of {grid.points} points is too large (at most 10^9)", fmt)
+    about = None
+    if fleet.delay is not None and fleet.delay.seconds is not None:
+        fleet, about = _sweep_delay_in_samples(fleet, grid, fmt)
+        d = fleet.delay
     from auvform.sweep import MAX_SWEEP_WORK, grid_work
 
     work = grid_work(fleet, grid.points, d)
@@ -1393,24 +1433,50 @@ def _sweep_fleet_and_grid(
             "or a smaller delay range",
             fmt,
         )
-    return fleet, grid
+    return fleet, grid, about
 
 
-def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float) -> Any:
-    """The exact sweep over ``grid`` (progress on a terminal stderr)."""
-    from rich.progress import Progress
+def _sweep_delay_in_samples(
+    fleet: FleetConfig, grid: Any, fmt: str
+) -> tuple[FleetConfig, dict[str, Any]]:
+    """A delay given in seconds is a different sample range at each T (`Delay.from_seconds`),
+    and the sweep computes one sample range for the whole grid: with one T it is derived at
+    that T (and said on stderr and in the JSON ``delay``); with several, the sweep refuses."""
+    from auvform.config import ConfigError, Delay
+    from auvform.report.json import delay_to_dict
 
+    d = fleet.delay
+    assert d is not None and d.seconds is not None
+    periods = sorted({float(t) for t in grid.T})
+    if len(periods) != 1:
+        _fail(
+            f"{fleet.path}: the delay is given in seconds ({d.describe(None)} at the file's T), "
+            f"which is a different sample range at each T of the grid "
+            f"({', '.join(f'{t:g}' for t in periods)} s): sweep one T at a time (--T "
+            f"{periods[0]:g}) or give --delay MIN:MAX in samples",
+            fmt,
+        )
+    at = Delay.from_seconds(*d.seconds, periods[0], d.varying)
+    try:
+        fleet = fleet.with_delay(replace(at, seconds=None), source="--T")
+    except ConfigError as exc:
+        _fail(f"{exc} (the delay {at.describe(periods[0])})", fmt, exc)
+    about = delay_to_dict(at, periods[0])
+    _say(f"auvform: {about['text']}")
+    return fleet, about
+
+
+def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any) -> Any:
+    """The exact sweep over ``grid``, with its progress as ``view`` decides."""
     from auvform.sweep import sweep as run_sweep
 
-    err = _err()
-    with Progress(console=err, transient=True, disable=not err.is_terminal) as bar:
-        task = bar.add_task("sweeping", total=grid.points)
+    with view.phase(f"sweeping {grid.points} points") as handle:
         return run_sweep(
             fleet,
             grid,
             top=max(top, 200),
             margin=margin,
-            progress=lambda k, _n: bar.advance(task, k),
+            progress=lambda k, _n: handle.add("sweep", k, grid.points),
         )
 
 
@@ -1453,6 +1519,8 @@ def margins(
     max_delay: Annotated[
         str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
     ] = "8",
+    quiet: SimulateQuietOption = False,
+    progress: ProgressOption = None,
 ) -> None:
     """Margins of the file's gains: the largest delay still certified, and the gain box.
 
@@ -1478,8 +1546,8 @@ def margins(
     from auvform.margins import margins as run_margins
 
     try:
-        fleet = _load(str(file)).with_gains(a, b, t)
-        with _Progress(False, None).phase(f"bisecting the margins of {file}"):
+        fleet, held = _margins_fleet(_load(str(file)).with_gains(a, b, t))
+        with _progress_view(quiet, progress).phase(f"bisecting the margins of {file}"):
             m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
@@ -1492,12 +1560,34 @@ def margins(
             from auvform.report.json import jsonable
             from auvform.report.margins import margins_to_dict
 
-            _write_stdout(json.dumps(jsonable(margins_to_dict(m)), indent=2))
+            doc = margins_to_dict(m)
+            if held is not None:
+                doc["delay_in_seconds"] = held
+            _write_stdout(json.dumps(jsonable(doc), indent=2))
         else:
             from auvform.report.margins import render_margins
 
-            render_margins(m, _out())
+            render_margins(m, _out(), [held["note"]] if held is not None else [])
     raise typer.Exit(0 if m.verdict == "certified" else 1)
+
+
+def _margins_fleet(fleet: FleetConfig) -> tuple[FleetConfig, dict[str, Any] | None]:
+    """The fleet whose margins are searched. A delay given in seconds is held at the samples
+    it is at the fleet's T for every point tested: the margins search T down to a tenth of
+    it, where the seconds would be ten times the samples (past 50, or a slow lifted loop),
+    so the T margin is stated for the samples, and said so (stderr, text, JSON)."""
+    d = fleet.delay
+    if d is None or d.seconds is None:
+        return fleet, None
+    from auvform.report.json import delay_to_dict
+
+    held = delay_to_dict(d, fleet.gains.T)
+    held["note"] = (
+        f"{held['text']}: the margins hold it at {d.min}..{d.max} samples at every point "
+        "tested (the T margin scales the delay in seconds with T)"
+    )
+    _say(f"auvform: {held['note']}")
+    return fleet.with_delay(replace(d, seconds=None)), held
 
 
 # --------------------------------------------------------------------------- verify

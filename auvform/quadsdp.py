@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from auvform import progress
 from auvform.switching import (
     MAX_SDP_COST,
     QuadraticCertificate,
@@ -162,6 +163,7 @@ def quadratic_certificate(
             break
         if work is not None:
             work.solves += 1
+        progress.tick_item("SDP solves (Clarabel)", g, targets)
         Pt = _solve(tm, g)
         if Pt is None:
             continue

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvform.progress import tick as progress_tick
+
 __all__ = ["BLOCK_COLUMNS", "DIVERGED", "simulate_core", "threads"]
 
 DIVERGED = 1e8  # metres: a run past this error has diverged
@@ -204,6 +206,7 @@ class _Block:
                 self.evaluate(k0, k0 + steps)
                 if progress is not None:
                     progress(steps)
+                progress_tick("simulation", k0 + steps, lp.K)  # no-op unless listened to
                 self.hist[0] = self.hist[steps]
                 if self.keep_run0:
                     self.hist_v[0] = self.hist_v[steps]

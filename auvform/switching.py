@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from auvform import progress
+
 __all__ = [
     "MAX_SDP_COST",
     "DwellResult",
@@ -105,11 +107,21 @@ class QuadraticCertificate:
     gammas: tuple[float, ...]
     margin: float
     method: str
+    scale: np.ndarray | None = None
+    """Powers of two d with P = D P̂ D (D = diag d) and P̂ well conditioned, or None: P was
+    verified as P̂ against the modes D A D⁻¹ (`verify_quadratic_certificate`)."""
 
     @property
     def condition(self) -> float:
-        w = np.linalg.eigvalsh(self.P)
-        return float(w[-1] / w[0])
+        """cond(P), or for a scaled P = D P̂ D the bound cond(P̂)·(max d / min d)² (from
+        λ_min(P) ≥ λ_min(P̂) min d², λ_max(P) ≤ λ_max(P̂) max d²), so √condition is a valid
+        transient constant κ either way."""
+        if self.scale is None:
+            w = np.linalg.eigvalsh(self.P)
+            return float(w[-1] / w[0])
+        d = self.scale
+        w = np.linalg.eigvalsh(self.P / np.outer(d, d))
+        return float(w[-1] / w[0]) * float(d.max() / d.min()) ** 2
 
 
 def _pnorm_factor(P: np.ndarray) -> np.ndarray | None:
@@ -131,15 +143,42 @@ def _transform(L: np.ndarray, A: np.ndarray) -> np.ndarray:
     return G
 
 
+def _powers_of_two(d: np.ndarray) -> bool:
+    m, e = np.frexp(d)
+    return bool(np.all(m == 0.5) and np.all(np.abs(e) <= 400))
+
+
 def verify_quadratic_certificate(
-    P: np.ndarray, matrices: Sequence[np.ndarray], method: str = "given"
+    P: np.ndarray,
+    matrices: Sequence[np.ndarray],
+    method: str = "given",
+    scale: np.ndarray | None = None,
 ) -> QuadraticCertificate | None:
     """Check a candidate P independently of how it was found.
 
     Returns None if P is not positive definite. The margin accounts for rounding in the
     Cholesky factorization, the triangular solves and the singular values: it grows with the
     dimension and the condition number of P (a first-order backward-error bound, padded ×64).
+
+    ``scale``, powers of two d (|log₂ d| ≤ 400), verifies a badly scaled P = D P̂ D as P̂ against
+    the modes D A D⁻¹: ‖A‖_P = ‖D A D⁻¹‖_P̂, and dividing or multiplying by powers of two is
+    exact in floating point (no entry may come near the subnormal range), so the proof is the
+    same while the margin depends on cond(P̂), not cond(P) (docs/theory.md §3).
     """
+    if scale is not None:
+        d = np.asarray(scale, dtype=float)
+        if d.shape != (P.shape[0],) or not _powers_of_two(d):
+            return None
+        Ph = np.asarray(P, dtype=float) / np.outer(d, d)
+        scaled = [d[:, None] * np.asarray(A, dtype=float) / d[None, :] for A in matrices]
+        tiny = 2.0**-960
+        if any(np.any((X != 0) & (np.abs(X) < tiny)) for X in [Ph, *scaled]):
+            return None
+        cert = verify_quadratic_certificate(Ph, scaled, method)
+        if cert is None:
+            return None
+        S = (P + P.T) / 2.0
+        return QuadraticCertificate(S, cert.gamma, cert.gammas, cert.margin, method, d)
     L = _pnorm_factor(np.asarray(P, dtype=float))
     if L is None:
         return None
@@ -395,6 +434,7 @@ def search_products(
             stopped = "work"
             break
         work += level
+        progress.tick("switching product search", k, max_depth)
         depth = k
         count += prods.shape[0]
         canon = np.nonzero(_canonical(seqs, m))[0]
@@ -514,6 +554,92 @@ def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> fl
     return None
 
 
+# --------------------------------------------------------------------------- greedy cycles
+
+
+def _period(seq: Sequence[int]) -> int | None:
+    """The shortest period p ≤ L/2 of the last half (L symbols) of ``seq``, or None.
+
+    >>> _period([5, 5, 0, 1, 1, 0, 1, 1, 0, 1, 1, 0, 1, 1])
+    3
+    >>> _period([0, 1, 2, 3, 4, 5]) is None
+    True
+    """
+    tail = np.asarray(seq[len(seq) - len(seq) // 2 :])
+    for p in range(1, len(tail) // 2 + 1):
+        if np.array_equal(tail[p:], tail[:-p]):
+            return p
+    return None
+
+
+def greedy_cycle(
+    matrices: Sequence[np.ndarray],
+    *,
+    steps: int = 16384,
+    starts: int = 2,
+    max_work: float = DEFAULT_PRODUCT_WORK,
+    norm_factor: np.ndarray | None = None,
+) -> tuple[float, tuple[int, ...]]:
+    """A lower bound on the JSR from greedy trajectories, and the periodic sequence behind it.
+
+    From ``starts`` fixed pseudo-random states, every step applies the mode under which the
+    state grows most (in the norm ‖Lᵀx‖ when ``norm_factor`` L is given, e.g. the Cholesky
+    factor of a Lyapunov function's P), and renormalizes. Such a trajectory settles into a
+    periodic mode sequence — the resonance that destabilizes, or the slowest-decaying cycle —
+    which branch and bound reaches only at a depth of hundreds. The repeating tail Π of the
+    sequence gives ρ(Π)^(1/p) ≤ JSR (returned with the cycle in time order; -1 and () when no
+    cycle settled). Only matrix–vector products until a cycle is found, all counted in ``max_work``
+    (N² per product, N³ per factor of the cycle and 10 N³ for its eigenvalues); deterministic.
+    Whatever it returns is a candidate: a witness must still be proven (`proven_growth`).
+    """
+    mats = np.asarray(matrices, dtype=float)
+    m, N = mats.shape[0], mats.shape[1]
+    per_step = 2.0 * m * N * N
+    steps = int(min(steps, 0.5 * max_work / (per_step * max(1, starts))))
+    if steps < 64 or m < 2:
+        return -1.0, ()
+    rng = np.random.default_rng(20261213)
+    W = np.eye(N) if norm_factor is None else norm_factor.T
+    best: float = -1.0
+    best_cycle: tuple[int, ...] = ()
+    budget = 0.5 * max_work
+    for _ in range(starts):
+        x = rng.standard_normal(N)
+        seq: list[int] = []
+        for _k in range(steps):
+            Y = mats @ x  # (m, N): every mode applied
+            g = np.linalg.norm(Y @ W.T, axis=1)
+            i = int(np.argmax(g))
+            if not g[i] > 0 or not math.isfinite(float(g[i])):
+                break
+            seq.append(i)
+            x = Y[i] / g[i]
+        p = _period(seq)
+        if p is None:
+            continue
+        cycle = tuple(seq[-p:])
+        cost = (p + EIG_UNITS) * float(N) ** 3
+        if cost > budget:
+            continue
+        budget -= cost
+        Pi = np.eye(N)
+        logscale = 0.0
+        for s_ in cycle:
+            Pi = mats[s_] @ Pi
+            nrm = float(np.linalg.norm(Pi))
+            if nrm == 0.0:
+                break
+            Pi /= nrm
+            logscale += math.log(nrm)
+        rho = float(np.max(np.abs(np.linalg.eigvals(Pi))))
+        if rho <= 0.0:
+            continue
+        growth = math.exp((math.log(rho) + logscale) / p)
+        if growth > best:
+            best, best_cycle = growth, cycle
+    return best, best_cycle
+
+
 # --------------------------------------------------------------------------- beam search
 
 
@@ -580,6 +706,7 @@ def beam_search(
         if work + cost > max_work:
             break
         work += cost
+        progress.tick("beam search for a witness", level + 1, depth)
         ks = np.array(kept)
         new = np.einsum("bij,kjl->bkil", mats, prods[ks]).reshape(-1, N, N)
         nn = np.linalg.norm(new, axis=(1, 2))
@@ -888,6 +1015,7 @@ def dwell_time_bound(
             mid = (lo + hi) // 2
             c = _gc_dwell(groups, mid)
             solves += 1
+            progress.tick("dwell-time SDP bisection", solves, sdp_solves)
             if c is not None:
                 hi, best_cert, method = mid, c, c.method
             else:
@@ -1070,13 +1198,23 @@ def analyze_switching(
     # 2. a common quadratic Lyapunov function
     N = mats[0].shape[0]
     cost = sdp_cost(N, len(mats))
-    if use_sdp and cost > MAX_SDP_COST:
+    if use_sdp and cost > MAX_SDP_COST and lower <= 1 + tol and len(mats) > 1:
+        # the whole SDP is out of reach; a block-triangular family's blocks may not be
+        from auvform.blockcert import block_certificate
+
+        spent = [0]
+        cert = block_certificate(mats, solves=spent)
+        solves += spent[0]
+        if cert is not None and cert.gamma < upper:
+            upper, upper_method = cert.gamma, cert.method
+        else:
+            cert = None
+            notes.append(
+                f"a common quadratic Lyapunov function on the {N}-dimensional state with "
+                f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at "
+                f"most {MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
+            )
         use_sdp = False
-        notes.append(
-            f"a common quadratic Lyapunov function on the {N}-dimensional state with "
-            f"{len(mats)} modes would cost {cost:.1e} work units per solver iteration (at most "
-            f"{MAX_SDP_COST:.1e}), so it was skipped; only product bounds were used"
-        )
     if lower <= 1 + tol and use_sdp:
         cert, solves = _quadratic_upper(mats, rhos, lower, quick)
         if cert is not None and cert.gamma < upper:
@@ -1102,8 +1240,19 @@ def analyze_switching(
                 f"a product grows ×{lower:.6f} per step in floating point, but its growth could "
                 "not be proven (numerically fragile)"
             )
-    # 4. undecided: look for products made of runs (powers of one mode), which branch and
-    # bound reaches only at great depth
+    # 4. undecided: greedy trajectories settle into the resonant cycle (hundreds of steps);
+    # then products made of runs (powers of one mode); branch and bound reaches neither
+    if witness is None and not upper < 1 - tol and len(mats) > 1:
+        factor = None if cert is None else _pnorm_factor(cert.P)
+        g, cycle = greedy_cycle(mats, max_work=max_work, norm_factor=factor)
+        if g > lower:
+            lower = g
+            notes.append(
+                f"a greedy trajectory settled into a cycle of {len(cycle)} steps growing "
+                f"×{g:.6f} per step (a lower bound)"
+            )
+        if g > 1 + tol:
+            witness = _witness(mats, labels, cycle, g, replay_matrices)
     if witness is None and not upper < 1 - tol and len(mats) > 1:
         rw = run_witness([[A] for A in mats], 1, max_work=max_work)
         if rw is not None and rw[0] > 1 + tol:
