@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvform.certification import CertifyResult
-from auvform.config import Delay
-from auvform.report.evidence import witness_to_dict
+if TYPE_CHECKING:  # annotations only: `jsonable` must not import the certification stack
+    from auvform.certification import CertifyResult
+    from auvform.config import Delay
 
 VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 
@@ -59,6 +59,8 @@ def delay_to_dict(delay: Delay, T: float | None) -> dict[str, Any]:
 
 
 def result_to_dict(r: CertifyResult) -> dict[str, Any]:
+    from auvform.report.evidence import witness_to_dict  # the certification stack, on use
+
     out: dict[str, Any] = {
         "file": r.file,
         "name": r.name,
