@@ -1307,7 +1307,7 @@ def sweep(
             _fail(str(exc), fmt)
         raise typer.Exit(code)
     view = _progress_view(quiet, progress)
-    result = _run_sweep(fleet, grid, top_v, margin_v, view)
+    result = _run_sweep(fleet, grid, top_v, margin_v, view, out_file or plot)
     from auvform.tuning import sweep_document
 
     with view.phase("certifying the best points" if certify_best else "ranking the points"):
@@ -1466,8 +1466,11 @@ def _sweep_delay_in_samples(
     return fleet, about
 
 
-def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any) -> Any:
-    """The exact sweep over ``grid``, with its progress as ``view`` decides."""
+def _run_sweep(
+    fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any, outputs: Any
+) -> Any:
+    """The exact sweep over ``grid``, with its progress as ``view`` decides; the ρ arrays only
+    when ``outputs`` (--out, --plot) need them or the row kernel cannot replace them."""
     from auvform.sweep import sweep as run_sweep
 
     with view.phase(f"sweeping {grid.points} points") as handle:
@@ -1477,6 +1480,7 @@ def _run_sweep(fleet: FleetConfig, grid: Any, top: int, margin: float, view: Any
             top=max(top, 200),
             margin=margin,
             progress=lambda k, _n: handle.add("sweep", k, grid.points),
+            arrays_needed=bool(outputs),
         )
 
 

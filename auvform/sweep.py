@@ -63,6 +63,7 @@ __all__ = [
     "certify_best",
     "grid_work",
     "parse_range",
+    "rank_of",
     "ranked_candidates",
     "sweep",
 ]
@@ -473,6 +474,21 @@ def _rows_apply(grid: Grid, spectra: list[Any], reduced: bool, keep: bool, margi
     return bool(np.all(np.isfinite(vals)) and np.all(vals > 0))
 
 
+def rank_of(fleet: FleetConfig, result: SweepResult, rho: float) -> int | None:
+    """1 + the number of grid points with a smaller worst-case ρ (as the kept float32 array
+    holds it), or None when neither the array nor the row kernel can count them."""
+    if result.rho is not None:
+        return int(np.count_nonzero(result.rho < rho)) + 1
+    spectra, reduced = _spectra(fleet.topologies)
+    if result.delay is not None or not _rows_apply(result.grid, spectra, reduced, False, 0.0):
+        return None
+    from auvform.sweeprows import count_below
+
+    pairs = [(float(lam[0].real), float(lam[-1].real)) for lam in spectra]
+    g = result.grid
+    return count_below(g.alpha, g.beta, g.T, pairs, rho) + 1
+
+
 def sweep(
     fleet: FleetConfig,
     grid: Grid,
@@ -482,6 +498,7 @@ def sweep(
     chunk: int = 1 << 16,
     keep_arrays: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
+    arrays_needed: bool = True,
 ) -> SweepResult:
     """Evaluate the paper's and the exact verdict on every grid point (see the module doc).
 
@@ -490,16 +507,20 @@ def sweep(
     at most 2·10⁷ points). ``progress(points, total)`` is called after each chunk with the number of
     points just evaluated (possibly from two threads). Without delay, arrays or a complex spectrum,
     the row kernel `auvform.sweeprows` gives the same counts and best points bit for bit from a
-    few evaluations per row of α (docs/theory.md §9).
+    few evaluations per row of α (docs/theory.md §9). ``arrays_needed=False`` (the caller
+    writes no grid and draws no figure) lets the default skip the arrays wherever the row kernel
+    applies, since `rank_of` then counts without them.
     """
     delay = delay if delay is not None else fleet.delay
     Na, Nb, Nt = grid.shape
     N = grid.points
+    spectra, reduced = _spectra(fleet.topologies)
     keep = N <= 20_000_000 if keep_arrays is None else keep_arrays
+    if keep_arrays is None and not arrays_needed and delay is None:
+        keep = not _rows_apply(grid, spectra, reduced, False, margin)
     # stored T-major, (Nt, Na, Nb), and returned as an (Na, Nb, Nt) view
     rho_all = np.empty((Nt, Na, Nb), dtype=np.float32) if keep else None
     thm_all = np.empty((Nt, Na, Nb), dtype=bool) if keep else None
-    spectra, reduced = _spectra(fleet.topologies)
     run = _SweepRun(grid, spectra, reduced, 1.0 - margin, top, rho_all, thm_all, progress)
     notes: list[str] = []
     t0 = time.perf_counter()

@@ -41,7 +41,7 @@ import numpy as np
 
 from auvform.sweep import BOUNDARY
 
-__all__ = ["RowCounts", "feasible_mask", "row_sweep"]
+__all__ = ["RowCounts", "count_below", "feasible_mask", "row_sweep"]
 
 RowCounts = tuple[int, int, int]
 """(feasible, theorem_feasible, disagreements)."""
@@ -237,6 +237,42 @@ def feasible_mask(
         m[order] = sorted_mask
         masks.append(m.reshape(A.size, T.size, beta.size).transpose(0, 2, 1))
     return masks[0], masks[1]
+
+
+def count_below(
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    T: np.ndarray,
+    spectra: Sequence[tuple[float, float]],
+    c: float,
+) -> int:
+    """How many grid points have a worst-case ρ, rounded to float32 as the kept ρ array holds
+    it, below float32(c): the rank a point of value c gets in that array, without the array.
+
+    Rounding to float32 is monotone and commutes with max, so fl32(ρ) = max(fl32(√F),
+    fl32(√max(G, 0))) (F ≥ 0, so a negative G never sets the max) and {fl32(ρ) < c} = {fl32(√F) < c} ∩ {fl32(√G) < c}: a suffix (F is nonincreasing in α)
+    intersected with a prefix (G nondecreasing), one interval per row (module doc).
+    """
+    _order, A, br, tr = _rows(alpha, beta, T)
+    rw = _Rows(A, br, tr, spectra)
+    tops = range(len(spectra))
+    c32 = np.float32(c)
+    cap = np.full(br.size, A.size)
+    mid = np.full(br.size, A.size // 2)
+
+    def f_below(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        out: np.ndarray = np.sqrt(rw.F(rows, idx, tops)).astype(np.float32) < c32
+        return out
+
+    def g_not_below(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        # G may be negative; then max(F, G) = F (F ≥ 0), which the F side already bounds
+        g = np.maximum(rw.G(rows, idx, tops), 0.0)
+        out: np.ndarray = ~(np.sqrt(g).astype(np.float32) < c32)
+        return out
+
+    lo = _first_true(f_below, mid, cap)
+    hi = _first_true(g_not_below, mid, cap)
+    return int(np.maximum(hi - lo, 0).sum())
 
 
 def row_sweep(

@@ -41,7 +41,7 @@ def sweep_document(
     fleet: Any, result: Any, top: int, certify_best: bool, budget: Any
 ) -> dict[str, Any]:
     """The JSON document of `auvform sweep` (without timing), as plain values."""
-    from auvform.sweep import Grid, ranked_candidates
+    from auvform.sweep import Grid, rank_of, ranked_candidates
     from auvform.sweep import certify_best as certify_best_points
     from auvform.sweep import sweep as run_sweep
 
@@ -89,7 +89,8 @@ def sweep_document(
             "rho": rho_file,
             "theorem": bool(one.theorem.ravel()[0]),
         }
-        if result.rho is not None and rho_file < 1:
-            info["rank"] = int(np.count_nonzero(result.rho < rho_file)) + 1
+        rank = rank_of(fleet, result, rho_file) if rho_file < 1 else None
+        if rank is not None:
+            info["rank"] = rank
         doc["file_gains"] = info
     return doc

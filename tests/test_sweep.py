@@ -467,6 +467,13 @@ def test_row_kernel_equals_grid_kernel(tops, na, nb, nt, order, top, margin, see
     assert [c.rho for c in fast.candidates] == [float(v) for v in vals[:top]]
     if vals.size <= top or vals[top - 1] != vals[top]:
         assert set(fast.candidates) == set(full.candidates)
+    # the rank of any value, counted without the array, as the kept float32 array counts it
+    from auvform.sweep import rank_of
+
+    assert full.rho is not None and fast.rho is None
+    stored = np.unique(full.rho)
+    for c in (*rng.choice(stored, size=min(6, stored.size)), 0.5, 0.999, 1.0):
+        assert rank_of(fleet, fast, float(c)) == int(np.count_nonzero(full.rho < c)) + 1
 
 
 @given(
@@ -517,3 +524,33 @@ def test_grid_work_counts_families_and_components(tmp_path):
     fleet = directed.with_delay(Delay(2, 2))
     per = grid_work(fleet, 1, fleet.delay)
     assert per == pytest.approx(10.0 * (3 * 4) ** 3)  # one SCC of 3 (K = diag(2, 2, 1))
+
+
+def test_cli_sweep_without_outputs_skips_the_arrays_and_says_the_same(tmp_path, monkeypatch):
+    """No --out/--plot: the row kernel and `rank_of` replace the ρ arrays; the document is the
+    one the arrays give (timings aside), the file's rank included."""
+    import auvform.sweep as S
+
+    kept: list[bool] = []
+    real = S.sweep
+
+    def spy(*args, **kwargs):
+        r = real(*args, **kwargs)
+        if r.points > 1:  # the grid, not the file's own one-point sweep
+            kept.append(r.rho is not None)
+        return r
+
+    monkeypatch.setattr(S, "sweep", spy)
+    cfg = str(CONFIGS / "paper-example-1.yaml")
+    plain = runner.invoke(app, ["sweep", cfg, "--format", "json", "--no-certify"])
+    out = tmp_path / "grid.npz"
+    with_out = runner.invoke(
+        app, ["sweep", cfg, "--format", "json", "--no-certify", "--out", str(out)]
+    )
+    assert plain.exit_code == 0 and with_out.exit_code == 0
+    assert kept == [False, True]
+    a, b = json.loads(plain.stdout), json.loads(with_out.stdout)
+    for d in (a, b):
+        for k in ("seconds", "process_seconds", "microseconds_per_point"):
+            d.pop(k, None)
+    assert "rank" in a["file_gains"] and a == b
