@@ -412,6 +412,70 @@ def enclose(top: SparseTopology, *, iterations: int = 30) -> LargeAnalysis:
         return LargeAnalysis(**_structure(top, iterations).base)
 
 
+def _singleton_check(
+    svals: tuple[int, ...],
+    followers: int,
+    alpha: float,
+    beta: float,
+    T: float,
+    checks: list[tuple[str, bool | None, str, str]],
+) -> int | None:
+    """The first K_ii of a singleton SCC whose Q_λ (λ = K_ii) is not Schur stable, exactly
+    (rational Schur–Cohn), or None; the check is appended when there are singletons."""
+    from auvform.exact import schur_stable
+    from auvform.structure import scalar_delay_charpoly
+
+    bad = next(
+        (k for k in svals if not schur_stable(scalar_delay_charpoly(k, alpha, beta, T, 0))), None
+    )
+    if svals:
+        checks.append(
+            (
+                "singleton components",
+                bad is None,
+                f"{followers} followers, λ = K_ii ∈ {{{', '.join(map(str, svals[:8]))}"
+                + (", …" if len(svals) > 8 else "")
+                + "}: "
+                + ("all stable" if bad is None else f"λ = {bad} unstable"),
+                "scc-exact",
+            )
+        )
+    return bad
+
+
+def _real_check(
+    real: RealEnclosure,
+    star: Fraction | None,
+    rows: tuple[np.ndarray, sp.csr_matrix, np.ndarray],
+    iterations: int,
+    checks: list[tuple[str, bool | None, str, str]],
+) -> tuple[bool | None, Fraction | None]:
+    """The symmetric blocks: inside the stable set (0, λ*) by the enclosure (True), outside
+    by an exact Rayleigh quotient ≥ λ* (False, with that quotient), or neither (None)."""
+    Kd, ain, real_rows = rows
+    ok: bool | None = star is not None and Fraction(real.hi) < star
+    witness = None
+    if not ok:
+        rq = _rayleigh(Kd, ain, np.flatnonzero(real_rows), iterations)
+        if rq > 0 and (star is None or rq >= star):
+            witness = rq
+            ok = False
+        else:
+            ok = None
+    lam_text = "none" if star is None else f"{float(star):.6g}"
+    checks.append(
+        (
+            "symmetric blocks",
+            ok,
+            f"{real.rows} followers, eigenvalues in [{real.lo:.6g}, {real.hi:.6g}] "
+            f"({real.lo_method} / {real.hi_method}); stable set (0, {lam_text})"
+            + (f"; Rayleigh quotient {float(witness):.6g} is outside" if witness else ""),
+            real.hi_method if ok else ("rayleigh" if witness else real.hi_method),
+        )
+    )
+    return ok, witness
+
+
 def analyze(
     top: SparseTopology,
     alpha: float,
@@ -425,8 +489,6 @@ def analyze(
     ``iterations`` bounds the power and inverse iterations (each O(edges)): work, never seconds.
     """
     from auvform._threads import single_blas
-    from auvform.exact import schur_stable
-    from auvform.structure import scalar_delay_charpoly
 
     with single_blas():  # fixed summation order, no waiting on a busy second core
         st = _structure(top, iterations)
@@ -465,23 +527,7 @@ def analyze(
     star = lambda_star(alpha, beta, T)
     one = Fraction(1)
     # singletons: exact (rational Schur–Cohn of Q_λ with λ = K_ii)
-    bad_single = None
-    for kv in svals:
-        if not schur_stable(scalar_delay_charpoly(kv, alpha, beta, T, 0)):
-            bad_single = kv
-            break
-    if svals:
-        checks.append(
-            (
-                "singleton components",
-                bad_single is None,
-                f"{int(single.sum())} followers, λ = K_ii ∈ {{{', '.join(map(str, svals[:8]))}"
-                + (", …" if len(svals) > 8 else "")
-                + "}: "
-                + ("all stable" if bad_single is None else f"λ = {bad_single} unstable"),
-                "scc-exact",
-            )
-        )
+    bad_single = _singleton_check(svals, int(single.sum()), alpha, beta, T, checks)
     if bad_single is not None:
         i = int(singles[np.flatnonzero(Kd[singles] == bad_single)[0]])
         return LargeAnalysis(
@@ -495,26 +541,7 @@ def analyze(
         )
     real_ok: bool | None = True
     if real is not None:
-        hi = Fraction(real.hi)
-        real_ok = star is not None and hi < star
-        witness = None
-        if not real_ok:
-            rq = _rayleigh(Kd, ain, np.flatnonzero(real_rows), iterations)
-            if rq > 0 and (star is None or rq >= star):
-                witness = rq
-            else:
-                real_ok = None
-        lam_text = "none" if star is None else f"{float(star):.6g}"
-        checks.append(
-            (
-                "symmetric blocks",
-                real_ok,
-                f"{real.rows} followers, eigenvalues in [{real.lo:.6g}, {real.hi:.6g}] "
-                f"({real.lo_method} / {real.hi_method}); stable set (0, {lam_text})"
-                + (f"; Rayleigh quotient {float(witness):.6g} is outside" if witness else ""),
-                real.hi_method if real_ok else ("rayleigh" if witness else real.hi_method),
-            )
-        )
+        real_ok, witness = _real_check(real, star, (Kd, ain, real_rows), iterations, checks)
         if witness is not None:
             return LargeAnalysis(
                 **base,
@@ -693,6 +720,155 @@ def _varying_singletons(
     )
 
 
+@dataclass(frozen=True)
+class _DelayStep:
+    """What one topology's delay analysis adds: its check, state, and a witness if any."""
+
+    check: Any
+    state: Literal["certified", "rejected", "inconclusive"]
+    rate: float | None = None
+    witness: Any = None
+    message: str = ""
+    method: str | None = None
+
+
+def _varying_delay_step(
+    top: SparseTopology, a: LargeAnalysis, g: Any, dl: Any, options: Any, many: bool
+) -> _DelayStep:
+    """Time-varying delay, every SCC one follower: `_varying_singletons`, as a check."""
+    from auvform.certification import Check, DelayWitness
+
+    vs = _varying_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl, options)
+    summary = (
+        f"every follower its own SCC: time-varying delay {dl.min}..{dl.max}, one "
+        f"family per K_ii ∈ {{{', '.join(map(str, a.singleton_values[:8]))}}}: "
+        + (
+            f"stable, JSR ≤ {vs.upper:.6f}"
+            if vs.stable
+            else (
+                f"unstable at K = {vs.worst}"
+                if vs.stable is False
+                else f"undecided ({vs.lower:.6f} ≤ JSR)"
+            )
+        )
+    )
+    how = "scc families: " + "; ".join(vs.methods)
+    label = f"{top.name}: time-varying delay" if many else "time-varying delay"
+    check = Check(label, vs.stable, summary, {"method": how}, method=how)
+    if vs.stable:
+        return _DelayStep(check, "certified", vs.upper)
+    if vs.stable is None:
+        return _DelayStep(check, "inconclusive")
+    w = vs.witness
+    witness = DelayWitness(
+        tuple(int(ref.delay) for ref in w.sequence),
+        w.growth,
+        "lyapunov",
+        top.name,
+        w.proven_growth,
+        w.replayed_growth,
+    )
+    message = (
+        f"the loop of controller (17) grows ×{w.proven_growth:.6f} per step (proven) "
+        f"under the delay sequence {', '.join(str(r.delay) for r in w.sequence[:12])}"
+        f"{'…' if len(w.sequence) > 12 else ''} on topology {top.name!r}: a follower "
+        f"with K = {vs.worst} is a strongly connected component on its own"
+    )
+    return _DelayStep(check, "rejected", None, witness, message, "scc families")
+
+
+def _constant_delay_step(
+    top: SparseTopology, a: LargeAnalysis, g: Any, dl: Any, many: bool
+) -> _DelayStep:
+    """A constant unknown delay, every SCC one follower: `_delay_singletons`, as a check."""
+    from auvform.certification import Check, DelayWitness
+    from auvform.structure import scalar_delay_charpoly
+
+    bad = _delay_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl.min, dl.max)
+    summary = (
+        f"every follower its own SCC: constant delay {dl.min}..{dl.max} × K_ii ∈ "
+        f"{{{', '.join(map(str, a.singleton_values[:8]))}}} "
+        + ("all Schur stable (exact)" if bad is None else f"unstable at K = {bad[0]}, d = {bad[1]}")
+    )
+    label = f"{top.name}: constant delay" if many else "constant delay"
+    check = Check(label, bad is None, summary, {"method": "scc-exact"}, method="scc-exact")
+    if bad is None:
+        return _DelayStep(check, "certified")
+    k, d = bad
+    coeffs = [float(c) for c in scalar_delay_charpoly(k, g.alpha, g.beta, g.T, d)]
+    rho = float(np.max(np.abs(np.roots(coeffs))))
+    i = int(np.flatnonzero(top.K == k)[0]) + 1
+    message = (
+        f"the loop of controller (17) diverges with a constant delay of {d} samples "
+        f"on topology {top.name!r}: follower {i} is a strongly connected component "
+        f"on its own with K = {k}, and its scalar loop is unstable (exact "
+        f"rational Schur–Cohn; ρ ≈ {rho:.6f})"
+    )
+    return _DelayStep(
+        check, "rejected", None, DelayWitness((d,), rho, "exact", top.name), message, "scc-exact"
+    )
+
+
+def _large_verdict(
+    fleet: Any, status: list[str], rates: list[float | None], checks: list[Any]
+) -> tuple[str, str | None, str | None, float | None]:
+    """The fleet's verdict from its topologies' states, with the message and method that
+    replace a witness's (None: keep the witness's) and the proven rate when certified."""
+    dl = fleet.delay
+    delayed = dl is not None and dl.max > 0
+    constant = delayed and not dl.varying
+    many = len(fleet.sparse) > 1
+    if "rejected" in status:
+        return "rejected", None, None, None
+    if not all(x == "certified" for x in status) or many:
+        if delayed and "inconclusive" in status:
+            return (
+                "inconclusive",
+                "delay on a large fleet is decided only when every strongly connected "
+                "component is a single follower: the sparse path decides the loop without "
+                "delay (the checks below) but has no certificate for controller (17) with "
+                f"delay {dl.min}..{dl.max}" + (" (time-varying)" if dl.varying else ""),
+                None,
+                None,
+            )
+        if many:
+            return (
+                "inconclusive",
+                "switching among the topologies of a large fleet is not supported: each "
+                "topology is decided on its own below, not the switched system",
+                None,
+                None,
+            )
+        return (
+            "inconclusive",
+            "no sparse enclosure of the spectrum of B + L proves stability, and none proves "
+            "instability (see the checks)",
+            None,
+            None,
+        )
+    rate = rates[0] if rates else None
+    parts = sorted({c.method for c in checks if c.method and c.holds})
+    if not delayed:
+        message = (
+            f"every eigenvalue of B + L ({fleet.followers} followers) is enclosed in the "
+            "stable set of Theorem 1's Q_λ by the sparse bounds (" + ", ".join(parts) + ")"
+        )
+    elif constant:
+        message = (
+            f"every follower of the {fleet.followers} is its own strongly connected "
+            f"component and every constant delay {dl.min}..{dl.max} gives Schur-stable "
+            "scalar loops (exact)"
+        )
+    else:
+        message = (
+            f"every follower of the {fleet.followers} is its own strongly connected "
+            f"component, and each one-follower loop is stable under every delay sequence "
+            f"in {dl.min}..{dl.max} (verified certificates), so the fleet is (block-"
+            f"triangular family): JSR ≤ {rate if rate is not None else float('nan'):.6f}"
+        )
+    return "certified", message, "sparse " + "+".join(parts), rate
+
+
 def certify_large(fleet: Any, options: Any = None) -> Any:
     """The `CertifyResult` of a large fleet (``fleet.sparse``): the checks of `analyze`.
 
@@ -706,7 +882,6 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
     from auvform.certification import (
         CertifyResult,
         Check,
-        DelayWitness,
         EigenvalueWitness,
         UnreachableWitness,
         complete_gains,
@@ -732,78 +907,17 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
             checks.append(Check(label, holds, summary, {"method": how}, method=how))
         state = a.verdict if not delayed or a.reason == "unreachable" else "inconclusive"
         singletons = not a.unreachable and a.real is None and not a.discs
-        if delayed and not constant and singletons:
-            vs = _varying_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl, options)
-            summary = (
-                f"every follower its own SCC: time-varying delay {dl.min}..{dl.max}, one "
-                f"family per K_ii ∈ {{{', '.join(map(str, a.singleton_values[:8]))}}}: "
-                + (
-                    f"stable, JSR ≤ {vs.upper:.6f}"
-                    if vs.stable
-                    else (
-                        f"unstable at K = {vs.worst}"
-                        if vs.stable is False
-                        else f"undecided ({vs.lower:.6f} ≤ JSR)"
-                    )
-                )
+        rate_here = a.rate if not delayed else None
+        if delayed and singletons:
+            step = (
+                _constant_delay_step(top, a, g, dl, many)
+                if constant
+                else _varying_delay_step(top, a, g, dl, options, many)
             )
-            how = "scc families: " + "; ".join(vs.methods)
-            label = f"{top.name}: time-varying delay" if many else "time-varying delay"
-            checks.append(Check(label, vs.stable, summary, {"method": how}, method=how))
-            if vs.stable:
-                state = "certified"
-                rates.append(vs.upper)
-                status.append(state)
-                continue
-            if vs.stable is False and witness is None:
-                w = vs.witness
-                witness = DelayWitness(
-                    tuple(int(ref.delay) for ref in w.sequence),
-                    w.growth,
-                    "lyapunov",
-                    top.name,
-                    w.proven_growth,
-                    w.replayed_growth,
-                )
-                state = "rejected"
-                message = (
-                    f"the loop of controller (17) grows ×{w.proven_growth:.6f} per step (proven) "
-                    f"under the delay sequence {', '.join(str(r.delay) for r in w.sequence[:12])}"
-                    f"{'…' if len(w.sequence) > 12 else ''} on topology {top.name!r}: a follower "
-                    f"with K = {vs.worst} is a strongly connected component on its own"
-                )
-                method = "scc families"
-        if constant and singletons:
-            bad = _delay_singletons(a.singleton_values, g.alpha, g.beta, g.T, dl.min, dl.max)
-            summary = (
-                f"every follower its own SCC: constant delay {dl.min}..{dl.max} × K_ii ∈ "
-                f"{{{', '.join(map(str, a.singleton_values[:8]))}}} "
-                + (
-                    "all Schur stable (exact)"
-                    if bad is None
-                    else f"unstable at K = {bad[0]}, d = {bad[1]}"
-                )
-            )
-            label = f"{top.name}: constant delay" if many else "constant delay"
-            checks.append(
-                Check(label, bad is None, summary, {"method": "scc-exact"}, method="scc-exact")
-            )
-            state = "certified" if bad is None else "rejected"
-            if bad is not None and witness is None:
-                from auvform.structure import scalar_delay_charpoly
-
-                k, d = bad
-                coeffs = [float(c) for c in scalar_delay_charpoly(k, g.alpha, g.beta, g.T, d)]
-                rho = float(np.max(np.abs(np.roots(coeffs))))
-                witness = DelayWitness((d,), rho, "exact", top.name)
-                i = int(np.flatnonzero(top.K == k)[0]) + 1
-                message = (
-                    f"the loop of controller (17) diverges with a constant delay of {d} samples "
-                    f"on topology {top.name!r}: follower {i} is a strongly connected component "
-                    f"on its own with K = {k}, and its scalar loop is unstable (exact "
-                    f"rational Schur–Cohn; ρ ≈ {rho:.6f})"
-                )
-                method = "scc-exact"
+            checks.append(step.check)
+            state, rate_here = step.state, step.rate
+            if step.witness is not None and witness is None:
+                witness, message, method = step.witness, step.message, step.method
         if state == "rejected" and witness is None:
             if a.reason == "unreachable":
                 witness = UnreachableWitness(top.name, a.first_unreachable)
@@ -834,56 +948,10 @@ def certify_large(fleet: Any, options: Any = None) -> Any:
                 )
                 method = "scc-exact" if a.witness_component else "rayleigh"
         status.append(state)
-        rates.append(a.rate if not delayed else None)
-    if "rejected" in status:
-        verdict = "rejected"
-    elif all(x == "certified" for x in status) and not many:
-        verdict = "certified"
-    else:
-        verdict = "inconclusive"
-    if verdict == "inconclusive":
-        if delayed and "inconclusive" in status:
-            message = (
-                "delay on a large fleet is decided only for a constant delay when every "
-                "strongly connected component is a single follower: the sparse path decides "
-                "the loop without delay (the checks below) but has no certificate for "
-                f"controller (17) with delay {dl.min}..{dl.max}"
-                + (" (time-varying)" if dl.varying else "")
-            )
-            method = None
-        elif many:
-            message = (
-                "switching among the topologies of a large fleet is not supported: each "
-                "topology is decided on its own below, not the switched system"
-            )
-        else:
-            message = (
-                "no sparse enclosure of the spectrum of B + L proves stability, and none proves "
-                "instability (see the checks)"
-            )
-    rate = rates[0] if verdict == "certified" and rates else None
-    if verdict == "certified":
-        parts = sorted({c.method for c in checks if c.method and c.holds})
-        method = "sparse " + "+".join(parts)
-        message = (
-            (
-                f"every eigenvalue of B + L ({fleet.followers} followers) is enclosed in the "
-                "stable set of Theorem 1's Q_λ by the sparse bounds (" + ", ".join(parts) + ")"
-            )
-            if not delayed
-            else (
-                f"every follower of the {fleet.followers} is its own strongly connected "
-                f"component and every constant delay {dl.min}..{dl.max} gives Schur-stable "
-                "scalar loops (exact)"
-            )
-            if constant
-            else (
-                f"every follower of the {fleet.followers} is its own strongly connected "
-                f"component, and each one-follower loop is stable under every delay sequence "
-                f"in {dl.min}..{dl.max} (verified certificates), so the fleet is (block-"
-                f"triangular family): JSR ≤ {rate:.6f}"
-            )
-        )
+        rates.append(rate_here)
+    verdict, told, told_method, rate = _large_verdict(fleet, status, rates, checks)
+    if told is not None:
+        message, method = told, told_method
     return CertifyResult(
         file=fleet.path,
         name=fleet.name,
