@@ -86,6 +86,10 @@ point (in a P-norm whose Cholesky factor is itself rounded), so a product bound 
 joint spectral radius closer to 1 than this."""
 DEFAULT_PRODUCT_WORK = 4e9
 """Default work budget of a product search, in N³ units (about 2 s of BLAS on one core)."""
+GREEDY_FACTOR = 8.0
+"""The greedy cycle search may spend this many times the product budget: its steps are
+matrix–vector products (N² units each, against N³ for a matrix product), and the resonant cycles
+it finds are thousands of steps long (a 20-follower chain with delay 0..6: 2,723)."""
 EIG_UNITS = 10.0
 """Work of the eigenvalues of one N × N matrix, in N³ units (the QR algorithm: about 10 N³
 floating-point operations once reduced to Hessenberg form)."""
@@ -1057,6 +1061,7 @@ class Witness:
     growth: float  # ρ(Π)^(1/k), floating point
     proven_growth: float  # a lower bound on ρ(Π)^(1/k) > 1 proven by `proven_growth`
     replayed_growth: float  # measured over a long repetition on the replay matrices
+    found_by: str = "product search"  # or "greedy cycle", "runs (beam search)"
 
 
 @dataclass(frozen=True, eq=False)
@@ -1087,6 +1092,7 @@ def _witness(
     seq: Sequence[int],
     growth: float,
     replay: Sequence[np.ndarray] | None,
+    found_by: str = "product search",
 ) -> Witness | None:
     proven = proven_growth(mats, seq)
     if proven is None:
@@ -1097,6 +1103,7 @@ def _witness(
         growth=growth,
         proven_growth=proven,
         replayed_growth=replay_growth(replay or mats, seq),
+        found_by=found_by,
     )
 
 
@@ -1173,7 +1180,7 @@ def _late_witness(
     the proven witness or None, and the lower bound raised by what was found."""
     usable = cert is not None and cert.scale is None  # a well-scaled P-norm only
     factor = _pnorm_factor(cert.P) if usable and cert is not None else None
-    g, cycle = greedy_cycle(mats, max_work=max_work, norm_factor=factor)
+    g, cycle = greedy_cycle(mats, max_work=GREEDY_FACTOR * max_work, norm_factor=factor)
     if g > lower:
         lower = g
         notes.append(
@@ -1181,13 +1188,13 @@ def _late_witness(
             f"×{g:.6f} per step (a lower bound)"
         )
     if g > 1 + tol:
-        witness = _witness(mats, labels, cycle, g, replay_matrices)
+        witness = _witness(mats, labels, cycle, g, replay_matrices, "greedy cycle")
         if witness is not None:
             return witness, lower
     rw = run_witness([[A] for A in mats], 1, max_work=max_work)
     if rw is not None and rw[0] > 1 + tol:
         seq = tuple(i for (i, _m, t) in rw[1] for _ in range(t))
-        witness = _witness(mats, labels, seq, rw[0], replay_matrices)
+        witness = _witness(mats, labels, seq, rw[0], replay_matrices, "runs (beam search)")
         if witness is not None:
             return witness, max(lower, witness.proven_growth)
     return None, lower

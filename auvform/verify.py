@@ -57,6 +57,7 @@ from auvform.certificate import (
 
 __all__ = [
     "EXACT_MAX_DIMENSION",
+    "WITNESS_MAX_WORK",
     "Claim",
     "ModeCheck",
     "RecordCheck",
@@ -73,6 +74,9 @@ __all__ = [
 
 EXACT_MAX_DIMENSION = 64
 """Largest matrix whose positive definiteness is decided in exact rational arithmetic."""
+WITNESS_MAX_WORK = 10**8
+"""Largest k·N³ of a witness product re-checked in exact arithmetic (its entries' sizes grow
+with k: a long resonant cycle on a large lift would take hours)."""
 MAX_EXACT_BITS = 2048
 """Largest entry (bits, integer form) decided exactly for a 24×24 matrix, scaled by 24/N; above
 it the rigorous floating-point test runs."""
@@ -778,6 +782,17 @@ def _check_record(data: FleetData, rec: CertificateRecord, index: int) -> Record
     elif rec.kind in ("quadratic", "per-mode"):
         _check_lyapunov(data, rec, checks)
     elif rec.kind == "witness":
+        work = len(rec.modes) * N**3
+        if work > WITNESS_MAX_WORK:
+            return RecordCheck(
+                index,
+                rec.kind,
+                False,
+                (),
+                f"the witness product of {len(rec.modes)} modes of dimension {N} is too large "
+                f"to re-check in exact arithmetic ({len(rec.modes)}·N³ = {work:.1e}, at most "
+                f"{WITNESS_MAX_WORK:.0e})",
+            )
         checks.append(_check_witness(data, rec, N))
     elif rec.kind == "dwell":
         problem = _check_dwell(data, rec, N, checks)

@@ -818,7 +818,11 @@ def _switching_check(ctx: Context, grp: _Group) -> Check:
             "seconds": round(sa.seconds, 3),
             "notes": list(sa.notes),
         },
-        method=sa.upper_method if sa.verdict == "stable" else "product search",
+        method=(
+            sa.upper_method
+            if sa.verdict == "stable"
+            else (sa.witness.found_by if sa.witness is not None else "product search")
+        ),
     )
 
 
