@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -189,3 +190,25 @@ def test_greedy_cycles_respect_the_work_budget_and_stay_lower_bounds():
     if cycle:  # a lower bound: never above a verified upper bound
         cert = verify_quadratic_certificate(np.eye(2), stable)
         assert cert is not None and g <= cert.gamma
+
+
+@pytest.mark.slow
+def test_a_resonant_delay_cycle_rejects_a_20_follower_chain():
+    """Every constant delay 0..6 is stable on this undirected chain, yet a delay sequence of a
+    few thousand samples found by the greedy search destabilizes it, proven and replayed."""
+    from auvform.certification import CertifyOptions, certify
+    from auvform.config import loads
+
+    n = 20
+    edges = [[i + 1, i] for i in range(1, n)] + [[i, i + 1] for i in range(1, n)]
+    fleet = loads(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
+        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 6, varying: true}\n"
+    )
+    r = certify(fleet, CertifyOptions(simulate=False))
+    assert r.verdict == "rejected"
+    lifted = next(c for c in r.checks if c.name == "lifted-delay")
+    assert lifted.holds  # no constant delay is unstable
+    switching = next(c for c in r.checks if c.name == "switching")
+    assert switching.method == "greedy cycle"
+    assert len(r.witness.sequence) > 100 and r.witness.proven_growth > 1
