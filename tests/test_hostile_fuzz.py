@@ -262,6 +262,9 @@ def simulation(draw, dice: Dice, n: int, names: list[str]) -> dict[str, Any]:
             ),
         ),
         "witness": st.lists(entry, min_size=1, max_size=4),
+        "current": st.lists(st.floats(-1, 1), min_size=2, max_size=3),
+        "current_walk": st.floats(0, 1),
+        "packet_loss": st.floats(0, 0.9),
     }
     bad = {
         "path": st.sampled_from(["waypoints", "spiral", ""]),
@@ -294,6 +297,9 @@ def simulation(draw, dice: Dice, n: int, names: list[str]) -> dict[str, Any]:
             st.none(),
             st.lists(st.one_of(st.integers(-1, 60), st.sampled_from(["nope", ""])), max_size=4),
         ),
+        "current": st.one_of(st.lists(st.floats(-10, 10), max_size=5), st.sampled_from([1, "x"])),
+        "current_walk": st.sampled_from([-0.1, 1.5, "x"]),
+        "packet_loss": st.sampled_from([1.0, -0.1, 2, "x"]),
     }
     keys = draw(st.lists(st.sampled_from(_SIMULATION_KEYS), unique=True, max_size=5))
     sim = {k: pick(draw, dice, good[k], st.one_of(bad[k], any_value), 0.2) for k in keys}
@@ -485,7 +491,7 @@ def run_all(
     extra = opts or {"simulate": [], "sweep": []}
     r = runner.invoke(
         app,
-        ["certify", p, "--no-simulate", "--time-budget", "1", "--search-depth", "3", "-f", fmt],
+        ["certify", p, "--no-simulate", "--product-work", "1e8", "--search-depth", "3", "-f", fmt],
     )
     check(r, f"certify -f {fmt}", fmt)
     r = runner.invoke(app, ["topology", p, "-f", "json"])
