@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -67,22 +66,32 @@ def write_tree(d: Path, n: int) -> Path:
 
 
 def certify_process(f: Path) -> tuple[float, float, dict[str, Any]]:
-    """(wall seconds, peak RSS of this child in MB, the JSON result) of `auvform certify`."""
+    """(wall seconds, peak RSS of this child in MB, the JSON result) of `auvform certify`.
+
+    The peak is the child's own: a small launcher (`/usr/bin/time` where it exists, else a
+    fresh Python) starts it, because a child forked from this (large) process would report
+    the parent's pages it shared before exec."""
+    launcher = (
+        ["/usr/bin/time", "-f", "%M"]
+        if Path("/usr/bin/time").exists()
+        else [
+            sys.executable,
+            "-c",
+            "import resource, subprocess, sys; subprocess.run(sys.argv[1:]); "
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)",
+        ]
+    )
     t0 = time.perf_counter()
-    p = subprocess.Popen(
-        [sys.executable, "-m", "auvform", "certify", str(f), "--format", "json", "-q"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
+    r = subprocess.run(
+        [*launcher, sys.executable, "-m", "auvform", "certify", str(f), "--format", "json", "-q"],
+        capture_output=True,
+        text=True,
         cwd=ROOT,
     )
-    assert p.stdout is not None
-    out = p.stdout.read()
-    p.stdout.close()
-    _, _, usage = os.wait4(p.pid, 0)  # this child's own rusage (ru_maxrss in KB on Linux)
-    p.returncode = 0  # reaped here; keep Popen from waiting again
     secs = time.perf_counter() - t0
-    doc = json.loads(out)["results"][0]
-    return secs, usage.ru_maxrss / 1024, doc
+    peak_kb = float(r.stderr.strip().splitlines()[-1])
+    doc = json.loads(r.stdout)["results"][0]
+    return secs, peak_kb / 1024, doc
 
 
 def dense_baseline(n: int) -> float:
