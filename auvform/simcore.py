@@ -398,6 +398,12 @@ class _Block:
         return out
 
 
+PARALLEL_COLUMNS = 1024
+"""Fewest columns (runs × channels) for which the blocks are split over two threads: below it
+the per-step NumPy calls are so small that the two threads only contend for the GIL (the
+confirming simulation of `certify`, 15 runs, was three times slower split)."""
+
+
 def threads() -> int:
     """Threads for the blocks: 2 when a second core is idle (the one-minute load average leaves
     a core free), else 1. The GIL is held between NumPy calls, so a second thread on a busy
@@ -457,7 +463,8 @@ def simulate_core(
     """
     lp = _loop(leader_links, adjacency, (alpha, beta, T), leader_x, leader_v, offsets, threshold)
     R = x0.shape[0]
-    workers = threads() if workers is None else workers
+    if workers is None:  # a second thread pays only when each step's products are wide
+        workers = threads() if R * lp.c >= PARALLEL_COLUMNS else 1
     bounds = _block_bounds(R, lp.c, block_columns, workers)
 
     def job(i: int) -> dict[str, np.ndarray]:
