@@ -14,6 +14,19 @@ from rich.text import Text
 from auvform.report.escape import escape
 from auvform.report.text import topology_table
 
+
+def _titled_table(
+    console: Console, fleet: Any, line: str, columns: tuple[str, ...], justify: Any
+) -> Table:
+    """Print the fleet's title and one summary line; return a table with these columns."""
+    console.print(Text(f"{escape(fleet.path)}  ({escape(fleet.name)})", style="bold"))
+    console.print(line)
+    table = Table(box=None, show_header=True, header_style="bold", pad_edge=False)
+    for col in columns:
+        table.add_column(col, justify=justify)
+    return table
+
+
 __all__ = ["LARGE_SIM_WORK", "large_simulation", "large_sweep", "large_topology"]
 
 
@@ -157,14 +170,14 @@ def large_simulation(
     if fmt == "json":
         write(json.dumps(jsonable(doc), indent=2))
     else:
-        console.print(Text(f"{escape(fleet.path)}  ({escape(fleet.name)})", style="bold"))
-        console.print(
+        table = _titled_table(
+            console,
+            fleet,
             f"  {r.n} followers, {top.edges} edges, {r.steps} steps of T = {r.T:g} s, delay "
-            f"{r.delay}, seed {seed} (one axis of the error system, sampled every {r.stride} steps)"
+            f"{r.delay}, seed {seed} (one axis of the error system, sampled every {r.stride} steps)",
+            ("  t (s)", "max |e| (m)", "rms e (m)"),
+            "right",
         )
-        table = Table(box=None, show_header=True, header_style="bold", pad_edge=False)
-        for col in ("  t (s)", "max |e| (m)", "rms e (m)"):
-            table.add_column(col, justify="right")
         picks = sorted({int(x) for x in np.linspace(0, r.times.size - 1, min(11, r.times.size))})
         for k in picks:
             table.add_row(f"{r.times[k]:.1f}", f"{r.max_error[k]:.4g}", f"{r.rms_error[k]:.4g}")
@@ -209,14 +222,14 @@ def large_sweep(
     if fmt == "json":
         write(json.dumps(jsonable(doc), indent=2))
     else:
-        console.print(Text(f"{escape(fleet.path)}  ({escape(fleet.name)})", style="bold"))
-        console.print(
+        table = _titled_table(
+            console,
+            fleet,
             f"  {a.n} followers: {s.rho.size} grid points evaluated on the sparse enclosure "
-            f"({doc['rho_over_enclosure']}); ρ < 1 at {100 * feasible:.1f} % of them"
+            f"({doc['rho_over_enclosure']}); ρ < 1 at {100 * feasible:.1f} % of them",
+            ("  α", "β", "T", "ρ estimate", "verdict", "proven rate"),
+            "left",
         )
-        table = Table(box=None, show_header=True, header_style="bold", pad_edge=False)
-        for col in ("  α", "β", "T", "ρ estimate", "verdict", "proven rate"):
-            table.add_column(col)
         for b in s.best:
             table.add_row(
                 f"  {b['alpha']:g}",
