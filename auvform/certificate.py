@@ -652,6 +652,8 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
         return _witness_certificate(result, fleet)
     if getattr(result, "verdict", None) != "certified":
         return None
+    import numpy as np
+
     from auvform._version import __version__
 
     data = fleet_data(fleet)
@@ -662,25 +664,18 @@ def certificate_from_result(result: Any, fleet: FleetConfig) -> Certificate | No
         modes = tuple(ModeRef(m.topology, m.delay) for m in ev.modes)
         if ev.kind == "quadratic" and ev.quadratic is not None:
             c = ev.quadratic
-            if c.scale is not None:  # P = D P̂ D: store P̂ and the exponents of D
-                import numpy as np
-
-                exps = tuple(int(e) - 1 for e in np.frexp(c.scale)[1])  # d = 0.5·2^e
+            stored, exps = c.P, None
+            if c.scale is not None:  # P = D P̂ D: store P̂ and the exponents of D (d = 0.5·2^e)
                 Ph = c.P / np.outer(c.scale, c.scale)
-                records.append(
-                    CertificateRecord(
-                        "quadratic",
-                        modes,
-                        d_max,
-                        (rate_below_one(c.gamma),),
-                        _scaled([(Ph + Ph.T) / 2]),
-                        scale=exps,
-                    )
-                )
-                continue
+                stored, exps = (Ph + Ph.T) / 2, tuple(int(e) - 1 for e in np.frexp(c.scale)[1])
             records.append(
                 CertificateRecord(
-                    "quadratic", modes, d_max, (rate_below_one(c.gamma),), _scaled([c.P])
+                    "quadratic",
+                    modes,
+                    d_max,
+                    (rate_below_one(c.gamma),),
+                    _scaled([stored]),
+                    scale=exps,
                 )
             )
         elif ev.kind == "per-mode" and ev.quadratic is not None and len(modes) == 1:

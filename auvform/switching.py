@@ -526,17 +526,12 @@ def prove_spectral_radius_above(A: np.ndarray, r: float) -> bool:
     return bool(np.linalg.eigvalsh(S)[0] > margin and np.linalg.eigvalsh(X)[-1] > margin)
 
 
-def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
-    """A proven lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence``, or None.
-
-    The product is formed with renormalization (its scale kept as a logarithm), its ρ estimated,
-    and ρ(Π) ≥ r proven for r halfway between 1 and the estimate, then for r closer to 1.
-    """
-    k = len(sequence)
-    if k == 0:
-        return None
-    N = matrices[0].shape[0]
-    Pi = np.eye(N)
+def _log_product(
+    matrices: Sequence[np.ndarray], sequence: Sequence[int]
+) -> tuple[np.ndarray, float, float] | None:
+    """The product of ``sequence`` renormalized at every factor: (Π / e^s, s, log ρ(Π)), or
+    None when it vanishes or overflows."""
+    Pi = np.eye(matrices[0].shape[0])
     logscale = 0.0
     for s in sequence:
         Pi = matrices[s] @ Pi
@@ -548,7 +543,22 @@ def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> fl
     rho_scaled = float(np.max(np.abs(np.linalg.eigvals(Pi))))
     if rho_scaled <= 0.0:
         return None
-    log_rho = math.log(rho_scaled) + logscale
+    return Pi, logscale, math.log(rho_scaled) + logscale
+
+
+def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
+    """A proven lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence``, or None.
+
+    The product is formed with renormalization (its scale kept as a logarithm), its ρ estimated,
+    and ρ(Π) ≥ r proven for r halfway between 1 and the estimate, then for r closer to 1.
+    """
+    k = len(sequence)
+    if k == 0:
+        return None
+    got = _log_product(matrices, sequence)
+    if got is None:
+        return None
+    Pi, logscale, log_rho = got
     if log_rho <= 0.0:
         return None
     for f in (0.9, 0.5, 0.1):
@@ -626,19 +636,10 @@ def greedy_cycle(
         if cost > budget:
             continue
         budget -= cost
-        Pi = np.eye(N)
-        logscale = 0.0
-        for s_ in cycle:
-            Pi = mats[s_] @ Pi
-            nrm = float(np.linalg.norm(Pi))
-            if nrm == 0.0:
-                break
-            Pi /= nrm
-            logscale += math.log(nrm)
-        rho = float(np.max(np.abs(np.linalg.eigvals(Pi))))
-        if rho <= 0.0:
+        got = _log_product(list(mats), cycle)
+        if got is None:
             continue
-        growth = math.exp((math.log(rho) + logscale) / p)
+        growth = math.exp(got[2] / p)
         if growth > best:
             best, best_cycle = growth, cycle
     return best, best_cycle

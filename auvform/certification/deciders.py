@@ -467,22 +467,29 @@ def _worst_eigenvalue(top: Topology, g: Gains3) -> tuple[complex, float, tuple[i
     return best
 
 
+def _too_large(ctx: Context, what: str) -> Step:
+    """Inconclusive before the work: ``what`` would exceed its bound (a size, not a time)."""
+    return Step(
+        decision=Decision(
+            "inconclusive",
+            f"{what}: skipped; lower delay.max or the number of topologies",
+            "resources",
+            key="delay" if ctx.fleet.delay else "topologies",
+        )
+    )
+
+
 def eigen_budget(ctx: Context) -> Step:
     """Refuse, before computing them, mode eigenvalues whose work would exceed the bound
     (estimated from sizes, `eig_work`: the same answer on any machine)."""
     work = eig_work(ctx.fleet)
     if work <= MAX_EIG_WORK:
         return Step()
-    return Step(
-        decision=Decision(
-            "inconclusive",
-            f"the eigenvalues of the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} "
-            f"modes would cost {work:.1e} work units (at most {MAX_EIG_WORK:.1e}: Σ size³ over "
-            "their strongly connected blocks): skipped; lower delay.max or the number of "
-            "topologies",
-            "resources",
-            key="delay" if ctx.fleet.delay else "topologies",
-        )
+    return _too_large(
+        ctx,
+        f"the eigenvalues of the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} modes "
+        f"would cost {work:.1e} work units (at most {MAX_EIG_WORK:.1e}: Σ size³ over their "
+        "strongly connected blocks)",
     )
 
 
@@ -492,16 +499,11 @@ def resources(ctx: Context) -> Step:
     if need <= MODE_MEMORY:
         return Step()
     n = ctx.fleet.followers
-    return Step(
-        decision=Decision(
-            "inconclusive",
-            f"the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} lifted modes of "
-            f"dimension {n * ((ctx.fleet.delay.max if ctx.fleet.delay else 0) + 2)} would need "
-            f"{need / 2**30:.1f} GiB (at most {MODE_MEMORY / 2**30:.0f} GiB): skipped; lower "
-            "delay.max or the number of topologies",
-            "resources",
-            key="delay" if ctx.fleet.delay else "topologies",
-        )
+    return _too_large(
+        ctx,
+        f"the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} lifted modes of dimension "
+        f"{n * ((ctx.fleet.delay.max if ctx.fleet.delay else 0) + 2)} would need "
+        f"{need / 2**30:.1f} GiB (at most {MODE_MEMORY / 2**30:.0f} GiB)",
     )
 
 
