@@ -32,6 +32,7 @@ import math
 import warnings
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -93,6 +94,11 @@ it finds are thousands of steps long (a 20-follower chain with delay 0..6: 2,723
 EIG_UNITS = 10.0
 """Work of the eigenvalues of one N × N matrix, in N³ units (the QR algorithm: about 10 N³
 floating-point operations once reduced to Hessenberg form)."""
+SPARSE_DENSITY = 0.15
+"""Modes with at most this fraction of nonzero entries (and N ≥ 48) are applied as sparse
+matrices in trajectories and products (`_operators`): a reduced delay lift R_d has about
+n(d_max + 4) + 2·|edges| nonzeros out of (n(d_max + 2))², 2 % for 64 followers with delay 0..10.
+Only the rounding of the sums changes; products are still formed, and proven, in full."""
 
 
 # --------------------------------------------------------------------------- certificates
@@ -327,6 +333,7 @@ def replay_growth(
     Starts from a seeded random state and renormalizes each period, so no overflow.
     """
     rng = np.random.default_rng(seed)
+    matrices = _operators(matrices)[0]
     x: np.ndarray = np.asarray(rng.standard_normal(matrices[0].shape[0]), dtype=float)
     x = x / float(np.linalg.norm(x))
     k = len(sequence)
@@ -526,11 +533,32 @@ def prove_spectral_radius_above(A: np.ndarray, r: float) -> bool:
     return bool(np.linalg.eigvalsh(S)[0] > margin and np.linalg.eigvalsh(X)[-1] > margin)
 
 
+def _operators(matrices: Sequence[np.ndarray]) -> tuple[list[Any], float]:
+    """The modes as operators for products (CSR when sparse, `SPARSE_DENSITY`), and the work
+    of applying every one of them to one vector (2 per nonzero, or 2 N² each when dense).
+
+    >>> import numpy as np
+    >>> ops, work = _operators([np.eye(64), 2 * np.eye(64)])
+    >>> type(ops[0]).__name__, work
+    ('csr_matrix', 256.0)
+    """
+    mats = [np.asarray(A, dtype=float) for A in matrices]
+    N = mats[0].shape[0]
+    nnz = sum(int(np.count_nonzero(A)) for A in mats)
+    if N >= 48 and nnz <= SPARSE_DENSITY * len(mats) * N * N:
+        import scipy.sparse as sp
+
+        return [sp.csr_matrix(A) for A in mats], 2.0 * nnz
+    return list(mats), 2.0 * len(mats) * N * N
+
+
 def _log_product(
     matrices: Sequence[np.ndarray], sequence: Sequence[int]
 ) -> tuple[np.ndarray, float, float] | None:
     """The product of ``sequence`` renormalized at every factor: (Π / e^s, s, log ρ(Π)), or
-    None when it vanishes or overflows."""
+    None when it vanishes or overflows. Sparse modes are applied as sparse matrices."""
+    ops = _operators(matrices)[0] if len(sequence) > 1 else list(matrices)
+    matrices = ops
     Pi = np.eye(matrices[0].shape[0])
     logscale = 0.0
     for s in sequence:
@@ -603,17 +631,28 @@ def greedy_cycle(
     which branch and bound reaches only at a depth of hundreds. The repeating tail Π of the
     sequence gives ρ(Π)^(1/p) ≤ JSR (returned with the cycle in time order; -1 and () when no
     cycle settled). Only matrix–vector products until a cycle is found, all counted in ``max_work``
-    (N² per product, N³ per factor of the cycle and 10 N³ for its eigenvalues); deterministic.
+    (N² per product, N³ per factor of the cycle and 10 N³ for its eigenvalues); sparse modes
+    (`_operators`) cost 2 per nonzero instead, so a lift of dimension 768 with eleven modes
+    takes 10⁵ steps in seconds. Deterministic.
     Whatever it returns is a candidate: a witness must still be proven (`proven_growth`).
     """
     mats = np.asarray(matrices, dtype=float)
     m, N = mats.shape[0], mats.shape[1]
-    per_step = 2.0 * m * N * N
+    ops, apply_all = _operators(list(mats))
+    per_factor = apply_all / m * N  # one factor of the cycle's product: N columns
+    stacked: Any = None
+    if norm_factor is None and not isinstance(ops[0], np.ndarray):
+        import scipy.sparse as sp
+
+        stacked = sp.vstack(ops, format="csr")  # every mode at once: 2 per nonzero
+        per_step = apply_all
+    else:
+        per_step = 2.0 * m * N * N
     steps = int(min(steps, 0.5 * max_work / (per_step * max(1, starts))))
     if steps < 64 or m < 2:
         return -1.0, ()
     rng = np.random.default_rng(20261213)
-    W = np.eye(N) if norm_factor is None else norm_factor.T
+    W = None if norm_factor is None else norm_factor.T
     best: float = -1.0
     best_cycle: tuple[int, ...] = ()
     budget = 0.5 * max_work
@@ -621,8 +660,8 @@ def greedy_cycle(
         x = rng.standard_normal(N)
         seq: list[int] = []
         for _k in range(steps):
-            Y = mats @ x  # (m, N): every mode applied
-            g = np.linalg.norm(Y @ W.T, axis=1)
+            Y = (stacked @ x).reshape(m, N) if stacked is not None else mats @ x
+            g = np.linalg.norm(Y if W is None else Y @ W.T, axis=1)
             i = int(np.argmax(g))
             if not g[i] > 0 or not math.isfinite(float(g[i])):
                 break
@@ -632,7 +671,7 @@ def greedy_cycle(
         if p is None:
             continue
         cycle = tuple(seq[-p:])
-        cost = (p + EIG_UNITS) * float(N) ** 3
+        cost = p * per_factor + EIG_UNITS * float(N) ** 3
         if cost > budget:
             continue
         budget -= cost
@@ -1281,8 +1320,16 @@ def analyze_switching(
     cert, upper, upper_method, solves = _quadratic_bound(
         mats, rhos, lower, (upper, upper_method), use_sdp and lower <= 1 + tol, quick, notes
     )
-    # 3. stronger bound / deeper witness search, in the certificate's norm if there is one
-    if not upper < 1 - tol and not lower > 1 + tol:
+    # 3. without any quadratic function (the whole SDP unaffordable), the greedy cycle first:
+    # it costs matrix–vector products, where the deep search below costs N³ per product
+    witness = None
+    early = cert is None and sdp_cost(mats[0].shape[0], len(mats)) > MAX_SDP_COST
+    if early and not upper < 1 - tol and not lower > 1 + tol and len(mats) > 1:
+        witness, lower = _late_witness(
+            mats, labels, cert, lower, tol, max_work, replay_matrices, notes
+        )
+    # 4. stronger bound / deeper witness search, in the certificate's norm if there is one
+    if witness is None and not upper < 1 - tol and not lower > 1 + tol:
         deep, lower, upper, upper_method = _deep_bounds(
             mats, rhos, cert, lower, upper, upper_method, max_depth, max_work, tol
         )
@@ -1294,16 +1341,15 @@ def analyze_switching(
                 + ("work budget" if deep.stopped_by == "work" else "width limit")
                 + ", not because the mathematics settled it"
             )
-    witness = None
-    if lower > 1 + tol:
+    if witness is None and lower > 1 + tol:
         witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)
         if witness is None:
             notes.append(
                 f"a product grows ×{lower:.6f} per step in floating point, but its growth could "
                 "not be proven (numerically fragile)"
             )
-    # 4. undecided: greedy cycles, then products made of runs (beyond branch and bound's reach)
-    if witness is None and not upper < 1 - tol and len(mats) > 1:
+    # 5. undecided: greedy cycles, then products made of runs (beyond branch and bound's reach)
+    if witness is None and not early and not upper < 1 - tol and len(mats) > 1:
         witness, lower = _late_witness(
             mats, labels, cert, lower, tol, max_work, replay_matrices, notes
         )

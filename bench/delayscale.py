@@ -18,6 +18,10 @@ Cases (gains α = 0.068, β = 0.272, T = 0.2 s, the paper's):
   0..10: the issue's own cases; the undirected ones are marginal (every constant delay has
   ρ within 10⁻³–10⁻⁵ of 1), and the row says what the verdict was.
 
+One more row times the greedy cycle search (`auvform.switching.greedy_cycle`) that rejects the
+20- and 64-follower chains: 2,048 steps on the 64-follower chain's eleven 768-dimensional
+modes, applied as dense matrices (the naive way, and auvform's before) against sparse ones.
+
 Run: python bench/delayscale.py [--quick]; `bench/run.py` calls `run`. Quick mode (CI) runs the
 64-follower tree and the 30-follower switching case only.
 """
@@ -129,11 +133,55 @@ def structured_lifts(f: Path) -> float:
         return time.perf_counter() - t0
 
 
+def greedy_row() -> Any:
+    """2,048 greedy steps on the 64-follower undirected chain, dense modes against sparse."""
+    from _common import Row
+
+    import auvform.switching as sw
+    from auvform._threads import single_blas
+    from auvform.certification.modes import Gains3, build_modes
+    from auvform.config import load
+
+    tmp = Path(tempfile.mkdtemp(prefix="auvform-greedy-"))
+    try:
+        fleet = load(_write(tmp, "uchain64-delay0..10", 64, "uchain", 0.2))
+    finally:
+        shutil.rmtree(tmp)
+    g = fleet.gains
+    assert g.alpha is not None and g.beta is not None and g.T is not None
+    mats = [m.matrix for m in build_modes(fleet, Gains3(g.alpha, g.beta, g.T))]
+    kw = {"steps": 2048, "starts": 1, "max_work": 1e15}
+    with single_blas():
+        t0 = time.perf_counter()
+        ours = sw.greedy_cycle(mats, **kw)
+        t1 = time.perf_counter()
+        saved, sw.SPARSE_DENSITY = sw.SPARSE_DENSITY, -1.0  # every mode dense
+        try:
+            base = sw.greedy_cycle(mats, **kw)
+        finally:
+            sw.SPARSE_DENSITY = saved
+        t2 = time.perf_counter()
+    same = "same result" if base == ours else "DIFFERENT results"
+    found = (
+        f"growth ×{ours[0]:.6f} per step over {len(ours[1])} samples"
+        if ours[1]
+        else "no cycle settles within 2,048 steps; the search takes 16,384 by default"
+    )
+    return Row(
+        "greedy cycle search, 2,048 steps: 64-follower undirected chain, delay 0..10",
+        "dense matrix–vector products (11 modes, N = 768)",
+        t2 - t1,
+        "sparse modes stacked in one CSR matrix",
+        t1 - t0,
+        f"{same} ({found})",
+    )
+
+
 def run(quick: bool) -> list[Any]:
     from _common import Row
     from scale import certify_process
 
-    rows = []
+    rows = [] if quick else [greedy_row()]
     tmp = Path(tempfile.mkdtemp(prefix="auvform-delayscale-"))
     try:
         for name, n, kind, T, in_quick in CASES:

@@ -192,7 +192,6 @@ def test_greedy_cycles_respect_the_work_budget_and_stay_lower_bounds():
         assert cert is not None and g <= cert.gamma
 
 
-@pytest.mark.slow
 def test_a_resonant_delay_cycle_rejects_a_20_follower_chain():
     """Every constant delay 0..6 is stable on this undirected chain, yet a delay sequence of a
     few thousand samples found by the greedy search destabilizes it, proven and replayed."""
@@ -212,3 +211,85 @@ def test_a_resonant_delay_cycle_rejects_a_20_follower_chain():
     switching = next(c for c in r.checks if c.name == "switching")
     assert switching.method == "greedy cycle"
     assert len(r.witness.sequence) > 100 and r.witness.proven_growth > 1
+
+
+def _undirected_chain_modes(n: int, d_max: int) -> list[np.ndarray]:
+    """Reduced delay lifts R_0 … R_dmax of an undirected chain led at follower 1 (sparse)."""
+    adj = np.zeros((n, n))
+    for i in range(n - 1):
+        adj[i, i + 1] = adj[i + 1, i] = 1
+    top = Topology("chain", [1] + [0] * (n - 1), adj)
+    return [reduced_delay_matrix(top, 0.068, 0.272, 0.2, d, d_max) for d in range(d_max + 1)]
+
+
+def test_sparse_products_and_replays_agree_with_dense(monkeypatch):
+    import auvform.switching as sw
+
+    mats = _undirected_chain_modes(12, 6)  # N = 96, 2 % nonzero
+    ops, work = sw._operators(mats)
+    assert not isinstance(ops[0], np.ndarray)
+    assert work == 2 * sum(np.count_nonzero(A) for A in mats)
+    seq = [0] * 40 + [6] * 60 + [3] * 7
+    sparse = sw._log_product(mats, seq)
+    replay_sparse = replay_growth(mats, seq)
+    monkeypatch.setattr(sw, "SPARSE_DENSITY", -1.0)  # everything dense
+    assert isinstance(sw._operators(mats)[0][0], np.ndarray)
+    dense = sw._log_product(mats, seq)
+    assert sparse is not None and dense is not None
+    assert abs(sparse[2] - dense[2]) < 1e-9 * len(seq)
+    assert np.allclose(sparse[0] * np.exp(sparse[1] - dense[1]), dense[0], atol=1e-10)
+    assert abs(replay_growth(mats, seq) - replay_sparse) < 1e-9
+
+
+def test_greedy_cycle_on_sparse_modes_is_the_dense_one(monkeypatch):
+    import auvform.switching as sw
+
+    mats = _undirected_chain_modes(12, 6)
+    g_sparse, c_sparse = sw.greedy_cycle(mats)
+    monkeypatch.setattr(sw, "SPARSE_DENSITY", -1.0)
+    g_dense, c_dense = sw.greedy_cycle(mats, max_work=1e13)  # dense steps cost N² each
+    assert g_sparse > 1 and c_sparse == c_dense
+    assert abs(g_sparse - g_dense) < 1e-9
+
+
+def test_without_an_affordable_sdp_the_greedy_cycle_runs_before_the_deep_search(monkeypatch):
+    """Every constant delay 0..6 is stable on a 12-follower undirected chain (lift of dimension
+    96, whose SDP is out of reach); a resonant delay cycle destabilizes it. The greedy cycle
+    runs before branch and bound to full depth, which therefore never starts."""
+    import auvform.switching as sw
+
+    depths: list[int] = []
+    real = sw.search_products
+
+    def spy(*args, **kwargs):
+        depths.append(kwargs["max_depth"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sw, "search_products", spy)
+    mats = _undirected_chain_modes(12, 6)
+    r = analyze_switching(mats, list(range(7)), max_depth=8)
+    assert max(r.rho) < 1 and r.verdict == "unstable"
+    assert r.witness is not None and r.witness.found_by == "greedy cycle"
+    assert r.witness.proven_growth > 1 and r.witness.replayed_growth > 1
+    assert depths == [4]  # only the quick exhaustive look (7 modes: depth 4)
+    assert r.witness.proven_growth <= r.lower <= r.witness.growth + 1e-12
+
+
+@pytest.mark.slow
+def test_a_resonant_delay_cycle_rejects_a_64_follower_chain():
+    """Delay 0..10 on a 64-follower undirected chain (lift of dimension 768): every constant
+    delay is stable, a 287-sample cycle of the sparse greedy search is proven to grow."""
+    from auvform.certification import CertifyOptions, certify
+    from auvform.config import loads
+
+    n = 64
+    edges = [[i + 1, i] for i in range(1, n)] + [[i, i + 1] for i in range(1, n)]
+    fleet = loads(
+        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
+        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 10, varying: true}\n"
+    )
+    r = certify(fleet, CertifyOptions(simulate=False))
+    assert r.verdict == "rejected"
+    assert next(c for c in r.checks if c.name == "lifted-delay").holds
+    assert next(c for c in r.checks if c.name == "switching").method == "greedy cycle"
+    assert r.witness.proven_growth > 1
