@@ -192,19 +192,25 @@ def test_greedy_cycles_respect_the_work_budget_and_stay_lower_bounds():
         assert cert is not None and g <= cert.gamma
 
 
-def test_a_resonant_delay_cycle_rejects_a_20_follower_chain():
-    """Every constant delay 0..6 is stable on this undirected chain, yet a delay sequence of a
-    few thousand samples found by the greedy search destabilizes it, proven and replayed."""
+def _certify_undirected_chain(n: int, d_max: int):
+    """`certify` (no simulation) on an undirected chain led at follower 1, paper gains,
+    delay 0..d_max varying."""
     from auvform.certification import CertifyOptions, certify
     from auvform.config import loads
 
-    n = 20
     edges = [[i + 1, i] for i in range(1, n)] + [[i, i + 1] for i in range(1, n)]
     fleet = loads(
         f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
-        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 6, varying: true}\n"
+        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\n"
+        f"delay: {{min: 0, max: {d_max}, varying: true}}\n"
     )
-    r = certify(fleet, CertifyOptions(simulate=False))
+    return certify(fleet, CertifyOptions(simulate=False))
+
+
+def test_a_resonant_delay_cycle_rejects_a_20_follower_chain():
+    """Every constant delay 0..6 is stable on this undirected chain, yet a delay sequence of a
+    few thousand samples found by the greedy search destabilizes it, proven and replayed."""
+    r = _certify_undirected_chain(20, 6)
     assert r.verdict == "rejected"
     lifted = next(c for c in r.checks if c.name == "lifted-delay")
     assert lifted.holds  # no constant delay is unstable
@@ -279,16 +285,7 @@ def test_without_an_affordable_sdp_the_greedy_cycle_runs_before_the_deep_search(
 def test_a_resonant_delay_cycle_rejects_a_64_follower_chain():
     """Delay 0..10 on a 64-follower undirected chain (lift of dimension 768): every constant
     delay is stable, a 287-sample cycle of the sparse greedy search is proven to grow."""
-    from auvform.certification import CertifyOptions, certify
-    from auvform.config import loads
-
-    n = 64
-    edges = [[i + 1, i] for i in range(1, n)] + [[i, i + 1] for i in range(1, n)]
-    fleet = loads(
-        f"version: 1\nfollowers: {n}\ntopologies:\n  - leader: [1]\n    edges: {edges}\n"
-        "gains: {alpha: 0.068, beta: 0.272, T: 0.2}\ndelay: {min: 0, max: 10, varying: true}\n"
-    )
-    r = certify(fleet, CertifyOptions(simulate=False))
+    r = _certify_undirected_chain(64, 10)
     assert r.verdict == "rejected"
     assert next(c for c in r.checks if c.name == "lifted-delay").holds
     assert next(c for c in r.checks if c.name == "switching").method == "greedy cycle"
