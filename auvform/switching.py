@@ -557,8 +557,8 @@ def _log_product(
 ) -> tuple[np.ndarray, float, float] | None:
     """The product of ``sequence`` renormalized at every factor: (Π / e^s, s, log ρ(Π)), or
     None when it vanishes or overflows. Sparse modes are applied as sparse matrices."""
-    ops = _operators(matrices)[0] if len(sequence) > 1 else list(matrices)
-    matrices = ops
+    if len(sequence) > 1:
+        matrices = _operators(matrices)[0]
     Pi = np.eye(matrices[0].shape[0])
     logscale = 0.0
     for s in sequence:
