@@ -984,7 +984,7 @@ def _gc_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> DwellCertific
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL)  # type: ignore[no-untyped-call]
+            prob.solve(solver=cp.CLARABEL, max_threads=1)  # type: ignore[no-untyped-call]
     except (cp.error.SolverError, ArithmeticError, ValueError):
         return None
     if any(P.value is None for P in Pv):

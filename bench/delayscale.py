@@ -22,6 +22,10 @@ One more row times the greedy cycle search (`auvform.switching.greedy_cycle`) th
 20- and 64-follower chains: 2,048 steps on the 64-follower chain's eleven 768-dimensional
 modes, applied as dense matrices (the naive way, and auvform's before) against sparse ones.
 
+A third row times the certificate of a long delay interval on a small fleet: the lift's own
+common quadratic function (over auvform's SDP budget, so solved with the budget lifted) against
+the Lyapunov–Krasovskii functional of `auvform.krasovskii`, both verified on the same modes.
+
 Run: python bench/delayscale.py [--quick]; `bench/run.py` calls `run`. Quick mode (CI) runs the
 64-follower tree and the 30-follower switching case only.
 """
@@ -177,11 +181,69 @@ def greedy_row() -> Any:
     )
 
 
+KRASOVSKII_FLEET = """\
+version: 1
+name: pair-delay0..20
+followers: 2
+topologies:
+  - leader: [1, 2]
+    edges: [[1, 2], [2, 1]]
+gains: {alpha: 0.01, beta: 0.2, T: 0.2}
+delay: {min: 0, max: 20, varying: true}
+"""
+
+
+def krasovskii_row() -> Any:
+    """Two leader-linked followers with delay 0..20: the lift's own common quadratic function
+    (44 dimensions, 21 modes, over auvform's SDP budget, so solved here with the budget lifted)
+    against the Lyapunov–Krasovskii functional, both verified on the same modes."""
+    from _common import Row
+    from scale import certify_process
+
+    import auvform.quadsdp as quadsdp
+    from auvform.krasovskii import krasovskii_certificate
+    from auvform.spectra import reduced_delay_matrix
+    from auvform.topology import Topology
+
+    top = Topology.from_edges("pair", 2, [1, 2], [(1, 2), (2, 1)])
+    a, b, T, dm = 0.01, 0.2, 0.2, 20
+    mats = [reduced_delay_matrix(top, a, b, T, d, dm) for d in range(dm + 1)]
+    t0 = time.perf_counter()
+    ours, _ = krasovskii_certificate([top], a, b, T, 0, dm, [1 - 1e-6])
+    t1 = time.perf_counter()
+    saved, quadsdp.MAX_SDP_COST = quadsdp.MAX_SDP_COST, float("inf")
+    try:
+        base = quadsdp.quadratic_certificate(mats, [1 - 1e-6])
+    finally:
+        quadsdp.MAX_SDP_COST = saved
+    t2 = time.perf_counter()
+    tmp = Path(tempfile.mkdtemp(prefix="auvform-krasovskii-"))
+    try:
+        f = tmp / "pair.yaml"
+        f.write_text(KRASOVSKII_FLEET)
+        secs, rss, doc = certify_process(f)
+    finally:
+        shutil.rmtree(tmp)
+
+    def said(c: Any) -> str:
+        return "none verified" if c is None else f"γ = {c.gamma:.6f}"
+
+    return Row(
+        "certificate for delay 0..20 varying: 2 leader-linked followers (α 0.01, β 0.2)",
+        "common quadratic function on the whole 44-dim lift (21 LMIs, SDP budget lifted)",
+        t2 - t1,
+        "Lyapunov–Krasovskii functional (2 LMIs 20 wide), verified on the lift",
+        t1 - t0,
+        f"lift {said(base)}, functional {said(ours)}; whole `auvform certify` process: "
+        f"{doc['verdict']} by {doc['method']} in {secs:.2f} s, peak RSS {rss:.0f} MB",
+    )
+
+
 def run(quick: bool) -> list[Any]:
     from _common import Row
     from scale import certify_process
 
-    rows = [] if quick else [greedy_row()]
+    rows = [] if quick else [greedy_row(), krasovskii_row()]
     tmp = Path(tempfile.mkdtemp(prefix="auvform-delayscale-"))
     try:
         for name, n, kind, T, in_quick in CASES:

@@ -6,7 +6,8 @@ either settles the verdict or passes on. The order puts cheap, exact answers fir
 reachability → the paper's theorem (reported, never evidence) → the work bound on the modes'
 eigenvalues → the constant-delay spectral radii of (17) (reported) → exact structure (strongly
 connected components, rational arithmetic) → the memory bound → a single unstable mode (proven)
-→ per-mode certificates → components → the switched system → dwell time → the switched system's
+→ per-mode certificates → components → a Lyapunov–Krasovskii functional (varying delay, when
+the lift's own SDP is out of reach) → the switched system → dwell time → the switched system's
 witness → undecided. Every bound is estimated from sizes before the work, never timed.
 
 A new certificate kind is one more decider in `DECIDERS`. No decider says "certified" without a
@@ -773,6 +774,78 @@ def component_families(ctx: Context) -> Step:
     )
 
 
+def krasovskii(ctx: Context) -> Step:
+    """Time-varying delay where a common quadratic function on the whole lift is out of reach
+    (`auvform.switching.sdp_cost` over ``MAX_SDP_COST``): a Lyapunov–Krasovskii functional,
+    whose LMIs have the size of a few vehicle states whatever delay.max
+    (`auvform.krasovskii`). It is a quadratic form on the reduced lift and is verified there,
+    on the very modes, exactly like the lift's own certificate (docs/theory.md §3); when none
+    verifies, the chain goes on."""
+    from auvform.krasovskii import METHOD, krasovskii_certificate, krasovskii_cost
+    from auvform.switching import MAX_SDP_COST, sdp_cost
+
+    delay = ctx.fleet.delay
+    if not ctx.varying_delay or delay is None:
+        return Step()
+    n, tops = ctx.fleet.followers, ctx.fleet.topologies
+    lift = sdp_cost(n * (delay.max + 2), len(ctx.modes))
+    cost = krasovskii_cost(n, delay.min, len(tops))
+    if lift <= MAX_SDP_COST or cost > MAX_SDP_COST:
+        return Step()
+    lower = max(ctx.rho)
+    targets = [1 - 1e-6] if ctx.opt.quick else [1 - 1e-6, lower + 0.5 * (1 - lower)]
+    g = ctx.g
+    cert, solves = krasovskii_certificate(
+        tops, g.alpha, g.beta, g.T, delay.min, delay.max, targets, values=delay.values
+    )
+    if cert is None or not cert.gamma < 1 - ctx.opt.tol:
+        return Step(
+            notes=(
+                f"no Lyapunov–Krasovskii functional for delay {delay.min}..{delay.max} was "
+                f"verified ({solves} SDP solves of LMIs {(5 if delay.min == 0 else 6) * 2 * n} "
+                "wide); analysing the lift",
+            )
+        )
+    check = Check(
+        "switching",
+        True,
+        f"{_what(ctx)}: stable, JSR ≤ {cert.gamma:.6f} ({METHOD})",
+        {
+            "upper": cert.gamma,
+            "gamma": cert.gamma,
+            "upper_method": METHOD,
+            "rho_per_mode": list(ctx.rho),
+            "sdp_solves": solves,
+            "lmi_size": (5 if delay.min == 0 else 6) * 2 * n,
+            "lift_sdp_cost": lift,
+            "sdp_cost": cost,
+        },
+        method=METHOD,
+    )
+    paper = ctx.paper + " (not evidence for controller (17))"
+    return Step(
+        (check,),
+        Decision(
+            "certified",
+            f"{_what(ctx)}: stable under every delay sequence, JSR ≤ {cert.gamma:.6f} "
+            f"({METHOD}); {paper}",
+            "krasovskii",
+            rate=cert.gamma,
+            kappa=math.sqrt(cert.condition),
+            gamma=cert.gamma,
+            certificates=(
+                CertificateEvidence(
+                    "all",
+                    "quadratic",
+                    tuple(m.ref for m in ctx.modes),
+                    tuple(m.matrix for m in ctx.modes),
+                    quadratic=cert,
+                ),
+            ),
+        ),
+    )
+
+
 def _what(ctx: Context) -> str:
     if ctx.fleet.delay is None:
         return "alterable topology"
@@ -1020,6 +1093,7 @@ DECIDERS: tuple[Decider, ...] = (
     unstable_mode,
     per_mode,
     component_families,
+    krasovskii,
     switched_certify,
     dwell,
     switched_reject,
