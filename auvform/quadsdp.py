@@ -39,7 +39,16 @@ from auvform.switching import (
     verify_quadratic_certificate,
 )
 
-__all__ = ["SdpWork", "quadratic_certificate", "smat", "svec", "svec_map"]
+__all__ = [
+    "MARGIN_CONDITION",
+    "RECENTRED_CONDITION",
+    "SdpWork",
+    "margin_certificate",
+    "quadratic_certificate",
+    "smat",
+    "svec",
+    "svec_map",
+]
 
 
 def _svec_index(N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -133,6 +142,91 @@ def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
     if x.size != m + 1 or not np.all(np.isfinite(x)):
         return None
     return smat(x[:m], N)
+
+
+def _solve_margin(tm: Sequence[np.ndarray], gamma: float, cond: float) -> np.ndarray | None:
+    """Clarabel on the re-centred SDP: maximize λ subject to I ⪯ Q̃ ⪯ cond·I and
+    γ² Q̃ − Ãᵢᵀ Q̃ Ãᵢ ⪰ λ I, in coordinates where the best function found so far is the
+    identity. Q̃ or None."""
+    import clarabel
+
+    N = tm[0].shape[0]
+    m = N * (N + 1) // 2
+    eye = svec(np.eye(N))
+    I_m = np.eye(m)
+    col = np.zeros((m, 1))
+    blocks_A = [np.hstack([-I_m, col]), np.hstack([I_m, col])]  # Q̃ − I, cond·I − Q̃
+    blocks_b = [-eye, cond * eye]
+    for A in tm:
+        G = gamma * gamma * I_m - svec_map(A)
+        blocks_A.append(np.hstack([-G, eye[:, None]]))  # G q − λ e ∈ PSD
+        blocks_b.append(np.zeros(m))
+    Amat = sp.csc_matrix(np.vstack(blocks_A))
+    b = np.concatenate(blocks_b)
+    q = np.zeros(m + 1)
+    q[-1] = -1.0
+    cones = [clarabel.PSDTriangleConeT(N) for _ in range(2 + len(tm))]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_threads = 1
+    settings.max_iter = 100
+    settings.direct_solve_method = "faer"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = clarabel.DefaultSolver(sp.csc_matrix((m + 1, m + 1)), q, Amat, b, cones, settings)
+        out = sol.solve()
+    x = np.asarray(out.x, dtype=float)
+    if x.size != m + 1 or not np.all(np.isfinite(x)):
+        return None
+    return smat(x[:m], N)
+
+
+MARGIN_CONDITION = 1e5
+"""Bound on the condition of Q̃ in the margin SDP (`margin_certificate`), relative to the
+preconditioner: loose enough for the slow consensus modes of a near-marginal lift."""
+
+
+RECENTRED_CONDITION = 1e2
+"""The same bound for a second margin SDP re-centred on the first one's function."""
+
+
+def margin_certificate(
+    matrices: Sequence[np.ndarray],
+    work: SdpWork | None = None,
+    start: np.ndarray | None = None,
+) -> QuadraticCertificate | None:
+    """One SDP that asks only whether *some* γ < 1 exists, posed so that its answer verifies:
+    maximize the margin λ with γ² Q̃ − Ãᵢᵀ Q̃ Ãᵢ ⪰ λ I at γ = 1 and I ⪯ Q̃ ⪯ `MARGIN_CONDITION`·I
+    (`_solve_margin`), in the coordinates of the same preconditioner as `quadratic_certificate`.
+
+    Minimizing the condition t at a target γ just below 1 leaves a near-marginal family with an
+    iterate on the boundary of feasibility, whose rounding makes it fail verification; a
+    maximized margin puts it as deep inside as the box allows. On the 8-follower undirected
+    chain with delay 0..3 (40 dimensions, four modes) the target formulation verifies only
+    γ = 1.0002, this one γ = 0.99992 in one solve. ``start``, a function found before, is
+    used as the preconditioner instead, with the tighter box `RECENTRED_CONDITION` (a
+    re-centring step: on the 4-follower ring led at follower 1 with delay 0..7 the first solve
+    verifies γ = 1.000078 and the re-centred one 0.999966). The result is verified like any
+    other candidate. No solve when it would cost more than `auvform.switching.MAX_MARGIN_COST`.
+    """
+    from auvform.switching import MAX_MARGIN_COST
+
+    mats = [np.asarray(A, dtype=float) for A in matrices]
+    if sdp_cost(mats[0].shape[0], len(mats)) > MAX_MARGIN_COST:
+        return None
+    P0 = _precondition(mats) if start is None else start
+    L0 = _pnorm_factor(P0)
+    if L0 is None:  # pragma: no cover - the average of PD matrices is PD
+        L0 = np.eye(mats[0].shape[0])
+    tm = [_transform(L0, A) for A in mats]
+    if work is not None:
+        work.solves += 1
+    progress.tick_item("SDP solves (Clarabel)", 1.0, [1.0])
+    cond = MARGIN_CONDITION if start is None else RECENTRED_CONDITION
+    Qt = _solve_margin(tm, 1.0, cond)
+    if Qt is None:
+        return None
+    return verify_quadratic_certificate(L0 @ Qt @ L0.T, mats, method="sdp (clarabel, margin)")
 
 
 def quadratic_certificate(

@@ -40,6 +40,7 @@ import scipy.linalg as sla
 from auvform import progress
 
 __all__ = [
+    "MAX_MARGIN_COST",
     "MAX_SDP_COST",
     "DwellResult",
     "QuadraticCertificate",
@@ -60,6 +61,17 @@ MAX_SDP_COST = 1.5e9
 """Largest work of one SDP solve, in the units of `sdp_cost` (about 5 s of Clarabel with its
 supernodal factorization on one core of a 2-core machine; a 40-dimensional lift with four modes
 costs 3.3e9 and takes half a minute to several minutes). A count, never a clock."""
+
+
+MAX_MARGIN_COST = 4e9
+"""Largest work of the one margin SDP (`auvform.quadsdp.margin_certificate`) asked when the
+target SDPs are over `MAX_SDP_COST` or failed: about 30 s of Clarabel on one core of this
+2-core machine (the 8-follower chain with delay 0..3: 40 dimensions, four modes, 3.3e9)."""
+
+
+RECENTRE_BELOW = 1.01
+"""A margin SDP whose function verifies between 1 and this is re-centred once (one more solve):
+close enough that the next function is likely to verify below one."""
 
 
 def sdp_cost(N: int, lmis: int) -> float:
@@ -553,10 +565,13 @@ def _operators(matrices: Sequence[np.ndarray]) -> tuple[list[Any], float]:
 
 
 def _log_product(
-    matrices: Sequence[np.ndarray], sequence: Sequence[int]
+    matrices: Sequence[np.ndarray],
+    sequence: Sequence[int],
+    partials: list[float] | None = None,
 ) -> tuple[np.ndarray, float, float] | None:
     """The product of ``sequence`` renormalized at every factor: (Π / e^s, s, log ρ(Π)), or
-    None when it vanishes or overflows. Sparse modes are applied as sparse matrices."""
+    None when it vanishes or overflows. Sparse modes are applied as sparse matrices.
+    ``partials``, when given, receives log ‖A_{s_i} ⋯ A_{s_1}‖_F after every factor."""
     if len(sequence) > 1:
         matrices = _operators(matrices)[0]
     Pi = np.eye(matrices[0].shape[0])
@@ -568,31 +583,152 @@ def _log_product(
             return None
         Pi /= nrm
         logscale += math.log(nrm)
+        if partials is not None:
+            partials.append(logscale)
     rho_scaled = float(np.max(np.abs(np.linalg.eigvals(Pi))))
     if rho_scaled <= 0.0:
         return None
     return Pi, logscale, math.log(rho_scaled) + logscale
 
 
+MAX_PROOF_WORK = 1e11
+"""Largest work of one rigorous growth proof (`prove_cycle_growth`): k·(N³/3 + 4 N·nnz) for a
+cycle of k modes of dimension N with nnz nonzeros each (a Cholesky factorization and four
+products per step; the 64-follower chain's 287-step cycle costs 5.4·10¹⁰). A count."""
+
+
+def proof_work(matrices: Sequence[np.ndarray], k: int) -> float:
+    """The work `prove_cycle_growth` spends on a cycle of ``k`` of these modes."""
+    _ops, work = _operators(matrices)
+    N = matrices[0].shape[0]
+    return float(k) * (float(N) ** 3 / 3.0 + 2.0 * float(N) * work / len(matrices))
+
+
+def prove_cycle_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int], r: float) -> bool:
+    """True only when ρ(Π) ≥ r^k is proven, rigorously, for the product Π = A_{s_k} ⋯ A_{s_1}
+    of the *exact* modes (every matrix within `MODE_REL_ERROR` of these, entrywise).
+
+    A periodic Lyapunov function of the second kind (docs/theory.md §6): Y_0, …, Y_k = Y_0 with
+    A_{s_i}ᵀ Y_i A_{s_i} − r² Y_{i−1} ≻ 0 for every step and xᵀY_0x > 0 for some x. Along x_i =
+    A_{s_i} x_{i−1} then x_iᵀY_ix_i > r² x_{i−1}ᵀY_{i−1}x_{i−1}, so V(Π^m x) > r^{2km} V(x) > 0
+    and ‖Π^m‖ grows like r^{km}: ρ(Π) ≥ r^k. Every step is checked by the rigorous
+    floating-point test `auvform.verify.float_positive_definite_arrays` on one mode, so the
+    rounding of the long product never enters the proof (the product is used only to *choose*
+    Y_0). Y_0 = X solves BᵀXB − X = I for B = Π/r^k; Y_{i−1} = (A_{s_i}ᵀY_iA_{s_i} − q_iI)/r²
+    backwards from Y_k = X, with q_i small enough that the sum of what they take away over the
+    cycle leaves the first step half of its slack r²I. Returns False beyond `MAX_PROOF_WORK` or
+    when any step fails.
+
+    >>> A = np.array([[1.2, 5.0], [0.0, 0.5]])
+    >>> prove_cycle_growth([A], [0], 1.1), prove_cycle_growth([A], [0], 1.3)
+    (True, False)
+    """
+    from auvform._threads import single_blas
+
+    k = len(sequence)
+    if k == 0 or not (r > 0 and math.isfinite(r)):
+        return False
+    if proof_work(matrices, k) > MAX_PROOF_WORK:
+        return False
+    with single_blas():  # k small steps: BLAS threads would only wait on each other
+        partials: list[float] = []
+        got = _log_product(matrices, sequence, partials)
+        if got is None:
+            return False
+        return _prove_from_product(matrices, sequence, r, got[0], got[1], partials)
+
+
+def _prove_from_product(
+    matrices: Sequence[np.ndarray],
+    sequence: Sequence[int],
+    r: float,
+    Pi: np.ndarray,
+    logscale: float,
+    partials: list[float],
+) -> bool:
+    """`prove_cycle_growth` once the product (Π/e^s, s, the prefix logarithms) is formed."""
+    k = len(sequence)
+    N = Pi.shape[0]
+    log_r = math.log(r)
+    # log(‖A_{s_i} ⋯ A_{s_1}‖_F / r^i) for i = 0 … k − 1
+    log_pref = [0.5 * math.log(N)] + [p - (i + 1) * log_r for i, p in enumerate(partials[:-1])]
+    B = Pi * math.exp(logscale - k * log_r)
+    if not np.all(np.isfinite(B)):
+        return False
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_discrete_lyapunov(B.T, -np.eye(N))  # BᵀXB − X = I
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+    if not np.all(np.isfinite(X)):
+        return False
+    X = (X + X.T) / 2.0
+    # a direction with xᵀXx > 0, its rounding bounded (Higham 2002 §3.5)
+    v = np.linalg.eigh(X)[1][:, -1]
+    val = float(v @ (X @ v))
+    bound = 2.0 * (N + 2) * EPS * float(np.abs(v) @ (np.abs(X) @ np.abs(v)))
+    if not val > bound:
+        return False
+    ops = _operators(matrices)[0] if k > 1 else [np.asarray(A, float) for A in matrices]
+    return _periodic_steps(ops, sequence, r, X, log_pref)
+
+
+def _periodic_steps(
+    ops: Sequence[Any], sequence: Sequence[int], r: float, X: np.ndarray, log_pref: list[float]
+) -> bool:
+    """The steps of `prove_cycle_growth`, from Y_k = X backwards, each proven rigorously."""
+    from auvform.verify import float_positive_definite_arrays
+
+    k, N = len(sequence), X.shape[0]
+    log_r = math.log(r)
+    # q_i: Σ_{i≥2} q_i ‖prefix_{i−1}‖² / r^{2i} ≤ 1/2 (r² I is the first step's slack)
+    theta = 0.5 / max(1, k - 1)
+    r2 = r * r
+    Y = X
+    for i in range(k, 0, -1):  # step i: A_{s_i}ᵀ Y_i A_{s_i} − r² Y_{i−1} ≻ 0
+        A = ops[sequence[i - 1]]
+        if i == 1:
+            prev = X
+        else:
+            q = theta * math.exp(2.0 * (i * log_r - log_pref[i - 1]))
+            AYA = np.asarray(A.T @ (A.T @ Y.T).T)
+            prev = (AYA - q * np.eye(N)) / r2
+            prev = (prev + prev.T) / 2.0
+            if not np.all(np.isfinite(prev)):
+                return False
+        if not float_positive_definite_arrays(-r2, prev, -Y, A, MODE_REL_ERROR)[0]:
+            return False
+        Y = prev
+    return True
+
+
 def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
     """A proven lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence``, or None.
 
     The product is formed with renormalization (its scale kept as a logarithm), its ρ estimated,
-    and ρ(Π) ≥ r proven for r halfway between 1 and the estimate, then for r closer to 1.
+    and ρ(Π) ≥ r^k proven rigorously for the exact modes (`prove_cycle_growth`) for r halfway
+    between 1 and the estimate, then for r closer to 1.
     """
     k = len(sequence)
     if k == 0:
         return None
-    got = _log_product(matrices, sequence)
-    if got is None:
+    if proof_work(matrices, k) > MAX_PROOF_WORK:
         return None
-    Pi, logscale, log_rho = got
-    if log_rho <= 0.0:
-        return None
-    for f in (0.9, 0.5, 0.1):
-        log_r = f * log_rho
-        if prove_spectral_radius_above(Pi, math.exp(log_r - logscale)):
-            return math.exp(log_r / k)
+    from auvform._threads import single_blas
+
+    with single_blas():
+        partials: list[float] = []
+        got = _log_product(matrices, sequence, partials)
+        if got is None:
+            return None
+        Pi, logscale, log_rho = got
+        if log_rho <= 0.0:
+            return None
+        for f in (0.9, 0.5, 0.1):
+            r = math.exp(f * log_rho / k)
+            if r > 1.0 and _prove_from_product(matrices, sequence, r, Pi, logscale, partials):
+                return r
     return None
 
 
@@ -1134,15 +1270,19 @@ def _witness(
     replay: Sequence[np.ndarray] | None,
     found_by: str = "product search",
 ) -> Witness | None:
+    from auvform._threads import single_blas
+
     proven = proven_growth(mats, seq)
     if proven is None:
         return None
+    with single_blas():  # a replay is thousands of matrix–vector products
+        replayed = replay_growth(replay or mats, seq)
     return Witness(
         sequence=tuple(labels[i] for i in seq),
         indices=tuple(int(i) for i in seq),
         growth=growth,
         proven_growth=proven,
-        replayed_growth=replay_growth(replay or mats, seq),
+        replayed_growth=replayed,
         found_by=found_by,
     )
 
@@ -1166,6 +1306,25 @@ def _quadratic_upper(
     return sdp_certificate(mats, targets)
 
 
+def _margin_upper(
+    mats: Sequence[np.ndarray], best: QuadraticCertificate | None, solves: int
+) -> tuple[QuadraticCertificate | None, int]:
+    """The margin SDP (`auvform.quadsdp.margin_certificate`), re-centred once on its function
+    when that verified within `RECENTRE_BELOW` of one but not below it; the best verified
+    function of these and ``best``, and the solves spent."""
+    from auvform.quadsdp import SdpWork, margin_certificate
+
+    work = SdpWork()
+    cert = margin_certificate(mats, work=work)
+    if cert is not None and 1.0 <= cert.gamma < RECENTRE_BELOW and cert.scale is None:
+        again = margin_certificate(mats, work=work, start=cert.P)
+        if again is not None and again.gamma < cert.gamma:
+            cert = again
+    if cert is not None and (best is None or cert.gamma < best.gamma):
+        best = cert
+    return best, solves + work.solves
+
+
 def _quadratic_bound(
     mats: Sequence[np.ndarray],
     rhos: Sequence[float],
@@ -1185,6 +1344,8 @@ def _quadratic_bound(
     cost = sdp_cost(N, len(mats))
     if cost <= MAX_SDP_COST:
         cert, solves = _quadratic_upper(mats, rhos, lower, quick)
+        if not (cert is not None and cert.gamma < 1.0) and len(mats) > 1 and lower < 1.0:
+            cert, solves = _margin_upper(mats, cert, solves)
         if cert is not None and cert.gamma < upper:
             return cert, cert.gamma, "common quadratic Lyapunov function", solves
         return cert, upper, upper_method, solves
@@ -1197,6 +1358,11 @@ def _quadratic_bound(
         cert = block_certificate(mats, solves=spent)
         if cert is not None and cert.gamma < upper:
             return cert, cert.gamma, cert.method, spent[0]
+    if cost <= MAX_MARGIN_COST and len(mats) > 1 and lower < 1.0:
+        cert, solves = _margin_upper(mats, None, spent[0])
+        if cert is not None and cert.gamma < upper:
+            return cert, cert.gamma, "common quadratic Lyapunov function", solves
+        spent[0] = solves
     notes.append(
         f"a common quadratic Lyapunov function on the {N}-dimensional state with {len(mats)} "
         f"modes would cost {cost:.1e} work units per solver iteration (at most "
@@ -1218,9 +1384,12 @@ def _late_witness(
     """Witnesses branch and bound cannot reach: a greedy trajectory's resonant cycle
     (hundreds of steps, `greedy_cycle`), then products made of runs (`run_witness`). Returns
     the proven witness or None, and the lower bound raised by what was found."""
+    from auvform._threads import single_blas
+
     usable = cert is not None and cert.scale is None  # a well-scaled P-norm only
     factor = _pnorm_factor(cert.P) if usable and cert is not None else None
-    g, cycle = greedy_cycle(mats, max_work=GREEDY_FACTOR * max_work, norm_factor=factor)
+    with single_blas():  # matrix–vector steps: BLAS threads would only wait on each other
+        g, cycle = greedy_cycle(mats, max_work=GREEDY_FACTOR * max_work, norm_factor=factor)
     if g > lower:
         lower = g
         notes.append(

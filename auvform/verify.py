@@ -293,15 +293,22 @@ def float_positive_definite_arrays(
 
     With ``rel_error`` = r the proof covers every A' with |A' − A| ≤ r|A| entrywise (the true
     rational mode of which A is the floating-point build): |A'ᵀQA' − AᵀQA| ≤ (2r + r²)|A|ᵀ|Q||A|
-    is added to the entrywise error bound E."""
+    is added to the entrywise error bound E.
+
+    ``Af`` may be a scipy sparse matrix: its products skip zero terms, so every dot product has
+    at most as many terms as the dense one and the same bounds hold."""
     import numpy as np
+    import scipy.sparse as sp
 
     N = Pf.shape[0]
-    if not (np.all(np.isfinite(Pf)) and np.all(np.isfinite(Qf)) and np.all(np.isfinite(Af))):
+    a_data = Af.data if sp.issparse(Af) else Af  # type: ignore[attr-defined]
+    if not (np.all(np.isfinite(Pf)) and np.all(np.isfinite(Qf)) and np.all(np.isfinite(a_data))):
         return False, -math.inf
-    S = cf * Pf - Af.T @ (Qf @ Af)
+    absA = abs(Af)
+    QA = (Af.T @ Qf.T).T  # Q A, as (Aᵀ Qᵀ)ᵀ so that a sparse A is on the left
+    S = cf * Pf - np.asarray(Af.T @ QA)
     S = (S + S.T) / 2.0  # symmetrizing: each entry moves by at most u|Ŝ|, inside E's |Ŝ| term
-    AQA = np.abs(Af).T @ (np.abs(Qf) @ np.abs(Af))
+    AQA = np.asarray(absA.T @ (absA.T @ np.abs(Qf).T).T)
     E = 2.0 * _gam(2 * N + 8) * (AQA + abs(cf) * np.abs(Pf) + np.abs(S))
     if rel_error:
         E = E + (2.0 * rel_error + rel_error * rel_error) * AQA * (1.0 + _gam(2 * N + 8))

@@ -183,19 +183,19 @@ def greedy_row() -> Any:
 
 KRASOVSKII_FLEET = """\
 version: 1
-name: pair-delay0..20
+name: pair-delay0..14
 followers: 2
 topologies:
   - leader: [1, 2]
     edges: [[1, 2], [2, 1]]
 gains: {alpha: 0.01, beta: 0.2, T: 0.2}
-delay: {min: 0, max: 20, varying: true}
+delay: {min: 0, max: 14, varying: true}
 """
 
 
 def krasovskii_row() -> Any:
-    """Two leader-linked followers with delay 0..20: the lift's own common quadratic function
-    (44 dimensions, 21 modes, over auvform's SDP budget, so solved here with the budget lifted)
+    """Two leader-linked followers with delay 0..14: the lift's own common quadratic function
+    (32 dimensions, 15 modes, over auvform's SDP budget, so solved here with the budget lifted)
     against the Lyapunov–Krasovskii functional, both verified on the same modes."""
     from _common import Row
     from scale import certify_process
@@ -206,7 +206,7 @@ def krasovskii_row() -> Any:
     from auvform.topology import Topology
 
     top = Topology.from_edges("pair", 2, [1, 2], [(1, 2), (2, 1)])
-    a, b, T, dm = 0.01, 0.2, 0.2, 20
+    a, b, T, dm = 0.01, 0.2, 0.2, 14
     mats = [reduced_delay_matrix(top, a, b, T, d, dm) for d in range(dm + 1)]
     t0 = time.perf_counter()
     ours, _ = krasovskii_certificate([top], a, b, T, 0, dm, [1 - 1e-6])
@@ -229,8 +229,8 @@ def krasovskii_row() -> Any:
         return "none verified" if c is None else f"γ = {c.gamma:.6f}"
 
     return Row(
-        "certificate for delay 0..20 varying: 2 leader-linked followers (α 0.01, β 0.2)",
-        "common quadratic function on the whole 44-dim lift (21 LMIs, SDP budget lifted)",
+        "certificate for delay 0..14 varying: 2 leader-linked followers (α 0.01, β 0.2)",
+        "common quadratic function on the whole 32-dim lift (15 LMIs, SDP budget lifted)",
         t2 - t1,
         "Lyapunov–Krasovskii functional (2 LMIs 20 wide), verified on the lift",
         t1 - t0,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -290,3 +292,88 @@ def test_a_resonant_delay_cycle_rejects_a_64_follower_chain():
     assert next(c for c in r.checks if c.name == "lifted-delay").holds
     assert next(c for c in r.checks if c.name == "switching").method == "greedy cycle"
     assert r.witness.proven_growth > 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(0, 10**6),
+    st.integers(1, 4),
+    st.integers(1, 6),
+    st.floats(0.3, 1.05),
+)
+def test_a_proven_cycle_growth_is_never_more_than_the_true_growth(seed, N, k, f):
+    """`prove_cycle_growth` against the spectral radius of the product computed on its own:
+    whatever r it is asked about, True only when ρ(Π) ≥ r^k; and `proven_growth` proves a
+    rate (at most the true one) whenever the product clearly grows."""
+    from auvform.switching import prove_cycle_growth, proven_growth
+
+    rng = np.random.default_rng(seed)
+    mats = [rng.standard_normal((N, N)) for _ in range(2)]
+    seq = [int(i) for i in rng.integers(0, 2, size=k)]
+    Pi = product(mats, seq)
+    rate = float(np.max(np.abs(np.linalg.eigvals(Pi)))) ** (1.0 / k)
+    if not rate > 0.2:
+        return
+    r = rate * f
+    got = prove_cycle_growth(mats, seq, r)
+    if got:
+        assert rate >= r * (1 - 1e-9)
+    if rate >= 1.05:
+        proven = proven_growth(mats, seq)
+        assert proven is not None and 1 < proven <= rate * (1 + 1e-9)
+
+
+def test_a_cycle_growth_is_proven_step_by_step_not_from_the_rounded_product(monkeypatch):
+    """Planted rounding: when the long product is corrupted, the periodic proof checks the real
+    modes at every step, so a growth the true product does not have is never proven."""
+    import auvform.switching as sw
+
+    A = np.array([[0.9, 0.3], [0.0, 0.8]])  # ρ(A^k) = 0.9^k: never above one
+    real = sw._log_product
+
+    def corrupted(mats, seq, partials=None):
+        real(mats, seq, partials)
+        s = len(seq) * math.log(1.5)  # as if Π had grown ×1.5 per step
+        return np.eye(2) / math.sqrt(2.0), s, s
+
+    monkeypatch.setattr(sw, "_log_product", corrupted)
+    assert sw.proven_growth([A], [0] * 40) is None
+    assert not sw.prove_cycle_growth([A], [0] * 40, 1.001)
+
+
+def test_a_growth_proof_beyond_its_work_bound_is_not_attempted(monkeypatch):
+    import auvform.switching as sw
+
+    A = np.array([[1.5, 0.0], [0.0, 0.2]])
+    assert sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
+    monkeypatch.setattr(sw, "MAX_PROOF_WORK", 1.0)
+    assert not sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
+    assert sw.proven_growth([A], [0, 0, 0]) is None
+
+
+def test_over_the_target_sdp_budget_one_margin_sdp_decides(monkeypatch):
+    """Where the target SDPs are over `MAX_SDP_COST`, one margin SDP (within
+    `MAX_MARGIN_COST`) still gives a verified function: here with the budget lowered so that a
+    5-follower chain's lift (delay 0..3) is "too large" for the target SDPs."""
+    import auvform.switching as sw
+
+    edges = [(i + 1, i) for i in range(1, 5)] + [(i, i + 1) for i in range(1, 5)]
+    top = Topology.from_edges("chain", 5, [1], edges)
+    mats = [reduced_delay_matrix(top, 0.068, 0.272, 0.2, d, 3) for d in range(4)]
+    monkeypatch.setattr(sw, "MAX_SDP_COST", 1.0)
+    r = sw.analyze_switching(mats, list(range(4)), max_depth=4)
+    assert r.verdict == "stable" and r.solves == 1
+    assert r.certificate is not None and r.certificate.method == "sdp (clarabel, margin)"
+    assert verify_quadratic_certificate(r.certificate.P, mats).gamma < 1
+    monkeypatch.setattr(sw, "MAX_MARGIN_COST", 1.0)
+    r = sw.analyze_switching(mats, list(range(4)), max_depth=4)
+    assert r.verdict == "unknown" and r.solves == 0
+
+
+@pytest.mark.slow
+def test_the_8_follower_chain_with_delay_0_to_3_is_certified():
+    """The issue's 8-follower case: a common quadratic function on the 40-dimensional lift
+    exists (γ ≈ 0.99992); the margin SDP finds it in one solve (about 30 s)."""
+    r = _certify_undirected_chain(8, 3)
+    assert r.verdict == "certified"
+    assert r.rate is not None and r.rate < 1
