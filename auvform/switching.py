@@ -41,6 +41,7 @@ from auvform import progress
 
 __all__ = [
     "MAX_MARGIN_COST",
+    "MAX_PROOF_WORK",
     "MAX_SDP_COST",
     "DwellResult",
     "QuadraticCertificate",
@@ -50,6 +51,8 @@ __all__ = [
     "dwell_time_bound",
     "lyapunov_certificate",
     "product",
+    "prove_cycle_growth",
+    "proven_growth",
     "replay_growth",
     "sdp_certificate",
     "sdp_cost",
@@ -510,39 +513,6 @@ def search_products(
 
 
 # --------------------------------------------------------------------------- proofs of growth
-
-
-def prove_spectral_radius_above(A: np.ndarray, r: float) -> bool:
-    """True only when ρ(A) ≥ r is proven by a Lyapunov function of the second kind.
-
-    Let B = A / r and X solve Bᵀ X B − X = I. If ρ(B) < 1, the unique solution is
-    X = −Σ_k (Bᵀ)^k B^k ≺ 0. So a computed X for which Bᵀ X B − X ≻ 0 is *verified* (its smallest
-    eigenvalue above a rounding margin) and which has a direction with xᵀ X x > 0 (beyond the
-    same margin) shows ρ(B) ≥ 1, i.e. ρ(A) ≥ r. The margins are first-order bounds on the
-    rounding of forming Bᵀ X B − X and of the symmetric eigenvalue solver, padded ×64, as in
-    `verify_quadratic_certificate`. Near-defective eigenvalues close to r make X huge and the
-    margin with it, so a floating-point artefact (a Jordan block's eigenvalues smeared by
-    ε^(1/n)) is not "proven".
-    """
-    if not (r > 0 and np.all(np.isfinite(A))):
-        return False
-    B = np.asarray(A, dtype=float) / r
-    N = B.shape[0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            X = sla.solve_discrete_lyapunov(B.T, -np.eye(N))
-        except (np.linalg.LinAlgError, ValueError):
-            return False
-    if not np.all(np.isfinite(X)):
-        return False
-    X = (X + X.T) / 2.0
-    S = B.T @ X @ B - X
-    S = (S + S.T) / 2.0
-    nX = float(np.linalg.norm(X, 2))
-    nB = float(np.linalg.norm(B, 2))
-    margin = 64.0 * N * EPS * (nB * nB + 1.0) * nX + 1e-300
-    return bool(np.linalg.eigvalsh(S)[0] > margin and np.linalg.eigvalsh(X)[-1] > margin)
 
 
 def _operators(matrices: Sequence[np.ndarray]) -> tuple[list[Any], float]:

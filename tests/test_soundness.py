@@ -18,7 +18,7 @@ from auvform.report.evidence import witness_to_dict
 from auvform.switching import (
     dwell_time_bound,
     product,
-    prove_spectral_radius_above,
+    prove_cycle_growth,
     proven_growth,
     search_products,
 )
@@ -101,8 +101,9 @@ def test_no_growth_proof_for_a_stable_jordan_block():
         > 0.995
     )
     for r in (0.996, 1.0, 1.001, 1.01):
-        assert not prove_spectral_radius_above(J, r)
-    assert prove_spectral_radius_above(1.02 * np.eye(3) + np.diag([1.0, 1.0], 1), 1.01)
+        assert not prove_cycle_growth([J], [0], r)
+        assert not prove_cycle_growth([J], [0] * 5, r)  # nor a power of it, step by step
+    assert prove_cycle_growth([1.02 * np.eye(3) + np.diag([1.0, 1.0], 1)], [0], 1.01)
 
 
 @settings(max_examples=60, deadline=None)
@@ -112,7 +113,7 @@ def test_growth_proofs_hold_on_random_matrices(seed):
     A = rng.normal(size=(4, 4))
     rho = max(abs(np.linalg.eigvals(A)))
     for r in (0.5 * rho, 0.99 * rho, 1.01 * rho, 2 * rho):
-        if prove_spectral_radius_above(A, r):
+        if prove_cycle_growth([A], [0], r):
             assert rho >= r * (1 - 1e-9)
 
 

@@ -65,7 +65,7 @@ from auvform.switching import (
     analyze_switching,
     dwell_time_bound,
     lyapunov_certificate,
-    prove_spectral_radius_above,
+    prove_cycle_growth,
     replay_growth,
 )
 from auvform.switching import Witness as SwitchingWitnessRaw
@@ -548,9 +548,7 @@ def unstable_mode(ctx: Context) -> Step:
     m = ctx.modes[worst]
     if ctx.exact.get(m.ref) is True:
         return Step()  # exactly stable: the floating-point ρ is an artefact
-    proven = ctx.exact.get(m.ref) is False or prove_spectral_radius_above(
-        m.matrix, 1 + 0.5 * (r - 1)
-    )
+    proven = ctx.exact.get(m.ref) is False or prove_cycle_growth([m.matrix], [0], 1 + 0.5 * (r - 1))
     if not proven:
         return Step(
             notes=(

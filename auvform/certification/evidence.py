@@ -92,7 +92,7 @@ class EigenvalueWitness:
 
     ``proof`` says how instability is proven: "exact" (characteristic polynomial of the strongly
     connected component in rational arithmetic, Schur–Cohn) or "lyapunov" (a verified Lyapunov
-    function of the second kind, `auvform.switching.prove_spectral_radius_above`).
+    function of the second kind, `auvform.switching.prove_cycle_growth`).
     """
 
     topology: str
