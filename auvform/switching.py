@@ -40,6 +40,7 @@ import scipy.linalg as sla
 from auvform import progress
 
 __all__ = [
+    "FLOAT_PRODUCT",
     "MAX_MARGIN_COST",
     "MAX_PROOF_WORK",
     "MAX_SDP_COST",
@@ -49,6 +50,7 @@ __all__ = [
     "Witness",
     "analyze_switching",
     "dwell_time_bound",
+    "growth_proof",
     "lyapunov_certificate",
     "product",
     "prove_cycle_growth",
@@ -515,6 +517,41 @@ def search_products(
 # --------------------------------------------------------------------------- proofs of growth
 
 
+def _float_growth_above(A: np.ndarray, r: float) -> bool:
+    """True when ρ(A) ≥ r is shown for this floating-point A by a Lyapunov function of the
+    second kind, with first-order rounding margins (the test before `prove_cycle_growth`; used
+    only as its labelled fallback, docs/theory.md §6).
+
+    Let B = A / r and X solve Bᵀ X B − X = I. If ρ(B) < 1, the unique solution is
+    X = −Σ_k (Bᵀ)^k B^k ≺ 0. So a computed X for which Bᵀ X B − X ≻ 0 is *verified* (its smallest
+    eigenvalue above a rounding margin) and which has a direction with xᵀ X x > 0 (beyond the
+    same margin) shows ρ(B) ≥ 1, i.e. ρ(A) ≥ r. The margins are first-order bounds on the
+    rounding of forming Bᵀ X B − X and of the symmetric eigenvalue solver, padded ×64, as in
+    `verify_quadratic_certificate`. Near-defective eigenvalues close to r make X huge and the
+    margin with it, so a floating-point artefact (a Jordan block's eigenvalues smeared by
+    ε^(1/n)) is not "proven".
+    """
+    if not (r > 0 and np.all(np.isfinite(A))):
+        return False
+    B = np.asarray(A, dtype=float) / r
+    N = B.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_discrete_lyapunov(B.T, -np.eye(N))
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+    if not np.all(np.isfinite(X)):
+        return False
+    X = (X + X.T) / 2.0
+    S = B.T @ X @ B - X
+    S = (S + S.T) / 2.0
+    nX = float(np.linalg.norm(X, 2))
+    nB = float(np.linalg.norm(B, 2))
+    margin = 64.0 * N * EPS * (nB * nB + 1.0) * nX + 1e-300
+    return bool(np.linalg.eigvalsh(S)[0] > margin and np.linalg.eigvalsh(X)[-1] > margin)
+
+
 def _operators(matrices: Sequence[np.ndarray]) -> tuple[list[Any], float]:
     """The modes as operators for products (CSR when sparse, `SPARSE_DENSITY`), and the work
     of applying every one of them to one vector (2 per nonzero, or 2 N² each when dense).
@@ -541,11 +578,15 @@ def _log_product(
 ) -> tuple[np.ndarray, float, float] | None:
     """The product of ``sequence`` renormalized at every factor: (Π / e^s, s, log ρ(Π)), or
     None when it vanishes or overflows. Sparse modes are applied as sparse matrices.
-    ``partials``, when given, receives log ‖A_{s_i} ⋯ A_{s_1}‖_F after every factor."""
+    ``partials``, when given, receives an estimate of log ‖A_{s_i} ⋯ A_{s_1}‖₂ after every
+    factor (a few power iterations, warm-started from the previous factor's vector: only a
+    choice of `prove_cycle_growth`, which verifies whatever it chose)."""
     if len(sequence) > 1:
         matrices = _operators(matrices)[0]
-    Pi = np.eye(matrices[0].shape[0])
+    N = matrices[0].shape[0]
+    Pi = np.eye(N)
     logscale = 0.0
+    v = np.ones(N) / math.sqrt(N)
     for s in sequence:
         Pi = matrices[s] @ Pi
         nrm = float(np.linalg.norm(Pi))
@@ -554,13 +595,25 @@ def _log_product(
         Pi /= nrm
         logscale += math.log(nrm)
         if partials is not None:
-            partials.append(logscale)
+            est = 0.0
+            for _ in range(POWER_STEPS):
+                w = Pi.T @ (Pi @ v)
+                est = float(np.linalg.norm(w))
+                if est == 0.0:
+                    v = np.ones(N) / math.sqrt(N)
+                    break
+                v = w / est
+            partials.append(logscale + 0.5 * math.log(max(est, 1e-300)))
     rho_scaled = float(np.max(np.abs(np.linalg.eigvals(Pi))))
     if rho_scaled <= 0.0:
         return None
     return Pi, logscale, math.log(rho_scaled) + logscale
 
 
+SLACK_FACTOR = 1.25
+"""Each step of a periodic growth proof gets this many times its estimated rounding bound."""
+POWER_STEPS = 4
+"""Power iterations per factor for the prefix norms `prove_cycle_growth` spreads its slack by."""
 MAX_PROOF_WORK = 1e11
 """Largest work of one rigorous growth proof (`prove_cycle_growth`): k·(N³/3 + 4 N·nnz) for a
 cycle of k modes of dimension N with nnz nonzeros each (a Cholesky factorization and four
@@ -585,9 +638,9 @@ def prove_cycle_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int], 
     floating-point test `auvform.verify.float_positive_definite_arrays` on one mode, so the
     rounding of the long product never enters the proof (the product is used only to *choose*
     Y_0). Y_0 = X solves BᵀXB − X = I for B = Π/r^k; Y_{i−1} = (A_{s_i}ᵀY_iA_{s_i} − q_iI)/r²
-    backwards from Y_k = X, with q_i small enough that the sum of what they take away over the
-    cycle leaves the first step half of its slack r²I. Returns False beyond `MAX_PROOF_WORK` or
-    when any step fails.
+    backwards from Y_k = X, each q_i a few times the rounding bound of its own step's test, as
+    long as the sum of what they take away over the cycle leaves the first step half of its
+    slack r²I. Returns False beyond `MAX_PROOF_WORK` or when any step fails.
 
     >>> A = np.array([[1.2, 5.0], [0.0, 0.5]])
     >>> prove_cycle_growth([A], [0], 1.1), prove_cycle_growth([A], [0], 1.3)
@@ -621,7 +674,7 @@ def _prove_from_product(
     N = Pi.shape[0]
     log_r = math.log(r)
     # log(‖A_{s_i} ⋯ A_{s_1}‖_F / r^i) for i = 0 … k − 1
-    log_pref = [0.5 * math.log(N)] + [p - (i + 1) * log_r for i, p in enumerate(partials[:-1])]
+    log_pref = [0.0] + [p - (i + 1) * log_r for i, p in enumerate(partials[:-1])]
     B = Pi * math.exp(logscale - k * log_r)
     if not np.all(np.isfinite(B)):
         return False
@@ -647,21 +700,34 @@ def _prove_from_product(
 def _periodic_steps(
     ops: Sequence[Any], sequence: Sequence[int], r: float, X: np.ndarray, log_pref: list[float]
 ) -> bool:
-    """The steps of `prove_cycle_growth`, from Y_k = X backwards, each proven rigorously."""
-    from auvform.verify import float_positive_definite_arrays
+    """The steps of `prove_cycle_growth`, from Y_k = X backwards, each proven rigorously.
+
+    Each step's slack q_i is what its own proof needs: a few times the rounding bound of the
+    test, estimated from |A|ᵀ|Y_i||A| (row sums by matrix–vector products). The first step's
+    slack r²(I − Σ_{i≥2} q_i Π_{i−1}ᵀΠ_{i−1}/r^{2i}) pays for all of them; the running sum is
+    tracked with the estimated prefix norms to stop early, and the first step's own proof
+    decides."""
+    from auvform.verify import _gam, float_positive_definite_arrays
 
     k, N = len(sequence), X.shape[0]
     log_r = math.log(r)
-    # q_i: Σ_{i≥2} q_i ‖prefix_{i−1}‖² / r^{2i} ≤ 1/2 (r² I is the first step's slack)
-    theta = 0.5 / max(1, k - 1)
     r2 = r * r
+    gam = _gam(2 * N + 8)
+    ones = np.ones(N)
+    spent = 0.0
     Y = X
     for i in range(k, 0, -1):  # step i: A_{s_i}ᵀ Y_i A_{s_i} − r² Y_{i−1} ≻ 0
         A = ops[sequence[i - 1]]
         if i == 1:
             prev = X
         else:
-            q = theta * math.exp(2.0 * (i * log_r - log_pref[i - 1]))
+            absA = abs(A)
+            rows = np.asarray(absA.T @ (np.abs(Y) @ (absA @ ones)))
+            need = float(np.max(rows)) * (8.0 * gam + 4.0 * MODE_REL_ERROR)
+            q = SLACK_FACTOR * need + 1e-300
+            spent += q * math.exp(2.0 * (log_pref[i - 1] - i * log_r))
+            if spent > 0.95:  # the first step's proof would fail: stop early
+                return False
             AYA = np.asarray(A.T @ (A.T @ Y.T).T)
             prev = (AYA - q * np.eye(N)) / r2
             prev = (prev + prev.T) / 2.0
@@ -673,17 +739,26 @@ def _periodic_steps(
     return True
 
 
-def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
-    """A proven lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence``, or None.
+FLOAT_PRODUCT = "the floating-point product (its rounding not bounded)"
+"""How a growth was shown when the rigorous periodic proof failed (`growth_proof`)."""
+
+
+def growth_proof(
+    matrices: Sequence[np.ndarray], sequence: Sequence[int]
+) -> tuple[float, str] | None:
+    """A lower bound (> 1) on ρ(Π)^(1/k) for the product of ``sequence`` and how it was shown,
+    or None.
 
     The product is formed with renormalization (its scale kept as a logarithm), its ρ estimated,
-    and ρ(Π) ≥ r^k proven rigorously for the exact modes (`prove_cycle_growth`) for r halfway
-    between 1 and the estimate, then for r closer to 1.
+    and ρ(Π) ≥ r^k proven rigorously for the exact modes (`prove_cycle_growth`, "periodic") for
+    r at 0.9, 0.5 and 0.1 of the estimate's logarithm. Where that proof fails (a long,
+    strongly non-normal cycle: the slack each step can be given falls below the rounding bound)
+    or is over `MAX_PROOF_WORK`, the second-kind Lyapunov test on the floating-point product
+    itself with first-order margins (`_float_growth_above`, `FLOAT_PRODUCT`): the product's own
+    rounding is then not bounded, and the witness says so.
     """
     k = len(sequence)
     if k == 0:
-        return None
-    if proof_work(matrices, k) > MAX_PROOF_WORK:
         return None
     from auvform._threads import single_blas
 
@@ -695,11 +770,22 @@ def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> fl
         Pi, logscale, log_rho = got
         if log_rho <= 0.0:
             return None
+        rates = [math.exp(f * log_rho / k) for f in (0.9, 0.5, 0.1)]
+        if proof_work(matrices, k) <= MAX_PROOF_WORK:
+            for r in rates:
+                if r > 1.0 and _prove_from_product(matrices, sequence, r, Pi, logscale, partials):
+                    return r, "periodic"
         for f in (0.9, 0.5, 0.1):
-            r = math.exp(f * log_rho / k)
-            if r > 1.0 and _prove_from_product(matrices, sequence, r, Pi, logscale, partials):
-                return r
+            log_r = f * log_rho
+            if log_r > 0 and _float_growth_above(Pi, math.exp(log_r - logscale)):
+                return math.exp(log_r / k), FLOAT_PRODUCT
     return None
+
+
+def proven_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int]) -> float | None:
+    """The rate of `growth_proof`, however it was shown."""
+    got = growth_proof(matrices, sequence)
+    return None if got is None else got[0]
 
 
 # --------------------------------------------------------------------------- greedy cycles
@@ -1242,9 +1328,10 @@ def _witness(
 ) -> Witness | None:
     from auvform._threads import single_blas
 
-    proven = proven_growth(mats, seq)
-    if proven is None:
+    got = growth_proof(mats, seq)
+    if got is None:
         return None
+    proven, how = got
     with single_blas():  # a replay is thousands of matrix–vector products
         replayed = replay_growth(replay or mats, seq)
     return Witness(
@@ -1253,7 +1340,7 @@ def _witness(
         growth=growth,
         proven_growth=proven,
         replayed_growth=replayed,
-        found_by=found_by,
+        found_by=found_by if how == "periodic" else f"{found_by}; growth shown on {how}",
     )
 
 

@@ -337,8 +337,9 @@ def test_a_cycle_growth_is_proven_step_by_step_not_from_the_rounded_product(monk
         return np.eye(2) / math.sqrt(2.0), s, s
 
     monkeypatch.setattr(sw, "_log_product", corrupted)
-    assert sw.proven_growth([A], [0] * 40) is None
     assert not sw.prove_cycle_growth([A], [0] * 40, 1.001)
+    got = sw.growth_proof([A], [0] * 40)  # only the labelled fallback can be fooled
+    assert got is None or got[1] == sw.FLOAT_PRODUCT
 
 
 def test_a_growth_proof_beyond_its_work_bound_is_not_attempted(monkeypatch):
@@ -346,9 +347,10 @@ def test_a_growth_proof_beyond_its_work_bound_is_not_attempted(monkeypatch):
 
     A = np.array([[1.5, 0.0], [0.0, 0.2]])
     assert sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
+    assert sw.growth_proof([A], [0, 0, 0])[1] == "periodic"
     monkeypatch.setattr(sw, "MAX_PROOF_WORK", 1.0)
     assert not sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
-    assert sw.proven_growth([A], [0, 0, 0]) is None
+    assert sw.growth_proof([A], [0, 0, 0])[1] == sw.FLOAT_PRODUCT  # said, not hidden
 
 
 def test_over_the_target_sdp_budget_one_margin_sdp_decides(monkeypatch):
