@@ -1367,8 +1367,8 @@ def _margin_upper(
     mats: Sequence[np.ndarray], best: QuadraticCertificate | None, solves: int
 ) -> tuple[QuadraticCertificate | None, int]:
     """The margin SDP (`auvform.quadsdp.margin_certificate`), re-centred once on its function
-    when that verified within `RECENTRE_BELOW` of one but not below it; the best verified
-    function of these and ``best``, and the solves spent."""
+    when that verified within `RECENTRE_BELOW` of one but not below it; its function if it
+    verified below one, else ``best`` unchanged, and the solves spent."""
     from auvform.quadsdp import SdpWork, margin_certificate
 
     work = SdpWork()
@@ -1377,8 +1377,8 @@ def _margin_upper(
         again = margin_certificate(mats, work=work, start=cert.P)
         if again is not None and again.gamma < cert.gamma:
             cert = again
-    if cert is not None and (best is None or cert.gamma < best.gamma):
-        best = cert
+    if cert is not None and cert.gamma < 1.0:  # only a certificate: a failed margin function
+        best = cert  # would change the norm later witness searches run in
     return best, solves + work.solves
 
 
