@@ -286,11 +286,16 @@ def test_without_an_affordable_sdp_the_greedy_cycle_runs_before_the_deep_search(
 @pytest.mark.slow
 def test_a_resonant_delay_cycle_rejects_a_64_follower_chain():
     """Delay 0..10 on a 64-follower undirected chain (lift of dimension 768): every constant
-    delay is stable, a 287-sample cycle of the sparse greedy search is proven to grow."""
+    delay is stable, a 287-sample cycle of the sparse greedy search grows; that cycle is too
+    non-normal for the periodic proof, and the method says its growth was shown on the
+    floating-point product (docs/theory.md §6)."""
+    from auvform.switching import FLOAT_PRODUCT
+
     r = _certify_undirected_chain(64, 10)
     assert r.verdict == "rejected"
     assert next(c for c in r.checks if c.name == "lifted-delay").holds
-    assert next(c for c in r.checks if c.name == "switching").method == "greedy cycle"
+    method = next(c for c in r.checks if c.name == "switching").method
+    assert method == f"greedy cycle; growth shown on {FLOAT_PRODUCT}"
     assert r.witness.proven_growth > 1
 
 
