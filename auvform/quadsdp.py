@@ -103,7 +103,6 @@ class SdpWork:
 
 def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
     """Clarabel on the preconditioned SDP for one target γ; P̃ or None."""
-    import clarabel
 
     N = tm[0].shape[0]
     m = N * (N + 1) // 2
@@ -121,12 +120,22 @@ def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
         G = gamma * gamma * I_m - svec_map(A)
         blocks_A.append(np.hstack([-G, zero_t]))
         blocks_b.append(np.zeros(m))
+    return _clarabel(blocks_A, blocks_b, N, len(tm), 1.0)
+
+
+def _clarabel(
+    blocks_A: list[np.ndarray], blocks_b: list[np.ndarray], N: int, lmis: int, sign: float
+) -> np.ndarray | None:
+    """Minimize ``sign`` times the last unknown over x = [svec X, scalar] with every block
+    b − A x in one N × N PSD cone (the two bounds and ``lmis`` LMIs); X or None."""
+    import clarabel
+
+    m = N * (N + 1) // 2
     Amat = sp.csc_matrix(np.vstack(blocks_A))
     b = np.concatenate(blocks_b)
     q = np.zeros(m + 1)
-    q[-1] = 1.0
-    Pq = sp.csc_matrix((m + 1, m + 1))
-    cones = [clarabel.PSDTriangleConeT(N) for _ in range(2 + len(tm))]
+    q[-1] = sign
+    cones = [clarabel.PSDTriangleConeT(N) for _ in range(2 + lmis)]
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_threads = 1
@@ -136,7 +145,7 @@ def _solve(tm: Sequence[np.ndarray], gamma: float) -> np.ndarray | None:
     settings.direct_solve_method = "faer"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        solver = clarabel.DefaultSolver(Pq, q, Amat, b, cones, settings)
+        solver = clarabel.DefaultSolver(sp.csc_matrix((m + 1, m + 1)), q, Amat, b, cones, settings)
         sol = solver.solve()
     x = np.asarray(sol.x, dtype=float)
     if x.size != m + 1 or not np.all(np.isfinite(x)):
@@ -148,7 +157,6 @@ def _solve_margin(tm: Sequence[np.ndarray], gamma: float, cond: float) -> np.nda
     """Clarabel on the re-centred SDP: maximize λ subject to I ⪯ Q̃ ⪯ cond·I and
     γ² Q̃ − Ãᵢᵀ Q̃ Ãᵢ ⪰ λ I, in coordinates where the best function found so far is the
     identity. Q̃ or None."""
-    import clarabel
 
     N = tm[0].shape[0]
     m = N * (N + 1) // 2
@@ -161,24 +169,7 @@ def _solve_margin(tm: Sequence[np.ndarray], gamma: float, cond: float) -> np.nda
         G = gamma * gamma * I_m - svec_map(A)
         blocks_A.append(np.hstack([-G, eye[:, None]]))  # G q − λ e ∈ PSD
         blocks_b.append(np.zeros(m))
-    Amat = sp.csc_matrix(np.vstack(blocks_A))
-    b = np.concatenate(blocks_b)
-    q = np.zeros(m + 1)
-    q[-1] = -1.0
-    cones = [clarabel.PSDTriangleConeT(N) for _ in range(2 + len(tm))]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.max_threads = 1
-    settings.max_iter = 100
-    settings.direct_solve_method = "faer"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sol = clarabel.DefaultSolver(sp.csc_matrix((m + 1, m + 1)), q, Amat, b, cones, settings)
-        out = sol.solve()
-    x = np.asarray(out.x, dtype=float)
-    if x.size != m + 1 or not np.all(np.isfinite(x)):
-        return None
-    return smat(x[:m], N)
+    return _clarabel(blocks_A, blocks_b, N, len(tm), -1.0)  # maximize λ
 
 
 MARGIN_CONDITION = 1e5
