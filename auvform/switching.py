@@ -658,11 +658,18 @@ def prove_cycle_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int], 
         got = _log_product(matrices, sequence, partials)
         if got is None:
             return False
-        return _prove_from_product(matrices, sequence, r, got[0], got[1], partials)
+        return _prove_from_product(
+            _proof_operators(matrices, k), sequence, r, got[0], got[1], partials
+        )
+
+
+def _proof_operators(matrices: Sequence[np.ndarray], k: int) -> list[Any]:
+    """The modes as the steps of a growth proof apply them (CSR when sparse and k > 1)."""
+    return _operators(matrices)[0] if k > 1 else [np.asarray(A, float) for A in matrices]
 
 
 def _prove_from_product(
-    matrices: Sequence[np.ndarray],
+    ops: Sequence[Any],
     sequence: Sequence[int],
     r: float,
     Pi: np.ndarray,
@@ -693,7 +700,6 @@ def _prove_from_product(
     bound = 2.0 * (N + 2) * EPS * float(np.abs(v) @ (np.abs(X) @ np.abs(v)))
     if not val > bound:
         return False
-    ops = _operators(matrices)[0] if k > 1 else [np.asarray(A, float) for A in matrices]
     return _periodic_steps(ops, sequence, r, X, log_pref)
 
 
@@ -772,8 +778,9 @@ def growth_proof(
             return None
         rates = [math.exp(f * log_rho / k) for f in (0.9, 0.5, 0.1)]
         if proof_work(matrices, k) <= MAX_PROOF_WORK:
+            ops = _proof_operators(matrices, k)  # once for every rate tried
             for r in rates:
-                if r > 1.0 and _prove_from_product(matrices, sequence, r, Pi, logscale, partials):
+                if r > 1.0 and _prove_from_product(ops, sequence, r, Pi, logscale, partials):
                     return r, "periodic"
         for f in (0.9, 0.5, 0.1):
             log_r = f * log_rho
