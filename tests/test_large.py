@@ -20,7 +20,6 @@ from auvform.config import loads
 from auvform.large import (
     Disc,
     SparseTopology,
-    analyze,
     disc_stable,
     enclose,
     lambda_star,
@@ -30,12 +29,9 @@ from auvform.spectra import quadratic_root_moduli, schur_cohn_stable
 from auvform.structure import components
 from auvform.topology import Topology, eigenvalues
 
+from .sparsefleets import beta_for, check, decide, ring, sparse_fleet, sparse_of
+
 runner = CliRunner()
-
-
-def sparse_of(t: Topology) -> SparseTopology:
-    i, j = np.nonzero(t.adjacency)
-    return SparseTopology.from_arrays(t.name, t.n, np.flatnonzero(t.leader_links), i, j)
 
 
 @st.composite
@@ -112,11 +108,11 @@ def fleet_yaml(t: Topology, g: tuple[float, float, float]) -> str:
 @settings(max_examples=40, deadline=None)
 @given(st.booleans().flatmap(fleets), gains)
 def test_verdict_agrees_with_the_dense_path(t: Topology, g: tuple[float, float, float]) -> None:
-    a = analyze(sparse_of(t), *g)
+    a = decide(sparse_of(t), *g)
     if a.verdict == "inconclusive":
         return
     dense = certify(loads(fleet_yaml(t, g), "t.yaml"), CertifyOptions(simulate=False))
-    assert dense.verdict == a.verdict, (a, dense.message)
+    assert dense.verdict == a.verdict, (a.message, dense.message)
     if a.verdict == "certified":
         true_rate = float(np.max(quadratic_root_moduli(eigenvalues(t), *g)))
         assert a.rate is None or true_rate <= a.rate + 1e-12
@@ -131,20 +127,8 @@ def test_most_random_fleets_are_decided() -> None:
         n = 6
         a = np.triu((rng.random((n, n)) < 0.4).astype(float), 1)
         t = Topology("t", np.ones(n), a + a.T)
-        decided += analyze(sparse_of(t), 0.25, 0.92, 0.2).verdict != "inconclusive"
+        decided += decide(sparse_of(t), 0.25, 0.92, 0.2).verdict != "inconclusive"
     assert decided == 30
-
-
-def ring(n: int, leader_every: int = 1) -> SparseTopology:
-    i = np.arange(n)
-    rows = np.concatenate([i, i])
-    cols = np.concatenate([(i + 1) % n, (i - 1) % n])
-    return SparseTopology.from_arrays("ring", n, np.arange(0, n, leader_every), rows, cols)
-
-
-def beta_for(lam: float, alpha: float = 0.25, T: float = 0.2) -> float:
-    """β with λ* = 4 / (T(2β − αT)) close to ``lam``."""
-    return round((4 / (T * lam) + alpha * T) / 2, 9)
 
 
 def test_boundary_of_the_real_enclosure_is_tight() -> None:
@@ -154,14 +138,15 @@ def test_boundary_of_the_real_enclosure_is_tight() -> None:
     above, below = beta_for(5.000001), beta_for(4.999999)
     assert 5 < lambda_star(0.25, above, 0.2) < 5.00001
     assert 4.99999 < lambda_star(0.25, below, 0.2) < 5
-    up = analyze(top, 0.25, above, 0.2)
-    down = analyze(top, 0.25, below, 0.2)
-    assert up.verdict == "certified" and up.real is not None
-    assert up.real.hi == pytest.approx(5.0, abs=1e-12) and up.real.lo == pytest.approx(
+    up = decide(top, 0.25, above, 0.2)
+    down = decide(top, 0.25, below, 0.2)
+    real = check(up, "symmetric blocks").data
+    assert up.verdict == "certified" and up.method == "large enclosure"
+    assert real["hi"] == pytest.approx(5.0, abs=1e-12) and real["lo"] == pytest.approx(
         1.0, abs=1e-12
     )
-    assert down.verdict == "rejected" and down.witness_proof == "rayleigh"
-    assert down.witness_lambda == pytest.approx(5.0)
+    assert down.verdict == "rejected" and down.witness.proof == "rayleigh"
+    assert down.witness.lam.real == pytest.approx(5.0)
     # the rate is the larger endpoint's ρ, proven from above and tight
     rho = max(quadratic_root_moduli([1.0, 5.0], 0.25, above, 0.2).ravel())
     assert up.rate is not None and rho <= up.rate <= rho + 1e-5
@@ -172,9 +157,10 @@ def test_singleton_boundary_is_exact() -> None:
     1 flips the verdict, which floating-point eigenvalues could not decide."""
     n = 50
     top = SparseTopology.from_arrays("chain", n, np.array([0]), np.arange(1, n), np.arange(n - 1))
-    assert analyze(top, 0.25, beta_for(1.000001), 0.2).verdict == "certified"
-    down = analyze(top, 0.25, beta_for(0.999999), 0.2)
-    assert down.verdict == "rejected" and down.witness_component == (1,)
+    assert decide(top, 0.25, beta_for(1.000001), 0.2).verdict == "certified"
+    down = decide(top, 0.25, beta_for(0.999999), 0.2)
+    assert down.verdict == "rejected" and down.witness.component == (1,)
+    assert down.method == "large blocks"
 
 
 def test_lambda_star_matches_schur_cohn() -> None:
@@ -218,15 +204,16 @@ def test_directed_ring_with_discs(n: int) -> None:
     above, by the disc |λ − 2| ≤ 1."""
     k = np.arange(n)
     top = SparseTopology.from_arrays("ring", n, k, k, (k - 1) % n)
-    a = analyze(top, 0.25, 0.92, 0.2)
+    a = enclose(top)
     if n <= 64:
         assert not a.discs and len(a.blocks) == 1 and a.blocks[0].size == n
     else:
         assert a.discs == (Disc(2, 1, n),) and not a.blocks
-    assert a.verdict == "certified"
+    r = decide(top, 0.25, 0.92, 0.2)
+    assert r.verdict == "certified"
     lam = 2 - np.exp(2j * np.pi * np.arange(n) / n)
     true = float(np.max(quadratic_root_moduli(lam, 0.25, 0.92, 0.2)))
-    assert a.rate is not None and true <= a.rate < 1
+    assert r.rate is not None and true <= r.rate < 1
 
 
 @settings(max_examples=40, deadline=None)
@@ -236,15 +223,16 @@ def test_small_directed_blocks_are_decided_exactly_either_way(
 ) -> None:
     """Every directed SCC of ≤ 64 followers is decided exactly: never inconclusive for a
     reachable fleet without symmetric blocks, and the same verdict as the dense path."""
-    a = analyze(sparse_of(t), *g)
+    a = enclose(sparse_of(t))
     if a.unreachable or a.real is not None:
         return
-    assert not a.discs and a.verdict != "inconclusive", a.checks
+    r = decide(sparse_of(t), *g)
+    assert not a.discs and r.verdict != "inconclusive", r.checks
     dense = certify(loads(fleet_yaml(t, g), "t.yaml"), CertifyOptions(simulate=False))
-    assert dense.verdict == a.verdict, (a.checks, dense.message)
-    if a.verdict == "certified":
+    assert dense.verdict == r.verdict, (r.checks, dense.message)
+    if r.verdict == "certified":
         true_rate = float(np.max(quadratic_root_moduli(eigenvalues(t), *g)))
-        assert a.rate is None or true_rate <= a.rate + 1e-9
+        assert r.rate is None or true_rate <= r.rate + 1e-9
 
 
 # ----------------------------------------------------------------------------- scale
@@ -254,10 +242,10 @@ def test_no_dense_matrix_on_the_sparse_path() -> None:
     n = 100_000
     top = ring(n, 100)
     tracemalloc.start()
-    a = analyze(top, 0.25, 0.92, 0.2)
+    a = decide(top, 0.25, 0.92, 0.2)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    assert a.verdict == "certified" and a.n == n
+    assert a.verdict == "certified" and a.method == "large enclosure"
     assert peak < 60e6, peak  # measured 23 MB; a dense M would be 80 GB: this is O(edges)
 
 
@@ -280,7 +268,7 @@ def test_cli_certify_and_topology_on_a_100k_ring(tmp_path: Path) -> None:
     r = runner.invoke(app, ["certify", str(f), "--format", "json", "-q"])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)["results"][0]
-    assert doc["verdict"] == "certified" and doc["method"].startswith("sparse")
+    assert doc["verdict"] == "certified" and doc["method"] == "large enclosure"
     assert {c["method"] for c in doc["checks"]} >= {"graph search"}
     assert 0.99 < doc["convergence"]["rate"] < 1
     r = runner.invoke(app, ["topology", str(f), "--format", "json"])
@@ -300,6 +288,7 @@ def test_cli_large_fleet_delay_unreachable_and_other_commands(tmp_path: Path) ->
     doc = json.loads(r.stdout)["results"][0]
     assert r.exit_code == 1 and doc["verdict"] == "inconclusive"
     assert "no certificate for controller (17) with delay 0..3 (time-varying)" in doc["message"]
+    assert doc["method"] == "undecided"
     # a directed chain cut in two: followers 251.. cannot reach the leader
     n = 500
     d = tmp_path / "cut"
@@ -313,9 +302,7 @@ def test_cli_large_fleet_delay_unreachable_and_other_commands(tmp_path: Path) ->
     doc = json.loads(r.stdout)["results"][0]
     assert doc["verdict"] == "rejected" and doc["witness"]["kind"] == "unreachable"
     assert doc["witness"]["followers"][0] == 251
-    r = runner.invoke(app, ["margins", str(f)])
-    assert r.exit_code == 2 and "only certify, topology" in r.output
-    assert len(r.output.strip().splitlines()) == 1
+    assert doc["method"] == "reachability"
 
 
 def test_edges_file_fleet_gives_the_same_json_as_inline(tmp_path: Path) -> None:
@@ -446,16 +433,12 @@ def test_constant_delay_on_a_tree_agrees_with_the_dense_path(
 ) -> None:
     """A directed tree (follower k + 2 hears an earlier one), constant delay lo..lo + span:
     every SCC is a singleton, so the sparse path decides exactly; the dense path must agree."""
-    from dataclasses import replace
-
-    from auvform.large import certify_large
-
     n = len(parents) + 1
     edges = [(k + 2, p % (k + 1) + 1) for k, p in enumerate(parents)]
     t = Topology.from_edges("t", n, leader=[1], edges=edges)
-    text = fleet_yaml(t, g) + f"delay: {{min: {lo}, max: {lo + span}, varying: false}}\n"
-    fleet = loads(text, "t.yaml")
-    sparse = certify_large(replace(fleet, topologies=(), sparse=(sparse_of(t),)))
+    delay = f"delay: {{min: {lo}, max: {lo + span}, varying: false}}\n"
+    fleet = loads(fleet_yaml(t, g) + delay, "t.yaml")
+    sparse = certify(sparse_fleet(sparse_of(t), g, delay), CertifyOptions(simulate=False))
     if lo + span == 0:
         return
     assert sparse.verdict in ("certified", "rejected")
@@ -478,7 +461,7 @@ def test_cli_constant_delay_on_a_large_tree_is_decided(tmp_path: Path) -> None:
     doc = json.loads(runner.invoke(app, ["certify", str(f), "-f", "json", "-q"]).stdout)["results"][
         0
     ]
-    assert doc["verdict"] == "certified" and doc["method"] == "sparse graph search+scc-exact"
+    assert doc["verdict"] == "certified" and doc["method"] == "components"
     f.write_text(
         base + "gains: {alpha: 0.9, beta: 0.92, T: 0.5}\ndelay: {min: 0, max: 8, varying: false}\n"
     )
@@ -493,7 +476,7 @@ def test_library_certify_dispatches_large_fleets(tmp_path: Path) -> None:
 
     fleet = load(write_ring(tmp_path, 400, 4))
     r = certify(fleet, CertifyOptions(simulate=False))
-    assert r.verdict == "certified" and r.method is not None and r.method.startswith("sparse")
+    assert r.verdict == "certified" and r.method == "large enclosure"
 
 
 @settings(max_examples=10, deadline=None)
@@ -509,18 +492,15 @@ def test_time_varying_delay_on_a_tree_agrees_with_the_dense_path(
     """A directed tree with a time-varying delay: one scalar family per K_ii decides the sparse
     path (block-triangular family); wherever both decide, the dense lift must agree, and a
     rejection's delay sequence must grow on the whole fleet's lift."""
-    from dataclasses import replace
-
-    from auvform.large import certify_large
     from auvform.spectra import lifted_delay_matrix
     from auvform.switching import replay_growth
 
     n = len(parents) + 1
     edges = [(k + 2, p % (k + 1) + 1) for k, p in enumerate(parents)]
     t = Topology.from_edges("t", n, leader=[1], edges=edges)
-    text = fleet_yaml(t, g) + f"delay: {{min: {lo}, max: {lo + span}, varying: true}}\n"
-    fleet = loads(text, "t.yaml")
-    sparse = certify_large(replace(fleet, topologies=(), sparse=(sparse_of(t),)))
+    delay = f"delay: {{min: {lo}, max: {lo + span}, varying: true}}\n"
+    fleet = loads(fleet_yaml(t, g) + delay, "t.yaml")
+    sparse = certify(sparse_fleet(sparse_of(t), g, delay), CertifyOptions(simulate=False))
     dense = certify(fleet, CertifyOptions(simulate=False))
     if "inconclusive" in (sparse.verdict, dense.verdict):
         return
@@ -550,4 +530,4 @@ def test_cli_time_varying_delay_on_a_large_tree_is_certified(tmp_path: Path) -> 
     ]
     assert doc["verdict"] == "certified", doc["message"]
     assert 0.99 < doc["convergence"]["rate"] < 1
-    assert any(c["name"] == "time-varying delay" and c["holds"] for c in doc["checks"])
+    assert any(c["name"] == "components" and c["holds"] for c in doc["checks"])

@@ -10,7 +10,7 @@ import pytest
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from auvform.large import SparseTopology, analyze, lambda_star
+from auvform.large import SparseTopology, lambda_star
 from auvform.sparseeig import (
     cholesky_error_bound,
     definite_lower_bound,
@@ -19,22 +19,7 @@ from auvform.sparseeig import (
     symmetric_bounds,
 )
 
-
-def random_graph(
-    n: int, extra: int, leaders: int, seed: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A connected random undirected graph (a random spanning tree plus ``extra`` edges)."""
-    rng = np.random.default_rng(seed)
-    perm = rng.permutation(n)
-    pairs = {tuple(sorted((int(perm[k]), int(perm[rng.integers(0, k)])))) for k in range(1, n)}
-    while len(pairs) < n - 1 + extra:
-        a, b = sorted(rng.integers(0, n, 2).tolist())
-        if a != b:
-            pairs.add((a, b))
-    p = np.array(sorted(pairs))
-    i = np.concatenate([p[:, 0], p[:, 1]])
-    j = np.concatenate([p[:, 1], p[:, 0]])
-    return i, j, np.sort(rng.choice(n, leaders, replace=False))
+from .sparsefleets import beta_for, check, decide, random_graph
 
 
 def m_of(n: int, i: np.ndarray, j: np.ndarray, lead: np.ndarray) -> sp.csr_matrix:
@@ -42,11 +27,6 @@ def m_of(n: int, i: np.ndarray, j: np.ndarray, lead: np.ndarray) -> sp.csr_matri
     b = np.zeros(n)
     b[lead] = 1
     return (sp.diags(b + np.asarray(A.sum(axis=1)).ravel()) - A).tocsr()
-
-
-def beta_for(star: float, alpha: float = 0.25, T: float = 0.2) -> float:
-    """β with λ* = 4 / (T(2β − αT)) close to ``star`` (docs/theory.md §8.1)."""
-    return round((4 / (T * star) + alpha * T) / 2, 9)
 
 
 SIZES = [
@@ -83,15 +63,16 @@ def test_the_decision_where_the_margin_exceeds_the_bound(n: int) -> None:
         beta = beta_for(lmax * factor)
         star = lambda_star(0.25, beta, 0.2)
         assert star is not None and (float(star) > lmax) == (verdict == "certified")
-        a = analyze(top, 0.25, beta, 0.2)
+        a = decide(top, 0.25, beta, 0.2)
         assert a.verdict == verdict, a.checks
+        sym = check(a, "symmetric blocks")
         if verdict == "certified":
-            assert a.real is not None and a.real.hi_method == "cholesky"
-            assert lmax <= a.real.hi < float(star)
+            assert sym.method == "cholesky" and a.method == "large enclosure"
+            assert lmax <= sym.data["hi"] < float(star)
             assert a.rate is not None and a.rate < 1
         else:
-            assert a.witness_proof == "rayleigh" and a.witness_lambda is not None
-            assert float(star) <= a.witness_lambda <= lmax + 1e-9
+            assert a.witness.proof in ("rayleigh", "lanczos-rayleigh")
+            assert float(star) <= a.witness.lam.real <= lmax + 1e-9
 
 
 def test_the_issue_cases_path_and_ring() -> None:
@@ -104,8 +85,8 @@ def test_the_issue_cases_path_and_ring() -> None:
     assert lmax == pytest.approx(
         np.linalg.eigvalsh(m_of(n, np.r_[k, k + 1], np.r_[k + 1, k], np.array([0])).toarray())[-1]
     )
-    down = analyze(path, 0.25, beta_for(lmax - 3.5e-4), 0.2)
-    assert down.verdict == "rejected" and down.witness_proof == "rayleigh"
+    down = decide(path, 0.25, beta_for(lmax - 3.5e-4), 0.2)
+    assert down.verdict == "rejected" and down.witness.proof in ("rayleigh", "lanczos-rayleigh")
     k = np.arange(n)
     ring = SparseTopology.from_arrays(
         "ring", n, np.array([0]), np.r_[k, (k + 1) % n], np.r_[(k + 1) % n, k]
@@ -115,8 +96,8 @@ def test_the_issue_cases_path_and_ring() -> None:
             m_of(n, np.r_[k, (k + 1) % n], np.r_[(k + 1) % n, k], np.array([0])).toarray()
         )[-1]
     )
-    up = analyze(ring, 0.25, beta_for(lm + 7e-4), 0.2)
-    assert up.verdict == "certified" and up.real is not None and up.real.hi_method == "cholesky"
+    up = decide(ring, 0.25, beta_for(lm + 7e-4), 0.2)
+    assert up.verdict == "certified" and check(up, "symmetric blocks").method == "cholesky"
 
 
 # ----------------------------------------------------------------------------- the bound itself

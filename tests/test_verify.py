@@ -619,7 +619,35 @@ def test_the_verifier_imports_nothing_of_the_solver():
         "cvxpy",
     }
     assert imported & forbidden == set()
-    assert {m for m in imported if m.startswith("auvform")} == {"auvform.certificate"}
+    assert {m for m in imported if m.startswith("auvform")} == {
+        "auvform.certificate",
+        "auvform.verifysparse",
+    }
+
+
+def test_the_structural_verifier_imports_nothing_of_the_solver():
+    """auvform/verifysparse.py (enclosures, components, block witnesses) recomputes the graph's
+    structure itself: it imports the certificate format only, never the sparse solver
+    (auvform.large, sparseeig, largeblocks, structure); scipy serves it graph searches, the
+    reverse Cuthill–McKee order and LAPACK's banded Cholesky (docs/certificates.md §4)."""
+    import ast
+
+    tree = ast.parse((ROOT / "auvform" / "verifysparse.py").read_text(encoding="utf-8"))
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imported |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            imported.add(node.module or "")
+    assert {m for m in imported if m.startswith("auvform")} == {
+        "auvform.certificate",
+        "auvform.sparsecert",
+    }
+    assert {m for m in imported if m.startswith("scipy")} <= {
+        "scipy.sparse",
+        "scipy.sparse.csgraph",
+        "scipy.linalg",
+    }
 
 
 def test_the_smallest_breaking_edit_names_the_mode(ex3):
