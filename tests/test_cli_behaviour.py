@@ -273,6 +273,10 @@ def test_github_annotation_escapes_properties_and_data(tmp_path):
     from auvform.report.github import render_warnings
 
     w = Notice("50 % off\r\nnext: line", "a,b:c.yaml", 3, 4)
+    import pickle  # warnings travel from --jobs workers: text and position survive
+
+    back = pickle.loads(pickle.dumps(w))
+    assert back == w and (back.file, back.line, back.column, back.text) == (w.file, 3, 4, w.text)
     assert render_warnings([w]) == (
         "::warning file=a%2Cb%3Ac.yaml,line=3,col=4,title=auvform::50 %25 off\\r\\nnext: line"
     )
