@@ -11,7 +11,8 @@ PyYAML's YAML 1.1 defaults are traps for a configuration format (design notes §
 * explicit tags (``!!python/object/apply``, ``!!set``, ``!!binary``, ``!!str``, ``!foo``, …)
   are an error: a fleet file holds plain scalars, sequences and mappings only, so what this
   loader reads is what any YAML reader reads.
-* every node keeps its mark, so each error names ``file:line:column: key: message``.
+* every node keeps its mark, so each error names ``file:line:column: key: message``; every
+  independent problem of a file is reported in one run (`_Validator`, up to `MAX_ERRORS`).
 
 The whole file is checked here, the ``simulation`` section and the resource limits included
 (`simulation_spec`, `simulation_bytes`, the ``MAX_*`` constants; README "Input limits"), so
@@ -35,17 +36,28 @@ Example
 >>> loads("version: 1\\nfolowers: 2\\n", "f.yaml")
 Traceback (most recent call last):
 ...
-auvform.config.ConfigError: f.yaml:2:1: folowers: unknown key; did you mean 'followers'?
+auvform.config.ConfigError: f.yaml:1:1: topologies: required key missing
+
+Every independent problem of a file is found in one run (up to `MAX_ERRORS`), in file order:
+
+>>> try:
+...     loads("version: 1\\nfolowers: 2\\ngains: {alpha: '0.2'}\\n", "f.yaml")
+... except ConfigError as e:
+...     print("\\n".join(e.lines()))
+f.yaml:1:1: topologies: required key missing
+f.yaml:2:1: folowers: unknown key; did you mean 'followers'?
+f.yaml:3:9: gains.alpha: expected a number, got a string ('0.2'): a quoted number is text in YAML; remove the quotes
 """
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 import numbers
 import os
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
@@ -61,6 +73,7 @@ from auvform.limits import (  # the bounds live in auvform.limits (numpy-free, s
     MAX_DWELL,
     MAX_EDGE_FILE_BYTES,  # noqa: F401  (re-exported with every bound; auvform.edges checks it)
     MAX_EDGES,
+    MAX_ERRORS,
     MAX_FILE_BYTES,
     MAX_FOLLOWERS,
     MAX_FOLLOWERS_SPARSE,
@@ -129,7 +142,32 @@ class ConfigError(ValueError):
         self.column = column if line is not None else None
         self.key = key
         self.message = message
+        self.errors: tuple[ConfigError, ...] = (self,)
+        self.truncated = False
         super().__init__(str(self))
+
+    @classmethod
+    def several(cls, errors: Sequence[ConfigError], truncated: bool = False) -> ConfigError:
+        """The first of ``errors`` carrying all of them (``errors``, in file order of finding):
+        what the loader raises when a file has more than one independent problem. ``str()``
+        stays the first one's line; ``truncated`` says the loader stopped at `MAX_ERRORS`."""
+        found: dict[int, ConfigError] = {}  # by identity: an aggregate lists itself first
+        for many in errors:
+            for e in many.errors:
+                found.setdefault(id(e), e)
+        flat = tuple(found.values())
+        first = flat[0]  # a fresh error object of this load: it takes the list along
+        first.errors = flat
+        first.truncated = truncated or any(e.truncated for e in errors)
+        return first
+
+    def lines(self) -> list[str]:
+        """Every problem as one ``file:line:column: key: message`` line (the first is
+        ``str(self)``), and a last line when the loader stopped at `MAX_ERRORS`."""
+        out = [str(e) for e in self.errors]
+        if self.truncated:
+            out.append(f"{_escape(self.file)}: stopped after {len(self.errors)} errors")
+        return out
 
     @property
     def source(self) -> str:
@@ -180,12 +218,31 @@ class Delay:
     ``seconds`` is set when the file gave the bound in seconds (``min_s``, ``max_s``, exact
     decimals): ``min`` and ``max`` are then derived at the fleet's T by `Delay.from_seconds`,
     and derived again whenever T changes (`FleetConfig.with_gains`).
+
+    ``max_increase`` (the age model, `auvform.agemodel`): a time-varying delay grows by at most
+    this many samples per sample, d(k+1) ≤ d(k) + max_increase, and may drop freely; a rate, so
+    the same in seconds per second. None is the paper's arbitrary model (any jump).
     """
 
     min: int
     max: int
     varying: bool = True
     seconds: tuple[Fraction, Fraction] | None = None
+    max_increase: int | None = None
+
+    @property
+    def age(self) -> int | None:
+        """``max_increase`` where it constrains the delay sequences (varying, and below
+        max − min), else None: the arbitrary model, or a constant delay."""
+        m = self.max_increase
+        return m if m is not None and self.varying and m < self.max - self.min else None
+
+    @property
+    def model(self) -> str:
+        """The delay model decided: ``constant``, ``arbitrary`` or ``age, max increase m``."""
+        if not self.varying or self.max == self.min:
+            return "constant"
+        return "arbitrary" if self.age is None else f"age, max increase {self.age}"
 
     @property
     def values(self) -> tuple[int, ...]:
@@ -193,7 +250,12 @@ class Delay:
 
     @classmethod
     def from_seconds(
-        cls, min_s: Fraction, max_s: Fraction, T: float | Fraction, varying: bool = True
+        cls,
+        min_s: Fraction,
+        max_s: Fraction,
+        T: float | Fraction,
+        varying: bool = True,
+        max_increase: int | None = None,
     ) -> Delay:
         """The sample range covering every delay in [min_s, max_s] seconds at period T.
 
@@ -212,7 +274,7 @@ class Delay:
             raise ValueError("T must be positive")
         lo = math.floor(min_s / t)
         hi = math.ceil(max_s / t)
-        return cls(lo, hi, varying, (min_s, max_s))
+        return cls(lo, hi, varying, (min_s, max_s), max_increase)
 
     def describe(self, T: float | None) -> str:
         """``delay 0.2–0.8 s = 1..4 samples at T = 0.2 s`` (seconds given), else the samples."""
@@ -364,6 +426,10 @@ class FleetConfig:
                 raise OptionError(source, problem)
             if not isinstance(delay.varying, bool):
                 raise OptionError(source, "varying must be true or false")
+            if delay.max_increase is not None:
+                problem = _rule_integer(delay.max_increase, 1, MAX_DELAY)[1]
+                if problem:
+                    raise OptionError(source, f"max_increase {problem}")
             if delay.min > delay.max:
                 raise OptionError(source, f"min ({delay.min}) is greater than max ({delay.max})")
             if delay.seconds is not None:
@@ -379,7 +445,7 @@ def _delay_at(delay: Delay, T: float, source: str) -> Delay:
     """A delay given in seconds, as samples at period ``T`` (`Delay.from_seconds`); more than
     `MAX_DELAY` samples is an `OptionError` naming ``source`` (the option that changed T)."""
     assert delay.seconds is not None
-    d = Delay.from_seconds(*delay.seconds, T, delay.varying)
+    d = Delay.from_seconds(*delay.seconds, T, delay.varying, delay.max_increase)
     if d.max > MAX_DELAY:
         raise OptionError(
             source,
@@ -461,6 +527,14 @@ def _rule_number(
     if x < lo:
         return None, f"must be at least {lo:g}, got {x:.12g}"
     return x, None
+
+
+def _quoted(result: tuple[Any, str | None], value: Any) -> tuple[Any, str | None]:
+    """A rule's result, with a hint when the file quoted a number (``alpha: "0.25"`` is text)."""
+    got, problem = result
+    if problem and isinstance(value, str) and _FLOAT.match(value.strip()):
+        problem += ": a quoted number is text in YAML; remove the quotes"
+    return got, problem
 
 
 def _rule_name(value: Any) -> tuple[Any, str | None]:
@@ -894,15 +968,18 @@ def simulation_spec(
     n = fleet.followers
     names = [t.name for t in fleet.topologies]
     kw: dict[str, Any] = {}
-    try:
-        for key in _SIMULATION_KEYS:
-            if key in sim:
+    problems: list[ConfigError] = []  # each key on its own: every bad value in one run
+    for key in _SIMULATION_KEYS:
+        if key in sim:
+            try:
                 kw[key] = _simulation_value(key, key, sim[key], n, names)
-    except _SimError as e:
-        raise fail(e.key, e.message) from None
+            except _SimError as e:
+                problems.append(fail(e.key, e.message))
     for key in sim:
         if key not in _SIMULATION_KEYS:
-            raise fail(key, f"unknown key (allowed: {', '.join(_SIMULATION_KEYS)})")
+            problems.append(fail(key, f"unknown key (allowed: {', '.join(_SIMULATION_KEYS)})"))
+    if problems:
+        raise ConfigError.several(problems[:MAX_ERRORS], truncated=len(problems) > MAX_ERRORS)
     kw.setdefault("path", _default_path(fleet))
     if kw["path"] == "waypoints" and "waypoints" not in kw:
         raise fail("path", "path 'waypoints' needs simulation.waypoints (two points or more)")
@@ -1061,6 +1138,20 @@ def _tag_text(tag: str) -> str:
     return "!!" + tag[len(_STD) :] if tag.startswith(_STD) else tag
 
 
+class _Reported:
+    """The stand-in for a value whose problem is already recorded (`_Doc.reported`)."""
+
+    def __repr__(self) -> str:
+        return "<reported>"
+
+
+REPORTED = _Reported()
+
+
+class _Skip(Exception):
+    """A check met a `REPORTED` value: its problem is told already; skip the check."""
+
+
 class _Doc:
     """Walks a composed node graph into plain Python values, recording positions."""
 
@@ -1070,10 +1161,21 @@ class _Doc:
         self.columns: dict[str, int] = {}
         self.texts: dict[str, str] = {}  # the text of each plain number, for exact decimals
         self.visited = 0
+        self.errors: list[ConfigError] = []  # problems that do not stop the walk
+        self.reported_keys: list[str] = []  # the keys of the values `reported` stands in for
 
     def error(self, node: yaml.Node, key: str, message: str) -> ConfigError:
         m = node.start_mark
         return ConfigError(self.file, m.line + 1, key, message, m.column + 1)
+
+    def reported(self, node: yaml.Node, key: str, message: str) -> _Reported:
+        """Record a bad number and stand in for it (`REPORTED`): the validator skips the checks
+        that would read it, so it is reported once, beside the file's other problems."""
+        self.errors.append(self.error(node, key, message))
+        self.reported_keys.append(key)
+        if len(self.errors) >= MAX_ERRORS:
+            raise ConfigError.several(self.errors, truncated=True)
+        return REPORTED
 
     def mark(self, key: str, node: yaml.Node) -> None:
         if key not in self.lines:
@@ -1114,14 +1216,19 @@ class _Doc:
                     )
                 name = str(knode.value)
                 child = f"{key}.{name}" if key else name
-                if not name:
-                    raise self.error(knode, child, "empty key")
-                if name in out:
-                    raise self.error(
-                        knode,
-                        child,
-                        f"duplicate key (first given on line {self.lines.get(child, '?')})",
+                if not name or name in out:  # recorded, and the value left out
+                    self.errors.append(
+                        self.error(
+                            knode,
+                            child,
+                            f"duplicate key (first given on line {self.lines.get(child, '?')})"
+                            if name
+                            else "empty key",
+                        )
                     )
+                    if len(self.errors) >= MAX_ERRORS:
+                        raise ConfigError.several(self.errors, truncated=True)
+                    continue
                 self.lines[child] = knode.start_mark.line + 1
                 self.columns[child] = knode.start_mark.column + 1
                 out[name] = self.value(vnode, child)
@@ -1139,17 +1246,17 @@ class _Doc:
             return _BOOL[low]
         if _INT.match(text):
             if len(text) > 30:
-                raise self.error(node, key, "number too large")
+                return self.reported(node, key, "number too large")
             self.texts[key] = text
             return int(text)
         if _FLOAT.match(text) or _INF.match(text) or _NAN.match(text):
             if len(text) > 60:
-                raise self.error(node, key, "number too long")
+                return self.reported(node, key, "number too long")
             if not exponent_in_range(text):
-                raise self.error(node, key, f"exponent out of range (at most ±{MAX_EXPONENT})")
+                return self.reported(node, key, f"exponent out of range (at most ±{MAX_EXPONENT})")
             problem = as_written(text) if _FLOAT.match(text) else None
             if problem:  # every number is used as written, or refused (`as_written`)
-                raise self.error(node, key, problem)
+                return self.reported(node, key, problem)
             self.texts[key] = text
             if _NAN.match(text):
                 return math.nan
@@ -1279,13 +1386,85 @@ VEHICLE_PARAMS = ("prestero", "prestero-neutral", "fossen")
 """Their parameter sets (`auvform.plants.remus_params`)."""
 
 
+_GRAPH_KEYS = ("edges", "edges_file", "adjacency", "laplacian")
+
+
+class _TooMany(Exception):
+    """`MAX_ERRORS` problems found: the validation stops (not a ConfigError, so no guard of
+    `_Validator.keep_going` swallows it)."""
+
+
 class _Validator:
+    """The checks of each section, collecting every independent problem of the file.
+
+    A check that finds a problem raises a `ConfigError`; `keep_going` around an independent
+    part (a key of a section, a topology, an edge) records it and goes on with the next part,
+    so one run reports every mistake (up to `MAX_ERRORS`). What depends on a part that failed
+    is not checked: a bad ``followers`` leaves the follower ids unchecked (they would all be
+    wrong), a bad ``gains.T`` leaves a delay in seconds unchecked, and the checks spanning
+    sections (`_check_fleet`) run only on a file otherwise valid. Each problem keeps its own
+    position.
+    """
+
     def __init__(self, doc: _Doc) -> None:
         self.doc = doc
         # edge files by resolved path: one read however many topologies name the file, and
         # their edges counted (with multiplicity) before any is read
         self.edge_files: dict[str, Any] = {}
         self.edges_announced = 0
+        self.errors: list[ConfigError] = []
+        self.typos: set[str] = set()  # keys suggested for an unknown key ("did you mean")
+        for e in doc.errors:  # found while walking the YAML (duplicate keys)
+            self.note(e)
+
+    def note(self, error: ConfigError) -> None:
+        """Record a problem; at `MAX_ERRORS` stop the validation (`_TooMany`)."""
+        for e in error.errors:
+            self.errors.append(e)
+            if len(self.errors) >= MAX_ERRORS:
+                raise _TooMany
+
+    @contextlib.contextmanager
+    def keep_going(self) -> Iterator[None]:
+        """Run an independent check: its problem is recorded and the validation goes on (a
+        value already reported by the YAML walk skips the check, `_Skip`)."""
+        try:
+            yield
+        except ConfigError as exc:
+            self.note(exc)
+        except _Skip:
+            pass
+
+    def failed_since(self, count: int) -> bool:
+        return len(self.errors) > count
+
+    def collected(self, truncated: bool = False) -> ConfigError:
+        """Every problem recorded, in the order of the file (this file's positions first, then
+        those in edge files)."""
+        here = self.doc.file
+
+        def where(e: ConfigError) -> tuple[bool, int, int]:
+            return (e.file != here, e.line or 0, e.column or 0)
+
+        return ConfigError.several(sorted(self.errors, key=where), truncated)
+
+    def run(self, data: Any, path: str) -> FleetConfig:
+        """The validated fleet, or one `ConfigError` carrying every problem found."""
+        try:
+            fleet = self.fleet(data, path)
+        except _TooMany:
+            raise self.collected(truncated=True) from None
+        except _Skip:
+            fleet = None
+        except ConfigError as exc:
+            if not self.errors:
+                raise
+            self.note(exc)
+            fleet = None
+        if self.errors:
+            raise self.collected()
+        assert fleet is not None
+        return fleet
 
     def position(self, key: str) -> tuple[int | None, int | None]:
         # the position of the key itself, or of its nearest parent that has one
@@ -1306,30 +1485,60 @@ class _Validator:
         return value
 
     def mapping(self, value: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
+        """The mapping at ``key``; each unknown key is recorded as a problem and left out (the
+        known keys are still checked)."""
+        value = self.usable(value)
         if not isinstance(value, dict):
             raise self.fail(key, f"expected a mapping, got {_kind(value)}")
         for k in value:
             if k not in allowed:
                 close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
                 hint = f"did you mean '{close[0]}'?" if close else f"allowed: {', '.join(allowed)}"
-                raise self.fail(f"{key}.{k}" if key else k, f"unknown key; {hint}")
+                if close and close[0] not in value:
+                    self.typos.add(f"{key}.{close[0]}" if key else close[0])
+                self.note(self.fail(f"{key}.{k}" if key else k, f"unknown key; {hint}"))
+        return {k: v for k, v in value.items() if k in allowed}
+
+    def misspelt(self, section: str, keys: Sequence[str]) -> bool:
+        """A misspelling of one of ``keys`` of ``section`` was reported (so their absence is
+        not reported again)."""
+        return any(f"{section}.{k}" in self.typos for k in keys)
+
+    def missing(self, section: dict[str, Any], key: str) -> bool:
+        """``key`` (a full key path) is absent from ``section`` and no misspelling of it was
+        reported: a missing key, not the echo of a typo."""
+        return key.rsplit(".", 1)[-1] not in section and key not in self.typos
+
+    @staticmethod
+    def usable(value: Any) -> Any:
+        """``value``, or `_Skip` when it stands in for a problem already reported."""
+        if value is REPORTED:
+            raise _Skip
         return value
 
     def integer(self, value: Any, key: str, lo: int | None = None, hi: int | None = None) -> int:
-        return int(self.check(_rule_integer(value, lo, hi), key))
+        rule = _rule_integer(self.usable(value), lo, hi)
+        return int(self.check(_quoted(rule, value), key))
 
     def positive(self, value: Any, key: str, hi: float = math.inf) -> float:
-        return float(self.check(_rule_number(value, positive=True, hi=hi), key))
+        rule = _rule_number(self.usable(value), positive=True, hi=hi)
+        return float(self.check(_quoted(rule, value), key))
 
-    def number(self, value: Any, key: str) -> float:
-        return float(self.check(_rule_number(value), key))
+    def number(self, value: Any, key: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+        rule = _rule_number(self.usable(value), lo=lo, hi=hi)
+        return float(self.check(_quoted(rule, value), key))
+
+    def name(self, value: Any, key: str) -> str:
+        return str(self.check(_rule_name(self.usable(value)), key))
 
     def boolean(self, value: Any, key: str) -> bool:
+        value = self.usable(value)
         if not isinstance(value, bool):
             raise self.fail(key, f"expected true or false, got {_kind(value)}")
         return value
 
     def sequence(self, value: Any, key: str, length: int | None = None) -> list[Any]:
+        value = self.usable(value)
         if not isinstance(value, list):
             raise self.fail(key, f"expected a list, got {_kind(value)}")
         if length is not None and len(value) != length:
@@ -1346,61 +1555,77 @@ class _Validator:
         rows = self.sequence(value, key, n)
         out = np.zeros((n, n))
         for i, row in enumerate(rows):
-            row = self.sequence(row, f"{key}[{i}]", n)
-            for j, v in enumerate(row):
-                k = f"{key}[{i}][{j}]"
-                x = self.number(v, k)
-                if x not in (0.0, 1.0):
-                    raise self.fail(k, f"entries must be 0 or 1, got {x:g}")
-                out[i, j] = x
+            with self.keep_going():
+                row = self.sequence(row, f"{key}[{i}]", n)
+                for j, v in enumerate(row):
+                    k = f"{key}[{i}][{j}]"
+                    with self.keep_going():
+                        x = self.number(v, k)
+                        if x not in (0.0, 1.0):
+                            raise self.fail(k, f"entries must be 0 or 1, got {x:g}")
+                        out[i, j] = x
         return out
 
     # ---------------------------------------------------------------- sections
 
-    def fleet(self, data: Any, path: str) -> FleetConfig:
+    def fleet(self, data: Any, path: str) -> FleetConfig | None:
+        """Every section checked; None when a problem was recorded (`run` raises them)."""
         top = self.mapping(data, "", _TOP_KEYS)
         for req in ("version", "followers", "topologies"):
-            if req not in top:
-                raise ConfigError(self.doc.file, 1, req, "required key missing", 1)
-        if isinstance(top["version"], float):  # 1.0 or 1e0: a version is an integer literal
-            raise self.fail("version", f"expected the integer 1, got {top['version']!r}")
-        version = self.integer(top["version"], "version")
-        if version != 1:
-            raise self.fail("version", f"unsupported version {version} (this auvform reads 1)")
-        name = self.check(_rule_name(top.get("name", Path(path).stem or "fleet")), "name")
-        tops = self.sequence(top["topologies"], "topologies")
-        files = all(isinstance(t, dict) and "edges_file" in t for t in tops)
-        cap = MAX_FOLLOWERS_SPARSE if tops and files else MAX_FOLLOWERS
-        n = self.integer(top["followers"], "followers", 1, cap)
-        if not tops:
-            raise self.fail("topologies", "at least one topology is required")
-        if len(tops) > MAX_TOPOLOGIES:
-            raise self.fail("topologies", f"at most {MAX_TOPOLOGIES} topologies")
-        parsed = [self.topology(t, f"topologies[{i}]", n, i) for i, t in enumerate(tops)]
-        edges = sum(t.edges for t in parsed if not isinstance(t, Topology))
-        if edges > MAX_EDGES:  # memory is linear in the edges of all topologies together
-            raise self.fail("topologies", f"{edges} edges in all (at most {MAX_EDGES})")
-        topologies = tuple(t for t in parsed if isinstance(t, Topology))
-        seen: dict[str, int] = {}
-        for i, t in enumerate(topologies):
-            if t.name in seen:
-                raise self.fail(
-                    f"topologies[{i}].name",
-                    f"duplicate topology name {t.name!r} (also topologies[{seen[t.name]}])",
-                )
-            seen[t.name] = i
-        gains = self.gains(top["gains"]) if "gains" in top else Gains()
-        delay = self.delay(top["delay"], gains.T) if top.get("delay") is not None else None
-        switching = self.switching(top["switching"]) if top.get("switching") is not None else None
+            if self.missing(top, req):
+                self.note(ConfigError(self.doc.file, 1, req, "required key missing", 1))
+        with self.keep_going():
+            if "version" in top:
+                self.version(top["version"])
+        name = Path(path).stem or "fleet"
+        with self.keep_going():
+            name = self.name(top.get("name", name), "name")
+        tops: list[Any] | None = None
+        with self.keep_going():
+            if "topologies" in top:
+                tops = self.sequence(top["topologies"], "topologies")
+        n: int | None = None
+        with self.keep_going():
+            if "followers" in top:
+                files = tops is None or (
+                    bool(tops) and all(isinstance(t, dict) and "edges_file" in t for t in tops)
+                )  # unknown topologies: no follower count refused for their sake
+                cap = MAX_FOLLOWERS_SPARSE if files else MAX_FOLLOWERS
+                n = self.integer(top["followers"], "followers", 1, cap)
+        parsed = self.topologies(tops, n) if tops is not None and n is not None else None
+        gains = Gains()
+        with self.keep_going():
+            if "gains" in top:
+                gains = self.gains(top["gains"])
+        g = top.get("gains")  # a delay in seconds needs gains.T: given but bad, it is not checked
+        t_failed = "gains" in top and gains.T is None and (not isinstance(g, dict) or "T" in g)
+        delay = None
+        with self.keep_going():
+            d = top.get("delay")
+            in_seconds = isinstance(d, dict) and ("min_s" in d or "max_s" in d)
+            if d is not None and not (t_failed and in_seconds):
+                delay = self.delay(d, gains.T)
+        switching = None
+        with self.keep_going():
+            if top.get("switching") is not None:
+                switching = self.switching(top["switching"])
         simulation = top.get("simulation")
-        if simulation is not None:
-            simulation = self.mapping(simulation, "simulation", _SIMULATION_KEYS)
-        vehicle = self.vehicle(top["vehicle"]) if top.get("vehicle") is not None else None
+        with self.keep_going():
+            if simulation is not None:
+                simulation = self.mapping(simulation, "simulation", _SIMULATION_KEYS)
+        vehicle = None
+        with self.keep_going():
+            if top.get("vehicle") is not None:
+                vehicle = self.vehicle(top["vehicle"])
+        if parsed is None or any(k.startswith("simulation") for k in self.doc.reported_keys):
+            return None  # the checks spanning sections need the follower graph (and values)
+        # a section that failed is left out of them (a bad gains.T or delay reads as none given:
+        # the simulation's size and the lifted loop are then checked only as far as known)
         fleet = FleetConfig(
             path=path,
             name=name,
-            followers=n,
-            topologies=topologies,
+            followers=n,  # type: ignore[arg-type]  # parsed is None unless n is known
+            topologies=tuple(t for t in parsed if isinstance(t, Topology)),
             gains=gains,
             delay=delay,
             switching=switching,
@@ -1410,10 +1635,52 @@ class _Validator:
             columns=dict(self.doc.columns),
             sparse=tuple(t for t in parsed if not isinstance(t, Topology)),
         )
-        _check_fleet(fleet)
-        return fleet
+        with self.keep_going():
+            _check_fleet(fleet)
+        return None if self.errors else fleet
 
-    def topology(self, value: Any, key: str, n: int, index: int) -> Topology | SparseTopology:
+    def version(self, value: Any) -> None:
+        if isinstance(value, float):  # 1.0 or 1e0: a version is an integer literal
+            raise self.fail("version", f"expected the integer 1, got {value!r}")
+        version = self.integer(value, "version")
+        if version != 1:
+            raise self.fail("version", f"unsupported version {version} (this auvform reads 1)")
+
+    def topologies(self, tops: list[Any], n: int) -> list[Topology | SparseTopology] | None:
+        """Each topology checked on its own; None when any had a problem."""
+        if not tops:
+            raise self.fail("topologies", "at least one topology is required")
+        if len(tops) > MAX_TOPOLOGIES:
+            raise self.fail("topologies", f"at most {MAX_TOPOLOGIES} topologies")
+        before = len(self.errors)
+        parsed: list[tuple[int, Topology | SparseTopology]] = []
+        for i, t in enumerate(tops):
+            with self.keep_going():
+                one = self.topology(t, f"topologies[{i}]", n, i)
+                if one is not None:
+                    parsed.append((i, one))
+        edges = sum(t.edges for _, t in parsed if not isinstance(t, Topology))
+        if edges > MAX_EDGES:  # memory is linear in the edges of all topologies together
+            raise self.fail("topologies", f"{edges} edges in all (at most {MAX_EDGES})")
+        seen: dict[str, int] = {}
+        for i, t in parsed:
+            if not isinstance(t, Topology):
+                continue
+            if t.name in seen:
+                self.note(
+                    self.fail(
+                        f"topologies[{i}].name",
+                        f"duplicate topology name {t.name!r} (also topologies[{seen[t.name]}])",
+                    )
+                )
+            else:
+                seen[t.name] = i
+        return None if self.failed_since(before) else [t for _, t in parsed]
+
+    def topology(
+        self, value: Any, key: str, n: int, index: int
+    ) -> Topology | SparseTopology | None:
+        """One topology (None when a problem was recorded in it)."""
         t = self.mapping(
             value,
             key,
@@ -1428,8 +1695,13 @@ class _Validator:
                 "laplacian",
             ),
         )
-        name = self.check(_rule_name(t.get("name", f"topology-{index + 1}")), f"{key}.name")
+        before = len(self.errors)
+        name = f"topology-{index + 1}"
+        with self.keep_going():
+            name = self.name(t.get("name", name), f"{key}.name")
         given = [k for k in ("leader", "leader_links", "leader_file") if k in t]
+        if not given and self.misspelt(key, ("leader", "leader_links", "leader_file")):
+            return None
         if len(given) != 1:
             raise self.fail(
                 key,
@@ -1437,23 +1709,30 @@ class _Validator:
                 "'leader_links' (0/1 vector) or 'leader_file'"
                 + (", not both" if len(given) > 1 else ""),
             )
+        if not [k for k in _GRAPH_KEYS if k in t] and self.misspelt(key, _GRAPH_KEYS):
+            return None
         if "edges_file" in t or "leader_file" in t or n > MAX_FOLLOWERS:
-            return self.file_topology(t, key, n, name)
+            found = self.file_topology(t, key, n, name)
+            return None if self.failed_since(before) else found
         links = np.zeros(n)
-        if "leader" in t:
-            ids = self.sequence(t["leader"], f"{key}.leader")
-            for i, v in enumerate(ids):
-                f = self.follower(v, f"{key}.leader[{i}]", n)
-                if links[f - 1]:
-                    raise self.fail(f"{key}.leader[{i}]", f"follower {f} listed twice")
-                links[f - 1] = 1.0
-        else:
-            vec = self.sequence(t["leader_links"], f"{key}.leader_links", n)
-            for i, v in enumerate(vec):
-                x = self.number(v, f"{key}.leader_links[{i}]")
-                if x not in (0.0, 1.0):
-                    raise self.fail(f"{key}.leader_links[{i}]", f"must be 0 or 1, got {x:g}")
-                links[i] = x
+        with self.keep_going():
+            if "leader" in t:
+                for i, v in enumerate(self.sequence(t["leader"], f"{key}.leader")):
+                    with self.keep_going():
+                        f = self.follower(v, f"{key}.leader[{i}]", n)
+                        if links[f - 1]:
+                            raise self.fail(f"{key}.leader[{i}]", f"follower {f} listed twice")
+                        links[f - 1] = 1.0
+            else:
+                vec = self.sequence(t["leader_links"], f"{key}.leader_links", n)
+                for i, v in enumerate(vec):
+                    with self.keep_going():
+                        x = self.number(v, f"{key}.leader_links[{i}]")
+                        if x not in (0.0, 1.0):
+                            raise self.fail(
+                                f"{key}.leader_links[{i}]", f"must be 0 or 1, got {x:g}"
+                            )
+                        links[i] = x
         graph = [k for k in ("edges", "adjacency", "laplacian") if k in t]
         if len(graph) != 1:
             raise self.fail(
@@ -1461,34 +1740,47 @@ class _Validator:
                 "give the follower graph as exactly one of 'edges', 'adjacency', 'laplacian' "
                 "or 'edges_file'" + (f" (got {', '.join(graph)})" if graph else ""),
             )
-        kind = graph[0]
-        gkey = f"{key}.{kind}"
+        adjacency = self.graph(t, graph[0], f"{key}.{graph[0]}", n)
+        if self.failed_since(before):
+            return None
+        return Topology(name=name, leader_links=links, adjacency=adjacency)
+
+    def graph(self, t: dict[str, Any], kind: str, gkey: str, n: int) -> np.ndarray:
+        """The adjacency A of an inline follower graph (``edges``, ``adjacency`` or
+        ``laplacian``), each edge or entry checked on its own."""
         if kind == "edges":
             adjacency = np.zeros((n, n))
             for e, pair in enumerate(self.sequence(t["edges"], gkey)):
                 ekey = f"{gkey}[{e}]"
-                pair = self.sequence(pair, ekey)
-                if len(pair) != 2:
-                    raise self.fail(ekey, f"an edge is [receiver, sender], got {len(pair)} entries")
-                i = self.follower(pair[0], ekey, n)
-                j = self.follower(pair[1], ekey, n)
-                if i == j:
-                    raise self.fail(ekey, f"self-loop: follower {i} cannot receive from itself")
-                if adjacency[i - 1, j - 1]:
-                    raise self.fail(ekey, f"edge [{i}, {j}] listed twice")
-                adjacency[i - 1, j - 1] = 1.0
-        elif kind == "adjacency":
+                with self.keep_going():
+                    pair = self.sequence(pair, ekey)
+                    if len(pair) != 2:
+                        raise self.fail(
+                            ekey, f"an edge is [receiver, sender], got {len(pair)} entries"
+                        )
+                    i = self.follower(pair[0], ekey, n)
+                    j = self.follower(pair[1], ekey, n)
+                    if i == j:
+                        raise self.fail(ekey, f"self-loop: follower {i} cannot receive from itself")
+                    if adjacency[i - 1, j - 1]:
+                        raise self.fail(ekey, f"edge [{i}, {j}] listed twice")
+                    adjacency[i - 1, j - 1] = 1.0
+            return adjacency
+        if kind == "adjacency":
             adjacency = self.binary_matrix(t["adjacency"], gkey, n)
             for i in range(n):
                 if adjacency[i, i]:
-                    raise self.fail(
-                        f"{gkey}[{i}][{i}]",
-                        f"self-loop: follower {i + 1} cannot receive from itself",
+                    self.note(
+                        self.fail(
+                            f"{gkey}[{i}][{i}]",
+                            f"self-loop: follower {i + 1} cannot receive from itself",
+                        )
                     )
-        else:
-            rows = self.sequence(t["laplacian"], gkey, n)
-            lap = np.zeros((n, n))
-            for i, row in enumerate(rows):
+            return adjacency
+        rows = self.sequence(t["laplacian"], gkey, n)
+        lap = np.zeros((n, n))
+        for i, row in enumerate(rows):
+            with self.keep_going():
                 row = self.sequence(row, f"{gkey}[{i}]", n)
                 for j, v in enumerate(row):
                     lap[i, j] = self.number(v, f"{gkey}[{i}][{j}]")
@@ -1500,13 +1792,13 @@ class _Validator:
                 s = lap[i].sum()
                 if s != 0.0:
                     raise self.fail(f"{gkey}[{i}]", f"row sums must be zero (L = D - A), got {s:g}")
-            adjacency = -lap
-            np.fill_diagonal(adjacency, 0.0)
-        return Topology(name=name, leader_links=links, adjacency=adjacency)
+        adjacency = -lap
+        np.fill_diagonal(adjacency, 0.0)
+        return adjacency
 
     def file_topology(
         self, t: dict[str, Any], key: str, n: int, name: str
-    ) -> Topology | SparseTopology:
+    ) -> Topology | SparseTopology | None:
         """A topology with ``edges_file`` and/or ``leader_file`` (`auvform.edges`): a dense
         `Topology` up to `MAX_FOLLOWERS` followers, an `auvform.large.SparseTopology` above."""
         from auvform.edges import EdgeFileError, edge_count, read_edges, read_leader, resolve_beside
@@ -1572,7 +1864,8 @@ class _Validator:
             dense = self.topology(
                 {k: v for k, v in t.items() if k != "leader_file"} | {"leader": [1]}, key, n, 0
             )
-            assert isinstance(dense, Topology)
+            if not isinstance(dense, Topology):  # its problems are recorded
+                return None
             b = np.zeros(n)
             b[leader] = 1.0
             return Topology(name=name, leader_links=b, adjacency=dense.adjacency)
@@ -1590,22 +1883,31 @@ class _Validator:
         g = self.mapping(value, "gains", ("alpha", "beta", "T"))
         out: dict[str, float | None] = {}
         for k in ("alpha", "beta", "T"):  # as written: numbers that a double cannot hold
-            out[k] = self.positive(g[k], f"gains.{k}", _GAIN_CAPS[k]) if k in g else None
-        return Gains(**out)  # exactly were refused when read (`_Doc.scalar`)
+            out[k] = None  # exactly were refused when read (`_Doc.scalar`)
+            with self.keep_going():
+                out[k] = self.positive(g[k], f"gains.{k}", _GAIN_CAPS[k]) if k in g else None
+        return Gains(**out)
 
     def delay(self, value: Any, T: float | None) -> Delay:
-        d = self.mapping(value, "delay", ("min", "max", "varying", "min_s", "max_s"))
+        keys = ("min", "max", "varying", "min_s", "max_s", "max_increase")
+        d = self.mapping(value, "delay", keys)
         if "min_s" in d or "max_s" in d:
             return self.delay_seconds(d, T)
         for req in ("min", "max"):
-            if req not in d:
+            if self.missing(d, f"delay.{req}"):
                 raise self.fail("delay", f"'{req}' is required (samples), or min_s and max_s")
         lo = self.integer(d["min"], "delay.min", 0, MAX_DELAY)
         hi = self.integer(d["max"], "delay.max", 0, MAX_DELAY)
         if lo > hi:
             raise self.fail("delay.min", f"min ({lo}) is greater than max ({hi})")
         varying = self.boolean(d.get("varying", True), "delay.varying")
-        return Delay(lo, hi, varying)
+        return Delay(lo, hi, varying, max_increase=self.max_increase(d))
+
+    def max_increase(self, d: dict[str, Any]) -> int | None:
+        """``delay.max_increase``: samples per sample (seconds per second), at least 1."""
+        if d.get("max_increase") is None:
+            return None
+        return self.integer(d["max_increase"], "delay.max_increase", 1, MAX_DELAY)
 
     def delay_seconds(self, d: dict[str, Any], T: float | None) -> Delay:
         """``delay: {min_s, max_s, varying}``: seconds, turned into samples at the file's T
@@ -1622,7 +1924,7 @@ class _Validator:
         secs = []
         for k in ("min_s", "max_s"):
             key = f"delay.{k}"
-            x = float(self.check(_rule_number(d[k], lo=0.0, hi=MAX_DELAY * MAX_PERIOD), key))
+            x = self.number(d[k], key, lo=0.0, hi=MAX_DELAY * MAX_PERIOD)
             secs.append(exact_decimal(self.doc.texts.get(key, repr(x))))
         if secs[0] > secs[1]:
             raise self.fail(
@@ -1635,7 +1937,7 @@ class _Validator:
                 "a delay in seconds needs gains.T (the sampling period) to be turned into samples",
             )
         t = exact_decimal(self.doc.texts.get("gains.T", repr(T)))  # the period as written
-        delay = Delay.from_seconds(secs[0], secs[1], t, varying)
+        delay = Delay.from_seconds(secs[0], secs[1], t, varying, self.max_increase(d))
         if delay.max > MAX_DELAY:
             raise self.fail(
                 "delay.max_s",
@@ -1676,7 +1978,8 @@ def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
     Raises
     ------
     ConfigError
-        With the file, line, column and key of the first problem found.
+        With the file, line, column and key of the first problem found; its ``errors`` hold
+        every independent problem of the file (up to `MAX_ERRORS`), each at its own position.
     """
     if isinstance(text, (bytes, bytearray, memoryview)):
         raw = bytes(text)
@@ -1716,7 +2019,7 @@ def loads(text: str | bytes, file: str = "<string>") -> FleetConfig:
         _no_tags(text, file, doc)
     if not isinstance(data, dict):
         raise ConfigError(file, 1, "", f"expected a mapping at the top level, got {_kind(data)}")
-    return _Validator(doc).fleet(data, file)
+    return _Validator(doc).run(data, file)
 
 
 def _no_tags(text: str, file: str, doc: _Doc) -> None:

@@ -40,7 +40,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -48,6 +48,14 @@ import numpy as np
 from auvform import progress
 from auvform.config import Delay, FleetConfig
 from auvform.options import parse_grid_axis
+from auvform.pointcerts import TOL
+from auvform.pointcerts import Point as _Point
+from auvform.pointcerts import block_modes as _block_modes
+from auvform.pointcerts import certify_blocks as _certify_blocks
+from auvform.pointcerts import is_switched as _is_switched
+from auvform.pointcerts import product_witness as _product_witness
+from auvform.pointcerts import switched_modes as _switched_modes
+from auvform.pointcerts import tighten as _tighten
 from auvform.spectra import quadratic_root_moduli
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
@@ -121,6 +129,11 @@ class Candidate:
     beta: float
     T: float
 
+    @property
+    def per_second(self) -> float:
+        """ρ^(1/T): the worst-case decay of the error per second (ρ is per sample)."""
+        return float(self.rho ** (1.0 / self.T))
+
 
 @dataclass(frozen=True, eq=False)
 class SweepResult:
@@ -140,6 +153,14 @@ class SweepResult:
     theorem: np.ndarray | None = None  # (Na, Nb, Nt) paper's verdict
     extreme_eigenvalues_only: bool = False
     notes: tuple[str, ...] = field(default_factory=tuple)
+    per_second: bool = False  # candidates ranked by ρ^(1/T) (T varies over the grid), not ρ
+
+    @property
+    def ranking(self) -> str:
+        """How the candidates are ranked, in words (said in the sweep's output)."""
+        if self.per_second:
+            return "by worst-case decay per second ρ^(1/T) (T varies over the grid)"
+        return "by worst-case ρ per sample"
 
 
 def grid_work(fleet: FleetConfig, points: int, delay: Delay | None) -> float:
@@ -462,10 +483,19 @@ def _rows_apply(grid: Grid, spectra: list[Any], reduced: bool, keep: bool, margi
     return bool(np.all(np.isfinite(vals)) and np.all(vals > 0))
 
 
-def rank_of(fleet: FleetConfig, result: SweepResult, rho: float) -> int | None:
-    """1 + the number of grid points with a smaller worst-case ρ (as the kept float32 array
-    holds it), or None when neither the array nor the row kernel can count them."""
+def rank_of(
+    fleet: FleetConfig, result: SweepResult, rho: float, T: float | None = None
+) -> int | None:
+    """1 + the number of grid points ranked before a point of worst-case ρ (at period ``T``):
+    a smaller ρ, or with `SweepResult.per_second` a smaller ρ^(1/T) (as the kept float32
+    array holds ρ); None when neither the array nor the row kernel can count them."""
+    g = result.grid
+    if result.per_second and T is None:
+        raise ValueError("a ranking per second needs the point's T")
+    key = rho ** (1.0 / T) if result.per_second and T is not None else rho
     if result.rho is not None:
+        if result.per_second:
+            return int(np.count_nonzero(result.rho ** (1.0 / g.T[None, None, :]) < key)) + 1
         return int(np.count_nonzero(result.rho < rho)) + 1
     spectra, reduced = _spectra(fleet.topologies)
     if result.delay is not None or not _rows_apply(result.grid, spectra, reduced, False, 0.0):
@@ -473,8 +503,11 @@ def rank_of(fleet: FleetConfig, result: SweepResult, rho: float) -> int | None:
     from auvform.sweeprows import count_below
 
     pairs = [(float(lam[0].real), float(lam[-1].real)) for lam in spectra]
-    g = result.grid
-    return count_below(g.alpha, g.beta, g.T, pairs, rho) + 1
+    if not result.per_second:
+        return count_below(g.alpha, g.beta, g.T, pairs, rho) + 1
+    # per T slice: ρ^(1/T_k) < key ⇔ ρ < key^(T_k)
+    return sum(count_below(g.alpha, g.beta, g.T[k : k + 1], pairs, key ** float(g.T[k]))
+               for k in range(g.T.size)) + 1  # fmt: skip
 
 
 def sweep(
@@ -487,8 +520,79 @@ def sweep(
     keep_arrays: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
     arrays_needed: bool = True,
+    per_second: bool | None = None,
 ) -> SweepResult:
     """Evaluate the paper's and the exact verdict on every grid point (see the module doc).
+
+    Candidates are ranked by worst-case ρ per sample on a grid of one T, and by the decay per
+    second ρ^(1/T) when T varies (``per_second``, default: when the grid has several T): ρ per
+    sample compares samples of different length. Exactly: each T slice is swept on its own
+    (within one slice both rankings agree), and the best ``top`` of every slice contain the
+    best ``top`` of the grid by ρ^(1/T), which the merge keeps.
+    """
+    delay = delay if delay is not None else fleet.delay
+    per_second = grid.T.size > 1 if per_second is None else per_second
+    if not per_second:
+        return _sweep_grid(
+            fleet, grid, delay, top, margin, chunk, keep_arrays, progress, arrays_needed
+        )
+    spectra, reduced = _spectra(fleet.topologies)
+    keep = grid.points <= 20_000_000 if keep_arrays is None else keep_arrays
+    if keep_arrays is None and not arrays_needed and delay is None:
+        keep = not _rows_apply(grid, spectra, reduced, False, margin)
+    if delay is None and _rows_apply(grid, spectra, reduced, keep, margin):
+        # the row kernel ranks per second itself (a row has one T: `sweeprows._best`)
+        return _sweep_grid(
+            fleet, grid, delay, top, margin, chunk, keep, progress, arrays_needed, True
+        )
+    parts = [
+        _sweep_grid(
+            fleet, Grid(grid.alpha, grid.beta, grid.T[k : k + 1]), delay, top, margin, chunk,
+            keep, progress, arrays_needed,
+        )
+        for k in range(grid.T.size)
+    ]  # fmt: skip
+    merged = sorted(
+        (c for p in parts for c in p.candidates), key=lambda c: (c.per_second, c.T, c.alpha, c.beta)
+    )[:top]
+    first = parts[0]
+    return replace(
+        first,
+        grid=grid,
+        points=sum(p.points for p in parts),
+        feasible=sum(p.feasible for p in parts),
+        theorem_feasible=sum(p.theorem_feasible for p in parts),
+        disagreements=sum(p.disagreements for p in parts),
+        theorem_accepts_unstable=sum(p.theorem_accepts_unstable for p in parts),
+        theorem_rejects_stable=sum(p.theorem_rejects_stable for p in parts),
+        candidates=tuple(merged),
+        seconds=sum(p.seconds for p in parts),
+        rho=_stacked([p.rho for p in parts]),
+        theorem=_stacked([p.theorem for p in parts]),
+        per_second=True,
+    )
+
+
+def _stacked(slices: list[np.ndarray | None]) -> np.ndarray | None:
+    """The (Na, Nb, 1) arrays of the T slices side by side, or None when they were not kept."""
+    kept = [x for x in slices if x is not None]
+    return np.concatenate(kept, axis=2) if kept and len(kept) == len(slices) else None
+
+
+def _sweep_grid(
+    fleet: FleetConfig,
+    grid: Grid,
+    delay: Delay | None,
+    top: int,
+    margin: float,
+    chunk: int,
+    keep_arrays: bool | None,
+    progress: Callable[[int, int], None] | None,
+    arrays_needed: bool,
+    per_second: bool = False,
+) -> SweepResult:
+    """`sweep` on one kernel: ranked by ρ per sample, or per second (``per_second``, only where
+    the row kernel runs; `sweep` splits other grids into T slices).
 
     ``delay`` overrides the file's; ``margin`` ranks only points with worst-case ρ ≤ 1 − margin;
     ``keep_arrays`` keeps the (float32) ρ grid and the paper's verdict (default: when the grid has
@@ -499,7 +603,6 @@ def sweep(
     writes no grid and draws no figure) lets the default skip the arrays wherever the row kernel
     applies, since `rank_of` then counts without them.
     """
-    delay = delay if delay is not None else fleet.delay
     Na, Nb, Nt = grid.shape
     N = grid.points
     spectra, reduced = _spectra(fleet.topologies)
@@ -517,7 +620,7 @@ def sweep(
 
         pairs = [(float(lam[0].real), float(lam[-1].real)) for lam in spectra]
         (feasible, theorem_feasible, disagreements), heap = row_sweep(
-            grid.alpha, grid.beta, grid.T, pairs, 1.0 - margin, top
+            grid.alpha, grid.beta, grid.T, pairs, 1.0 - margin, top, per_second
         )
         accepts_unstable = rejects_stable = 0
         if progress:
@@ -533,9 +636,17 @@ def sweep(
             notes.append(
                 "exact per point: every constant delay in the bound; the best points are then "
                 "certified for time-varying delay by verified switched-system certificates"
+                + (
+                    ""
+                    if delay.age is None
+                    else f" under the age model (the delay rising at most {delay.age} per "
+                    "sample), each point by certify"
+                )
             )
     seconds = time.perf_counter() - t0
     cands = tuple(Candidate(-nr, a, b, t) for nr, a, b, t in sorted(heap, key=lambda x: -x[0]))
+    if per_second:
+        cands = tuple(sorted(cands, key=lambda c: (c.per_second, c.T, c.alpha, c.beta)))
     return SweepResult(
         grid=grid,
         delay=delay,
@@ -551,6 +662,7 @@ def sweep(
         theorem=None if thm_all is None else thm_all.transpose(1, 2, 0),
         extreme_eigenvalues_only=reduced,
         notes=tuple(notes),
+        per_second=per_second,
     )
 
 
@@ -595,11 +707,21 @@ def _push(
 
 
 def ranked_candidates(result: SweepResult) -> list[RankedPoint]:
-    """The feasible candidates as dicts, smallest worst-case ρ first, with their rank."""
-    return [
-        {"rank": i + 1, "alpha": c.alpha, "beta": c.beta, "T": c.T, "rho": c.rho}
-        for i, c in enumerate(result.candidates)
-    ]
+    """The feasible candidates as dicts, best first (`SweepResult.ranking`), with their rank;
+    with a ranking per second also ``rho_per_second`` = ρ^(1/T)."""
+    out: list[RankedPoint] = []
+    for i, c in enumerate(result.candidates):
+        point: RankedPoint = {
+            "rank": i + 1,
+            "alpha": c.alpha,
+            "beta": c.beta,
+            "T": c.T,
+            "rho": c.rho,
+        }
+        if result.per_second:
+            point["rho_per_second"] = c.per_second
+        out.append(point)
+    return out
 
 
 @dataclass(frozen=True)
@@ -617,205 +739,6 @@ class CertifyBudget:
     solves: int = 40
     patience: int = 3
     time_limit: float | None = None
-
-
-TOL = 1e-9  # certified only when the verified bound is below 1 − TOL (as `certify`)
-DECIDE_TARGET = 1.0 - 1e-5  # the permissive SDP question: any quadratic function below 1?
-
-
-@dataclass
-class _Point:
-    """One candidate's block-triangular mode set (see `_block_modes`)."""
-
-    full: list[np.ndarray]  # the analysis modes certify uses (reduced lifts, or P of (10))
-    blocks: list[list[np.ndarray]]  # diagonal blocks of the permuted modes, one list per block
-    same_as: list[int]  # block c equals block same_as[c] (identical matrices: solved once)
-    rho: list[float]  # max spectral radius per block
-
-
-def _switched_modes(fleet: FleetConfig, a: float, b: float, T: float) -> list[np.ndarray]:
-    """The matrices `certify` analyses as one switched system (reduced lifts, or P of (10))."""
-    from auvform.spectra import closed_loop_matrix, reduced_delay_matrix
-
-    if fleet.delay is None:
-        return [closed_loop_matrix(t.M, a, b, T) for t in fleet.topologies]
-    dm = fleet.delay.max
-    return [
-        reduced_delay_matrix(t, a, b, T, d, dm)
-        for t in fleet.topologies
-        for d in fleet.delay.values
-    ]
-
-
-def _block_modes(fleet: FleetConfig, mats: list[np.ndarray]) -> _Point:
-    """Split a single topology's delay modes into the diagonal blocks of its SCC cascade.
-
-    With one topology, every reduced mode is block lower triangular after the permutation of
-    `auvform.delayblocks.permutation` (proof in that module's doc). The zero pattern is checked
-    exactly on these very matrices; if it does not hold (or there are several topologies, or no
-    delay) the whole mode set is one block.
-
-    Soundness: for a block lower triangular family the joint spectral radius is the largest one
-    of its diagonal-block families (Jungers 2009, Prop. 1.5: a product's block (i, j) is a sum of
-    at most k^(c−1) products of diagonal and off-diagonal blocks, so ‖Π_k‖ ≤ C k^(c−1) γ^k with
-    γ the largest block bound). A verified quadratic certificate with γ_c < 1 for every block's
-    family therefore proves JSR ≤ max γ_c < 1: stability under every delay sequence.
-    """
-    rho_of = [float(np.abs(np.linalg.eigvals(A)).max()) for A in mats]
-    whole = _Point(mats, [mats], [0], [max(rho_of)])
-    if fleet.delay is None or len(fleet.topologies) != 1:
-        return whole
-    from auvform.delayblocks import permutation
-
-    perm, slices = permutation(fleet.topologies[0], fleet.delay.max)
-    if len(slices) == 1:
-        return whole
-    permuted = [A[np.ix_(perm, perm)] for A in mats]
-    for R in permuted:
-        for i, si in enumerate(slices):
-            for sj in slices[i + 1 :]:
-                if np.any(R[si, sj] != 0.0):
-                    return whole  # pragma: no cover - excluded by the delayblocks proof
-    blocks = [[R[s, s] for R in permuted] for s in slices]
-    same_as: list[int] = []
-    for c, blk in enumerate(blocks):
-        twin = next(
-            (
-                j
-                for j in range(c)
-                if same_as[j] == j
-                and blocks[j][0].shape == blk[0].shape
-                and all(np.array_equal(x, y) for x, y in zip(blocks[j], blk))
-            ),
-            c,
-        )
-        same_as.append(twin)
-    rho = [max(float(np.abs(np.linalg.eigvals(A)).max()) for A in blk) for blk in blocks]
-    return _Point(mats, blocks, same_as, rho)
-
-
-def _product_witness(
-    mats: list[np.ndarray], max_products: int = 100
-) -> tuple[float, tuple[int, ...]]:
-    """max ρ(Π)^(1/k) over every product of length k while the count stays ≤ ``max_products``.
-
-    A lower bound on the joint spectral radius; the sequence is in time order.
-    """
-    m = len(mats)
-    best = -1.0
-    seq: tuple[int, ...] = (0,)
-    level: list[tuple[tuple[int, ...], np.ndarray]] = [((i,), A) for i, A in enumerate(mats)]
-    total = 0
-    k = 1
-    while level and total + len(level) <= max_products:
-        total += len(level)
-        rho = np.abs(np.linalg.eigvals(np.array([P for _, P in level]))).max(axis=-1) ** (1 / k)
-        i = int(np.argmax(rho))
-        if rho[i] > best:
-            best, seq = float(rho[i]), level[i][0]
-        level = [((*s, j), mats[j] @ P) for s, P in level for j in range(m)]
-        k += 1
-    return best, seq
-
-
-def _certify_blocks(
-    pt: _Point,
-    cache: list[list[np.ndarray]],
-    work: list[int],
-    max_solves: int,
-    decide: bool = True,
-) -> tuple[list[QuadraticCertificate] | None, bool]:
-    """Verified certificates for every block of ``pt`` (or None), and whether a solve ran out.
-
-    Cheapest sufficient certificate first: each block tries the certificates already found for
-    the same block position at other candidates (``cache``, newest first) with
-    `verify_quadratic_certificate` on this block's own matrices, and only then one SDP solve
-    (`auvform.quadsdp`), hardest block first; the first block that fails ends the attempt.
-    ``work[0]`` counts the solves.
-    """
-    from auvform.quadsdp import quadratic_certificate
-    from auvform.switching import verify_quadratic_certificate
-
-    certs: list[QuadraticCertificate | None] = [None] * len(pt.blocks)
-    order = sorted(range(len(pt.blocks)), key=lambda c: -pt.rho[c])
-    for c in order:
-        if pt.same_as[c] != c:
-            continue
-        blk = pt.blocks[c]
-        found = None
-        for P in reversed(cache[c]):
-            v = verify_quadratic_certificate(P, blk, method="reused")
-            if v is not None and v.gamma < 1.0 - TOL:
-                found = v
-                break
-        if found is None:
-            if work[0] >= max_solves:
-                return None, True
-            lo = pt.rho[c]
-            targets = [DECIDE_TARGET] if decide and c == order[0] else []
-            if not targets:
-                targets = [lo + 0.5 * (1.0 - lo), DECIDE_TARGET]
-            for g in targets:
-                if work[0] >= max_solves:
-                    return None, True
-                work[0] += 1
-                v = quadratic_certificate(blk, [g])
-                if v is not None and v.gamma < 1.0 - TOL:
-                    found = v
-                    break
-            if found is None:
-                return None, False
-            cache[c].append(found.P)
-        certs[c] = found
-    done: list[QuadraticCertificate] = []
-    for c in range(len(pt.blocks)):
-        if certs[c] is None:
-            certs[c] = certs[pt.same_as[c]]
-        cert = certs[c]
-        assert cert is not None  # solved above, or the twin (same_as) of a solved block
-        done.append(cert)
-    return done, False
-
-
-def _tighten(
-    pt: _Point,
-    certs: list[QuadraticCertificate],
-    work: list[int],
-    max_solves: int,
-    steps: int = 4,
-) -> list[QuadraticCertificate]:
-    """Bisect the γ of the block(s) that set the rate, between ρ and the verified bound.
-
-    Only for the reported best point: a tighter proven rate gives an honest settling time. A
-    block already below the others' bound cannot lower the rate and is left alone.
-    """
-    from auvform.quadsdp import quadratic_certificate
-
-    out = list(certs)
-    for c in sorted(range(len(pt.blocks)), key=lambda c: -out[c].gamma):
-        if pt.same_as[c] != c:
-            continue
-        others = max(
-            (out[j].gamma for j in range(len(pt.blocks)) if pt.same_as[j] != c), default=0.0
-        )
-        if out[c].gamma <= others:
-            continue
-        lo, hi = pt.rho[c], out[c].gamma
-        for _ in range(steps):
-            if work[0] >= max_solves or hi - lo < 1e-4:
-                break
-            mid = 0.5 * (lo + hi)
-            work[0] += 1
-            v = quadratic_certificate(pt.blocks[c], [mid])
-            if v is not None and v.gamma < out[c].gamma:
-                out[c] = v
-                hi = min(mid, v.gamma)
-            else:
-                lo = mid
-    for c in range(len(pt.blocks)):
-        if pt.same_as[c] != c:
-            out[c] = out[pt.same_as[c]]
-    return out
 
 
 def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str) -> CertifyResult:
@@ -837,15 +760,6 @@ def _confirm_by_simulation(fleet: FleetConfig, rate: float, summary: str) -> Cer
         method="sweep: block-triangular cascade",
     )
     return confirm(fleet, pre, CertifyOptions(simulate=True))
-
-
-def _is_switched(fleet: FleetConfig) -> bool:
-    """One switched system over every mode (varying delay, or topology switching without a
-    dwell time): the modes `certify` hands to `analyze_switching` as a single group."""
-    d = fleet.delay
-    if d is not None:
-        return d.varying and (len(d.values) > 1 or len(fleet.topologies) > 1)
-    return len(fleet.topologies) > 1 and not (fleet.switching and fleet.switching.dwell)
 
 
 def certify_best(

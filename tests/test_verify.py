@@ -619,10 +619,14 @@ def test_the_verifier_imports_nothing_of_the_solver():
         "cvxpy",
     }
     assert imported & forbidden == set()
-    assert {m for m in imported if m.startswith("auvform")} == {
-        "auvform.certificate",
-        "auvform.verifysparse",
+    own = {"auvform.certificate", "auvform.pathcert", "auvform.verifysparse"}
+    assert {m for m in imported if m.startswith("auvform")} == own
+    # the path-dependent record's inequalities come from a pure-Python module
+    tree = ast.parse((ROOT / "auvform" / "pathcert.py").read_text(encoding="utf-8"))
+    used = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names} | {
+        n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
     }
+    assert used <= {"__future__", "collections.abc", "dataclasses", "fractions", "typing"}
 
 
 def test_the_structural_verifier_imports_nothing_of_the_solver():

@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from auvform.graphcert import GraphCertificate
 from auvform.spectra import settling_samples
 from auvform.switching import DwellCertificate, QuadraticCertificate
 
@@ -20,14 +21,13 @@ __all__ = [
     "CertifyOptions",
     "CertifyResult",
     "Check",
-    "Decision",
     "DelayWitness",
     "DwellWitness",
     "EigenvalueWitness",
+    "InputProblem",
     "ModeRef",
     "ProductWitness",
     "Run",
-    "Step",
     "SwitchingWitness",
     "UnreachableWitness",
     "Verdict",
@@ -190,39 +190,40 @@ class CertificateEvidence:
     ``record``: for what a decider states in file form itself (a large fleet's enclosure, the
     components of a block-triangular family, a witness on one block: `auvform.sparserecords`),
     the `auvform.certificate.CertificateRecord`, verified by `auvform verify` like any other.
+    ``path-dependent``: one function per delay node of the age model (``graph``, verified on
+    `auvform.agemodel.age_problem` of these modes with ``max_increase``; docs/theory.md §10).
     """
 
     label: str
-    kind: Literal["quadratic", "per-mode", "dwell", "enclosure", "components", "block-witness"]
+    kind: Literal[
+        "quadratic",
+        "per-mode",
+        "dwell",
+        "path-dependent",
+        "enclosure",
+        "components",
+        "block-witness",
+    ]
     modes: tuple[ModeRef, ...]
     matrices: tuple[np.ndarray, ...]
     quadratic: QuadraticCertificate | None = None
     dwell: DwellCertificate | None = None
     record: Any = None
+    graph: GraphCertificate | None = None
+    max_increase: int | None = None
 
 
 @dataclass(frozen=True)
-class Decision:
-    """A settled verdict, with the key of the file it points at."""
+class InputProblem:
+    """One problem of an invalid file: where (1-based line and column, or None), the key path,
+    the message, and ``text``, the whole ``file:line:column: key: message`` line (escaped)."""
 
-    verdict: Verdict
+    file: str
+    line: int | None
+    column: int | None
+    key: str
     message: str
-    method: str
-    witness: Witness | None = None
-    rate: float | None = None
-    kappa: float | None = None
-    gamma: float | None = None  # the κ bound's contraction: ‖z(k)‖ ≤ κ γ^k ‖z(0)‖
-    key: str = "gains"
-    certificates: tuple[CertificateEvidence, ...] = ()
-
-
-@dataclass(frozen=True)
-class Step:
-    """What one decider found: checks to report, notes, and maybe the decision."""
-
-    checks: tuple[Check, ...] = ()
-    decision: Decision | None = None
-    notes: tuple[str, ...] = ()
+    text: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,6 +245,11 @@ class CertifyResult:
     method: str | None = None  # the decider that settled the verdict
     certificates: tuple[CertificateEvidence, ...] = ()
     notes: tuple[str, ...] = ()
+    column: int | None = None  # of ``line``, when known
+    errors: tuple[InputProblem, ...] = ()  # an invalid file: every problem found (the first
+    # is ``message``); ``errors_truncated``: the loader stopped at its limit (MAX_ERRORS)
+    errors_truncated: bool = False
+    delay_model: str | None = None  # `auvform.config.Delay.model`: what the verdict is about
 
     @property
     def settling_samples(self) -> float | None:

@@ -25,14 +25,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import auvform.certification.messages as msg
+from auvform.agemodel import respects_age
 from auvform.certification.evidence import (
     CertificateEvidence,
     Check,
-    Decision,
     DelayWitness,
     ModeRef,
-    Step,
 )
+from auvform.certification.steps import Decision, Step
 from auvform.sparserecords import block_witness_record, components_record
 from auvform.spectra import lifted_delay_matrix, reduced_delay_matrix, spectral_radius
 from auvform.structure import (
@@ -157,6 +157,15 @@ def varying_components(
                 w.proven_growth,
                 w.replayed_growth,
             )
+            if not respects_age(dw.sequence, ctx.age):
+                # a witness of the arbitrary model that the file's age model does not allow
+                return Step(
+                    notes=(
+                        f"component {_label(p)}: the delays {msg.fmt_modes(dw.sequence)} grow, "
+                        f"but they rise by more than {ctx.age} per step, which the age model "
+                        "does not allow",
+                    )
+                )
             text = msg.delay_rejection(dw, ctx.theorem_holds is True, several, ok)
             check = Check(
                 "components",

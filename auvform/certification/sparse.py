@@ -29,12 +29,11 @@ import numpy as np
 from auvform.certification.evidence import (
     CertificateEvidence,
     Check,
-    Decision,
     EigenvalueWitness,
     ModeRef,
-    Step,
 )
 from auvform.certification.families import constant_components, sparse_parts, varying_components
+from auvform.certification.steps import Decision, Step
 from auvform.large import (
     LargeAnalysis,
     Structure,

@@ -47,6 +47,12 @@ class PresteroHull:
     The equations of motion are the thesis' (4.1)–(4.6) with x_g = y_g = 0 (its appendix
     simulator REMUS.M); the p terms are the added-mass cross terms of Tables C.6 and C.8
     (Y_wp, Y_pq, Z_vp, Z_rp, M_vp, M_rp, N_wp, N_pq) and the rolling resistance K_pp of C.3.
+
+    Fin signs, one convention for every parameter set (Fossen's): δ_r > 0 turns the vehicle to
+    starboard (r > 0), δ_s > 0 pitches the nose down (a dive). The thesis' table gives
+    Y_uuδr = 9.64 and N_uuδr = −6.15 for its own rudder angle, positive the other way (a
+    positive thesis δ_r pushes the tail to starboard: a turn to port), so both are negated here;
+    its stern-plane coefficients Z_uuδs = −9.64, M_uuδs = −6.15 already follow the convention.
     """
 
     X_uu: float = -1.62
@@ -79,8 +85,8 @@ class PresteroHull:
     N_ur: float = -2.0
     N_wp: float = -1.93
     N_pq: float = -4.86
-    Y_uudr: float = 9.64
-    N_uudr: float = -6.15
+    Y_uudr: float = -9.64  # thesis +9.64 for its δ_r (see above): negated, δ_r > 0 to starboard
+    N_uudr: float = 6.15  # thesis −6.15
     Z_uuds: float = -9.64
     M_uuds: float = -6.15
     K_prop: float = -0.543  # N m at 1500 rpm (Table C.9)
