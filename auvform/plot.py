@@ -18,7 +18,14 @@ if TYPE_CHECKING:
 
     from auvform.sweep import SweepResult
 
-__all__ = ["error_axis_limits", "plot_actuators", "plot_margins", "plot_simulation", "plot_sweep"]
+__all__ = [
+    "error_axis_limits",
+    "plot_actuators",
+    "plot_large_simulation",
+    "plot_margins",
+    "plot_simulation",
+    "plot_sweep",
+]
 
 SCHEDULE_ZOOM = 120
 """Samples shown in the zoomed step plot of a schedule."""
@@ -619,3 +626,34 @@ def plot_margins(
     paths = save_figure(fig, out, "margins", formats, dpi=120)
     plt.close(fig)
     return paths
+
+
+def plot_large_simulation(
+    r: Any, outdir: Path, title: str = "", formats: tuple[str, ...] = ("png", "svg")
+) -> list[Path]:
+    """``errors.EXT`` of a large fleet's sampled run (`auvform.large.LargeSimulation`): the
+    largest and the RMS position error over all followers, the watched followers' |e|, and the
+    tolerance, on the samples the run kept (never an n × steps array)."""
+    _use_agg()
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    t = np.asarray(r.times, dtype=float)
+    for k, f in enumerate(r.followers):
+        ax.semilogy(
+            t, np.maximum(np.abs(r.trajectories[:, k]), 1e-16), lw=0.8, alpha=0.6, label=f"AUV{f}"
+        )
+    ax.semilogy(t, np.maximum(r.max_error, 1e-16), "k-", lw=1.5, label=f"max over {r.n}")
+    ax.semilogy(t, np.maximum(r.rms_error, 1e-16), "k--", lw=1.2, label="RMS")
+    tol = float(r.tolerance)
+    ax.axhline(tol, color="0.5", lw=0.8, ls=":", label=f"tolerance ({tol:.3g} m)")
+    lo, hi = error_axis_limits(np.asarray(r.max_error), tol)
+    ax.set_ylim(lo, hi)
+    ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("|position error|, one axis (m)")
+    ax.set_title(f"{title} formation errors ({r.n} followers, sampled every {r.stride} steps)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, fontsize=8, frameon=False)
+    written = _save(fig, outdir, "errors", formats)
+    plt.close(fig)
+    return written

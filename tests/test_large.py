@@ -365,7 +365,33 @@ def test_cli_simulate_large_fleet(tmp_path: Path) -> None:
     r = runner.invoke(app, ["simulate", str(f), "--duration", "1e6"])
     assert r.exit_code == 2 and r.output.count("\n") == 1 and "--duration" in r.output
     r = runner.invoke(app, ["simulate", str(f), "--plant", "remus100"])
-    assert r.exit_code == 2 and "not supported for large fleets" in r.output
+    assert r.exit_code == 1 and r.output.startswith("auvform: not supported: ")
+    assert r.output.count("\n") == 1 and "--plant remus100" in r.output
+
+
+@pytest.mark.slow
+def test_margins_and_simulate_plot_on_a_3000_follower_fleet(tmp_path: Path) -> None:
+    """Issue 25: `margins` and `simulate --plot` take a 3,000-follower fleet (exit 0/1 by
+    the answer, never 2); options a sampled run cannot honour say why with exit 1."""
+    from .sparsefleets import random_graph, write_fleet
+
+    i, j, lead = random_graph(3000, 3000, 30, 7)
+    f = write_fleet(tmp_path, "r", 3000, i, j, lead, "gains: {alpha: 0.25, beta: 0.4, T: 0.2}\n")
+    r = runner.invoke(app, ["simulate", str(f), "--plot", str(tmp_path / "fig"), "-f", "json"])
+    assert r.exit_code in (0, 1), r.output
+    doc = json.loads(r.stdout)
+    assert doc["followers"] == 3000 and (r.exit_code == 0) == doc["converged"]
+    assert sorted(Path(p).name for p in doc["figures"]) == ["errors.png", "errors.svg"]
+    assert (tmp_path / "fig" / "errors.png").stat().st_size > 10_000
+    r = runner.invoke(app, ["simulate", str(f), "--save", str(tmp_path / "s.csv"), "-f", "json"])
+    assert r.exit_code == 1 and json.loads(r.stdout)["verdict"] == "unsupported"
+    assert not (tmp_path / "s.csv").exists()
+    r = runner.invoke(app, ["sweep", str(f), "--alpha", "0.2:0.3:3", "--plot", str(tmp_path)])
+    assert r.exit_code == 1 and "not supported" in r.output
+    r = runner.invoke(app, ["margins", str(f), "--format", "json"])
+    assert r.exit_code == 0, r.output
+    m = json.loads(r.stdout)
+    assert m["verdict"] == "certified", m
 
 
 # ----------------------------------------------------------------------------- sweep

@@ -169,6 +169,19 @@ def _fail(message: str, fmt: str | None = None, error: Any = None) -> NoReturn:
     raise typer.Exit(2)
 
 
+def _unsupported(message: str, fmt: str | None = None) -> NoReturn:
+    """A valid request this path does not answer (a large fleet's limits, docs/large.md): one
+    line on stderr, an ``unsupported`` document on stdout for JSON, exit 1 (not an invalid
+    input: the file and the options are valid)."""
+    _say(f"auvform: not supported: {message}")
+    if fmt == "json":
+        import json
+
+        with _stdout_guard():
+            _write_stdout(json.dumps({"verdict": "unsupported", "message": message}))
+    raise typer.Exit(1)
+
+
 def _choice(value: str | None, flag: str, allowed: Sequence[str]) -> str:
     """One of ``allowed`` for ``flag``, or one line and exit 2."""
     from auvform.options import OptionError, parse_choice

@@ -30,6 +30,7 @@ from auvform.cli.common import (
     _say,
     _say_figures,
     _stdout_guard,
+    _unsupported,
     _warn,
     _write_or_fail,
     _write_stdout,
@@ -173,16 +174,24 @@ def simulate(
     if fleet.sparse:  # a large fleet: sampled sparse simulation (auvform.large)
         from auvform.report.large import large_simulation
 
-        unsupported = (plot, save, o.delay_schedule, o.topology_schedule, o.overrides.get("path"))
+        unsupported = (save, o.delay_schedule, o.topology_schedule, o.overrides.get("path"))
         if any(x is not None for x in unsupported) or o.plant != "double-integrator":
-            _fail(
-                "--plot, --save, --path, the schedules and --plant remus100 are not supported "
-                "for large fleets",
+            _unsupported(
+                "--save, --path, the schedules and --plant remus100 need every follower's "
+                "state at every step, which a large fleet's sampled run does not keep "
+                '(docs/large.md "Commands")',
                 o.fmt,
             )
         try:
             with _stdout_guard():
-                code = large_simulation(fleet, o.overrides, o.fmt, _out(), _write_stdout)
+                code = large_simulation(
+                    fleet,
+                    o.overrides,
+                    o.fmt,
+                    _out(),
+                    _write_stdout,
+                    None if plot is None else (lambda r: _large_figures(r, fleet, plot)),
+                )
         except ValueError as exc:
             _fail(str(exc), o.fmt)
         raise typer.Exit(code)
@@ -457,6 +466,17 @@ def _write_simulation_outputs(
 
             render_simulation(summary, _out())
     return summary
+
+
+def _large_figures(r: Any, fleet: FleetConfig, plot: Path) -> list[str]:
+    """``--plot`` of a large fleet: the sampled errors (`auvform.plot.plot_large_simulation`)."""
+    from auvform.plot import plot_large_simulation
+    from auvform.report.outputs import make_dir
+
+    _write_or_fail(make_dir, plot, "--plot")
+    written: list[Path] = _write_or_fail(plot_large_simulation, r, plot, fleet.name)
+    _say_figures(written, plot)
+    return [str(p) for p in written]
 
 
 def _simulation_figures(result: Any, fleet: FleetConfig, plot: Path) -> list[Path]:

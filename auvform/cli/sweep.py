@@ -28,6 +28,7 @@ from auvform.cli.common import (
     _say,
     _say_figures,
     _stdout_guard,
+    _unsupported,
     _warn,
     _write_or_fail,
     _write_stdout,
@@ -135,7 +136,11 @@ def sweep(
         from auvform.report.large import large_sweep
 
         if fleet.delay is not None or out_file is not None or plot is not None:
-            _fail("a large fleet is swept without delay (--delay none), without --out/--plot", fmt)
+            _unsupported(
+                "a large fleet is swept on its enclosure, without delay (--delay none) and "
+                'without --out/--plot (docs/large.md "Commands")',
+                fmt,
+            )
         try:
             with _stdout_guard():
                 code = large_sweep(

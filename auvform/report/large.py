@@ -101,11 +101,17 @@ LARGE_SIM_WORK = 5_000_000_000
 
 
 def large_simulation(
-    fleet: Any, overrides: dict[str, Any], fmt: str, console: Console, write: Callable[[str], None]
+    fleet: Any,
+    overrides: dict[str, Any],
+    fmt: str,
+    console: Console,
+    write: Callable[[str], None],
+    draw: Callable[[Any], list[str]] | None = None,
 ) -> int:
     """`auvform simulate` on a large fleet: one axis of the error system by CSR products, sampled
-    (`auvform.large.simulate_large`); the exit code (0 converged). Raises ValueError with a
-    one-line message for what the sparse path does not do."""
+    (`auvform.large.simulate_large`); the exit code (0 converged). ``draw`` (``--plot``) gets the
+    `auvform.large.LargeSimulation` and returns the figures it wrote (listed in the JSON).
+    Raises ValueError with a one-line message for what the sparse path does not do."""
     from auvform.certification import complete_gains
     from auvform.large import simulate_large
     from auvform.limits import MAX_STEPS
@@ -167,6 +173,8 @@ def large_simulation(
             "errors_m": r.trajectories.tolist(),
         },
     }
+    if draw is not None:
+        doc["figures"] = draw(r)
     if fmt == "json":
         write(json.dumps(jsonable(doc), indent=2))
     else:
