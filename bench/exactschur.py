@@ -4,6 +4,9 @@ In one run, in process, best of --repeat:
 
 * `certify(simulate=False)`, and the same followed by `auvform.gate.save_certificate` (which
   verifies the record before writing it): the cost of ``--save-certificate``;
+* the whole command, ``auvform certify FILE`` against ``auvform certify FILE
+  --save-certificate OUT`` (a fresh process each, imports included; with the confirming
+  simulation and with ``--no-simulate``): the ratio issue 25 bounds by 2;
 * `verify_certificate` of the stored record as shipped (roots isolated in arb balls,
   `auvform.verify.roots_inside`, the Schur–Cohn recursion only where a ball straddles the
   circle), with the recursion alone (fraction-free, in flint integers:
@@ -29,6 +32,8 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+from _common import whole_process  # noqa: E402
 
 
 def dag_fleet(n: int = 40, seed: int = 40) -> str:
@@ -109,11 +114,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         finally:
             verify.schur_stable, verify.roots_inside = flint_schur, isolate
         assert vn.verified and vi.verified
+        yaml_path = Path(tmp) / "dag40.yaml"
+        yaml_path.write_text(dag_fleet())
+        cli: list[tuple[str, float, float]] = []
+        for label, extra in (("simulation on", []), ("--no-simulate", ["--no-simulate"])):
+            base = ["certify", str(yaml_path), "-q", *extra]
+            t_plain, r0 = whole_process(base, args.repeat)
+            t_out, r1 = whole_process([*base, "--save-certificate", str(path)], args.repeat)
+            assert r0.returncode == 0 and r1.returncode == 0, (r0.stderr, r1.stderr)
+            cli.append((label, t_plain, t_out))
     load1 = os.getloadavg()[0]
     print(f"load average {load0:.2f} → {load1:.2f} (2 cores shared)")
     print(f"fleet: 40-follower DAG, records {kinds}, verdict {result.verdict} ({result.method})")
     print(f"certify (no simulation)                  {t_cert:8.2f} s")
     print(f"certify + save (verifies the record)     {t_save:8.2f} s   ×{t_save / t_cert:.2f}")
+    for label, t_plain, t_out in cli:
+        print(f"auvform certify, {label:<14}          {t_plain:8.2f} s")
+        print(f"  … --save-certificate                   {t_out:8.2f} s   ×{t_out / t_plain:.2f}")
     print(f"verify, Schur–Cohn in Fractions (naive)  {t_naive:8.2f} s")
     print(
         f"verify, Schur–Cohn in flint integers     {t_int:8.2f} s   ×{t_naive / t_int:.1f} faster"
