@@ -20,10 +20,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from auvform.certbuild import certificate_from_result
 from auvform.certificate import (
     Certificate,
     CertificateError,
-    certificate_from_result,
     decimal_text,
     fleet_data,
     read,

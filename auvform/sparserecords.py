@@ -20,13 +20,8 @@ from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
-from auvform.certificate import (
-    CertificateRecord,
-    ModeRef,
-    quadratic_record,
-    rate_above_one,
-    rate_below_one,
-)
+from auvform.certbuild import quadratic_record, rate_above_one
+from auvform.certificate import CertificateRecord, ModeRef, rate_below_one
 from auvform.sparsecert import BlockWitnessProof, BoundProof, ComponentsProof, EnclosureProof
 
 __all__ = ["block_witness_record", "components_record", "enclosure_record"]

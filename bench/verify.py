@@ -130,7 +130,8 @@ def main() -> None:
     )
 
     import auvform.verify as V
-    from auvform.certificate import certificate_from_result, fleet_data
+    from auvform.certbuild import certificate_from_result
+    from auvform.certificate import fleet_data
     from auvform.certification import CertifyOptions, certify
     from auvform.config import load
 

@@ -7,7 +7,7 @@
   Each is labelled with its true verdict; tests/test_certfuzz.py checks that the oracle agrees.
 * **Seeds** (`make_seeds`): certificates written by auvform itself (``certify`` then
   `auvform.gate.save_certificate`, the code behind ``--save-certificate``; the committed
-  ``certs/``; `auvform.certificate.dwell_record`) and synthesized ones with auvform's writer (an
+  ``certs/``; `auvform.certbuild.dwell_record`) and synthesized ones with auvform's writer (an
   ``exact-schur`` record of every mode, an ``unreachable`` record of every topology, a
   ``witness`` of every mode with its growth), each as its JSON document.
 * `hash_of`: the fleet hash of docs/certificates.md §2, written from the docs.
@@ -191,13 +191,13 @@ def double_read(spec: Spec) -> Any:
 def _synthesized(f: Fleet) -> list[Seed]:
     """Crafted seeds from auvform's writer: an exact-schur record of every mode, a witness of
     every mode (growth: ρ rounded down to 7 decimals when ρ > 1, else 1), a dwell record."""
+    from auvform.certbuild import dwell_record
     from auvform.certificate import (
         KINDS,
         Certificate,
         CertificateRecord,
         ModeRef,
         dumps,
-        dwell_record,
         fleet_data,
         fleet_hash,
     )

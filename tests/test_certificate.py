@@ -486,7 +486,7 @@ def test_gate_reason_from_a_hostile_store_is_escaped(tmp_path):
 def test_adapter_takes_records_certify_filled_itself():
     from types import SimpleNamespace
 
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
 
     cert = read(CERTS / "paper-example-3.cert.json")
     fleet = load(CONFIGS / "paper-example-3.yaml")
@@ -511,7 +511,7 @@ def test_exact_verdict_gets_an_exact_schur_record_that_verifies_alone():
     verifier recomputes itself; it proves the claim even without the per-mode P."""
     import dataclasses
 
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
     from auvform.verify import verify_certificate
 
     fleet, result = _certified("paper-example-1")
@@ -559,7 +559,8 @@ def test_rate_below_one_keeps_a_true_rate_below_one():
 def test_dwell_evidence_alone_verifies():
     """The dwell decider's own multiple Lyapunov functions (one P per topology) become a dwell
     record that verifies on its own, with a rate below 1."""
-    from auvform.certificate import CertificateRecord, ModeRef, _scaled, rate_below_one
+    from auvform.certbuild import _scaled
+    from auvform.certificate import CertificateRecord, ModeRef, rate_below_one
     from auvform.certification import CertifyOptions, certify
     from auvform.verify import verify_certificate
 
@@ -598,7 +599,7 @@ def test_dwell_rejection_becomes_a_witness_that_verifies():
     it disproves the fleet's dwell claim, and not a longer dwell (runs of 2 < 3)."""
     import dataclasses
 
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
     from auvform.certification import CertifyOptions, DwellWitness, certify
     from auvform.config import loads as load_text
     from auvform.verify import verify_certificate

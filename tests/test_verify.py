@@ -401,7 +401,7 @@ def test_dwell_too_short_cannot_be_proven():
 @pytest.fixture(scope="module")
 def witnesses(tmp_path_factory):
     """Witness certificates of the rejected examples, through certify and the adapter."""
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
     from auvform.certification import CertifyOptions, certify
 
     out = {}
@@ -523,7 +523,7 @@ def test_admissible_runs_match_a_direct_count(seq, dwell):
 def test_every_certify_verdict_gets_a_certificate_that_verifies(top, alpha, beta, T, delay):
     """Random one-topology fleets: whatever certify decides, its certificate (Lyapunov, exact
     Schur or witness) verifies independently, and says the same thing."""
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
     from auvform.certification import CertifyOptions, certify
     from auvform.config import Delay, FleetConfig, Gains
 
@@ -714,7 +714,7 @@ def scaled_certificate():
     """A block-assembled certificate (P = D P̂ D) of a small switched fleet with delay: a tree
     and a chain, each follower hearing an earlier one, so every mode is block triangular."""
     from auvform.blockcert import block_certificate
-    from auvform.certificate import certificate_from_result
+    from auvform.certbuild import certificate_from_result
     from auvform.certification import CertificateEvidence, CertifyResult, ModeRef
     from auvform.certification.modes import Gains3, build_modes
     from auvform.config import loads

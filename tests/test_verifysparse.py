@@ -18,9 +18,9 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 import auvform.verifysparse as vs
+from auvform.certbuild import certificate_from_result
 from auvform.certificate import (
     Certificate,
-    certificate_from_result,
     dumps,
     fleet_data,
     fleet_hash,
