@@ -309,9 +309,11 @@ def read_payload(
         for k, part in enumerate(rd.seq(c["parts"], f"{where}.parts")):
             pw = f"{where}.parts[{k}]"
             part = rd.obj(part, pw, ("followers", "record"))
-            sub = record(part["record"], f"{pw}.record")
-            if getattr(sub, "kind", None) not in BLOCK_KINDS:
+            inner = part["record"]
+            # the kind first: a part never holds a components record, so nesting stops here
+            if not isinstance(inner, dict) or inner.get("kind") not in BLOCK_KINDS:
                 raise rd.fail(f"{pw}.record.kind", f"a part holds one of {', '.join(BLOCK_KINDS)}")
+            sub = record(inner, f"{pw}.record")
             parts.append((_followers(rd, part["followers"], f"{pw}.followers", followers), sub))
         if not parts:
             raise rd.fail(f"{where}.parts", "at least one part")

@@ -282,3 +282,68 @@ def test_cli_saves_and_verifies_a_large_fleet(tmp_path: Path) -> None:
     assert json.loads(out.read_text())["records"][0]["kind"] == "enclosure"
     r = runner.invoke(app, ["verify", str(out), str(f), "--format", "json"])
     assert r.exit_code == 0, r.output
+
+
+# ----------------------------------------------------------------------------- hostile files
+
+
+def _doc(name: str) -> dict[str, Any]:
+    fleet = CASES[name][0]()
+    return json.loads(dumps(saved(fleet)[1]))
+
+
+def _refused(doc: dict[str, Any], fragment: str) -> None:
+    from auvform.certificate import CertificateError
+
+    with pytest.raises(CertificateError) as e:
+        loads(json.dumps(doc), "c.json")
+    assert fragment in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+def test_hostile_enclosure_payloads_are_refused_with_one_line() -> None:
+    doc = _doc("enclosure")
+    hi = doc["records"][0]["symmetric"]["hi"]
+    for bad in (0, -3, 2**60, 1.5, "7"):
+        hi["weights"][5] = bad
+        _refused(doc, "records[0].symmetric.hi.weights")
+    hi["weights"][5] = 1
+    doc["records"][0]["blocks"] = "guess"
+    _refused(doc, "records[0].blocks")
+
+
+def test_hostile_block_witness_payloads_are_refused_with_one_line() -> None:
+    doc = _doc("rayleigh")
+    rec = doc["records"][0]
+    rec["vector"] = rec["vector"][:-1]
+    _refused(doc, "one entry per follower")
+    doc = _doc("rayleigh")
+    doc["records"][0]["followers"][3] = 10**6
+    _refused(doc, "records[0].followers")
+    doc = _doc("rayleigh")
+    f = doc["records"][0]["followers"]
+    f[2], f[3] = f[3], f[2]
+    _refused(doc, "increasing order")
+
+
+def test_components_do_not_nest() -> None:
+    """A part holds a dense record kind; a components record inside one is refused before it
+    is read, so no nesting depth reaches the reader (a file of 64 MB nests ~10⁶ deep)."""
+    doc = _doc("components")
+    rec = doc["records"][0]
+    inner = json.loads(json.dumps(rec))
+    for _ in range(3):
+        inner = {**rec, "parts": [{"followers": [1], "record": inner}]}
+    doc["records"][0] = inner
+    _refused(doc, "records[0].parts[0].record.kind")
+
+
+def test_a_deeply_nested_store_file_is_one_line(tmp_path: Path) -> None:
+    doc = _doc("components")
+    rec = doc["records"][0]
+    text = json.dumps({**doc, "records": ["@"]})
+    nest = '{"kind": "components", "parts": [{"followers": [1], "record": ' * 20000
+    nest += json.dumps(rec) + "}]}" * 20000
+    (tmp_path / "c.json").write_text(text.replace('"@"', nest))
+    r = runner.invoke(app, ["verify", str(tmp_path / "c.json")])
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    assert r.output.count("\n") == 1, r.output
