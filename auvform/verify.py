@@ -1016,10 +1016,20 @@ an exact product or positive-definiteness test (about 0.4 µs here), so the cap 
 of exact arithmetic at worst. A certificate above it is not verified ("too large to re-check")."""
 
 
-def _record_work(rec: CertificateRecord, N: int) -> float:
+def _record_work(rec: CertificateRecord, N: int, data: FleetData | None = None) -> float:
     """Estimated exact work of checking ``rec`` on modes of dimension N, counted before any is
     done: N³ per mode build, product and positive-definiteness test; `SCHUR_80`·(N/80)⁴ per
-    Schur–Cohn test; a dwell product of τ modes τ N³ (1 + (τ/100)²): its entries grow τ-fold."""
+    Schur–Cohn test; a dwell product of τ modes τ N³ (1 + (τ/100)²): its entries grow τ-fold.
+    The structural kinds (``enclosure``, ``components``, ``block-witness``, and ``unreachable``
+    on a large fleet) are estimated from the fleet ``data``'s sizes by
+    `auvform.verifysparse.work` (linear in the edges, plus their dense sub-records). A kind
+    without an estimate raises ValueError, so a new kind cannot pass unestimated."""
+    if rec.kind in vs.STRUCTURAL or (
+        rec.kind == "unreachable" and data is not None and data.sparse
+    ):
+        if data is None:
+            raise ValueError(f"a {rec.kind} record's work depends on the fleet data")
+        return vs.work(data, rec, _OPS)
     cube = float(N) ** 3
     schur = SCHUR_80 * (N / 80.0) ** 4
     modes = len(rec.modes) if rec.kind == "witness" else len(set(rec.modes))
@@ -1052,7 +1062,9 @@ def _record_work(rec: CertificateRecord, N: int) -> float:
                 steps = tau if count > 1 else 1
                 work += products * cube * grow * (steps + 3 * (len(per_top) - 1))
         return work
-    return cube  # unreachable: one mode and one determinant
+    if rec.kind == "unreachable":
+        return cube  # one mode and one determinant
+    raise ValueError(f"no work estimate for record kind {rec.kind!r}")
 
 
 _OPS = vs.Ops(
@@ -1078,8 +1090,7 @@ def verification_work(cert: Certificate, fleet: FleetData | None = None) -> floa
         N, problem = _record_dimension(data, rec)
         if problem is not None:
             continue  # refused without work
-        structural = rec.kind in vs.STRUCTURAL or (rec.kind == "unreachable" and data.sparse)
-        total += vs.work(data, rec, _OPS) if structural else _record_work(rec, N)
+        total += _record_work(rec, N, data)
     return total
 
 

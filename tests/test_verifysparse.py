@@ -347,3 +347,27 @@ def test_a_deeply_nested_store_file_is_one_line(tmp_path: Path) -> None:
     r = runner.invoke(app, ["verify", str(tmp_path / "c.json")])
     assert r.exit_code == 2 and "Traceback" not in r.output, r.output
     assert r.output.count("\n") == 1, r.output
+
+
+def test_every_record_kind_has_a_work_estimate() -> None:
+    """auvform.verify._record_work knows every kind the reader accepts (a new kind without an
+    estimate raises instead of passing as one determinant)."""
+    from auvform.certificate import KINDS, CertificateRecord, ModeRef
+    from auvform.verify import _record_work
+
+    covered = set()
+    for name in sorted(CASES):
+        fleet = CASES[name][0]()
+        _, cert = saved(fleet)
+        for rec in cert.records:
+            assert 0 < _record_work(rec, 2, cert.fleet) < float("inf")
+            covered.add(rec.kind)
+    assert covered == {"enclosure", "components", "block-witness"}
+    m = (ModeRef("t", None),)
+    for kind in sorted(set(KINDS) - covered):
+        rec = CertificateRecord(kind, m, None, (Fraction(1, 2),), dwell=1, max_increase=1)
+        assert 0 < _record_work(rec, 4) < float("inf"), kind
+    with pytest.raises(ValueError, match="no work estimate"):
+        _record_work(CertificateRecord("product-bound", m, None, ()), 4)
+    with pytest.raises(ValueError, match="fleet data"):
+        _record_work(cert.records[0], 4)
