@@ -158,7 +158,8 @@ def simulate(
 
     Exit codes: 0 every run converged (stays in the tolerance band to the end, error not
     growing) and, flown with real actuators, held the formation in every segment after
-    settling; 1 otherwise; 2 invalid file or option, or an output that cannot be written.
+    settling; 1 otherwise, or an option a large fleet's sampled run does not honour ("not
+    supported"); 2 invalid file or option, or an output that cannot be written.
 
     Example: auvform simulate configs/paper-example-1.yaml --plot out/
     """

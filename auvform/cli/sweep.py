@@ -113,7 +113,8 @@ def sweep(
     """Sweep (α, β, T): the exact feasible region, the paper's region, and the best certified gains.
 
     Exit codes: 0 a certified best point was found, or certification is off (--no-certify);
-    1 no point could be certified; 2 invalid file or option, or an output that cannot be written.
+    1 no point could be certified, or what a large fleet's sweep does not do (delay, --out,
+    --plot: "not supported"); 2 invalid file or option, or an output that cannot be written.
 
     Example: auvform sweep --delay 1:4
     """
