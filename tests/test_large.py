@@ -426,7 +426,7 @@ def test_cli_sweep_large_fleet(tmp_path: Path) -> None:
     doc = json.loads(r.stdout)
     assert doc["points"] == 25 and doc["best"][0]["verdict"] == "certified"
     r = runner.invoke(app, ["sweep", str(f), "--delay", "0:2"])
-    assert r.exit_code == 2 and "without delay" in r.output
+    assert r.exit_code == 1 and "not supported" in r.output and "without delay" in r.output
 
 
 def test_exact_point_test_agrees_with_root_moduli_off_the_real_axis() -> None:
