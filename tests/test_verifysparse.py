@@ -59,6 +59,7 @@ def saved(fleet: Any) -> tuple[Any, Certificate]:
 CASES = {
     # name: (fleet, verdict, record kind)
     "enclosure": (lambda: sparse_fleet(ring(400, 4), G), "certified", "enclosure"),
+    "tree": (lambda: sparse_fleet(tree(300), G), "certified", "enclosure"),
     "rayleigh": (
         lambda: sparse_fleet(path(129), (0.25, beta_for(3.999), 0.2)),
         "rejected",
@@ -90,6 +91,7 @@ def test_each_record_kind_round_trips_and_verifies(name: str) -> None:
     fleet = make()
     r, cert = saved(fleet)
     assert r.verdict == verdict and [x.kind for x in cert.records] == [kind], r.message
+    assert "()" not in r.message and r.method in ("large enclosure", "large blocks", "components")
     v = verify_certificate(cert, fleet_data(fleet))
     assert v.verified and v.verdict == verdict, v.problems
     # the text is a fixed point: what was read writes the same file

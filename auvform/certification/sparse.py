@@ -319,7 +319,13 @@ def large_enclosure(ctx: Context) -> Step:
     parts = sorted({c.method for c in checks if c.method and c.holds})
     text = (
         f"every eigenvalue of B + L ({ctx.fleet.followers} followers) is enclosed in the stable "
-        f"set of Theorem 1's Q_λ by the sparse bounds ({', '.join(parts)})"
+        f"set of Theorem 1's Q_λ "
+        + (
+            f"by the sparse bounds ({', '.join(parts)})"
+            if parts
+            else "(every strongly connected component a single follower or a directed block of "
+            "at most 64, each decided exactly)"
+        )
         + ("" if rate is None else f": ρ(P) ≤ {rate:.6f}")
     )
     return Step(
