@@ -557,3 +557,14 @@ def test_cli_time_varying_delay_on_a_large_tree_is_certified(tmp_path: Path) -> 
     assert doc["verdict"] == "certified", doc["message"]
     assert 0.99 < doc["convergence"]["rate"] < 1
     assert any(c["name"] == "components" and c["holds"] for c in doc["checks"])
+
+
+def test_certify_with_a_vehicle_run_on_a_large_fleet_says_why(tmp_path: Path) -> None:
+    """`certify --plant remus100` cannot fly a large fleet: inconclusive, exit 1, saying so."""
+    f = write_ring(tmp_path, 300, 3)
+    r = runner.invoke(
+        app, ["certify", str(f), "--plant", "remus100", "-q", "--no-simulate", "-f", "json"]
+    )
+    assert r.exit_code == 1, r.output
+    doc = json.loads(r.stdout)["results"][0]
+    assert doc["verdict"] == "inconclusive" and "not supported on a large fleet" in doc["message"]

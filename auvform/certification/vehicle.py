@@ -10,6 +10,7 @@ simulation (`auvform.plants.bridge.run_guided`, judged per segment of the leader
   holding ``vehicle`` check;
 * certified, but the run broke it: **inconclusive** (exit 1): the certificate stands for (7),
   and the gate cannot say the fleet flies; the message names the segment and why;
+* certified, on a large fleet (no vehicle run there): **inconclusive** (exit 1), saying so;
 * any other verdict: unchanged (no vehicle run: the loop itself is not certified).
 """
 
@@ -57,6 +58,19 @@ def vehicle_check(
     """``result`` with the required vehicle run as a check (module docstring)."""
     if result.verdict != "certified":
         return result
+    if fleet.sparse:  # a large fleet: no vehicle is flown (the run needs every vehicle's state)
+        summary = (
+            f"not run: the {req.plant} vehicle run flies every follower's 6-DOF state, which a "
+            f"large fleet ({fleet.followers} followers) does not do (docs/large.md)"
+        )
+        check = Check("vehicle", None, summary, {"plant": req.plant}, method="simulation")
+        message = (
+            f"certified for the paper's model (7), but the required {req.plant} vehicle run is "
+            "not supported on a large fleet"
+        )
+        return replace(
+            result, verdict="inconclusive", message=message, checks=(*result.checks, check)
+        )
     from auvform.plants.bridge import run_guided
     from auvform.simulate import spec_from_fleet
 
