@@ -367,6 +367,10 @@ def test_cli_simulate_large_fleet(tmp_path: Path) -> None:
     r = runner.invoke(app, ["simulate", str(f), "--plant", "remus100"])
     assert r.exit_code == 1 and r.output.startswith("auvform: not supported: ")
     assert r.output.count("\n") == 1 and "--plant remus100" in r.output
+    r = runner.invoke(app, ["simulate", str(f), "--runs", "3"])
+    assert r.exit_code == 1 and r.output == (
+        "auvform: not supported: --runs: a large fleet is simulated once (one run)\n"
+    )
 
 
 @pytest.mark.slow

@@ -193,6 +193,8 @@ def simulate(
                     _write_stdout,
                     None if plot is None else (lambda r: _large_figures(r, fleet, plot)),
                 )
+        except NotImplementedError as exc:
+            _unsupported(str(exc), o.fmt)
         except ValueError as exc:
             _fail(str(exc), o.fmt)
         raise typer.Exit(code)

@@ -111,16 +111,17 @@ def large_simulation(
     """`auvform simulate` on a large fleet: one axis of the error system by CSR products, sampled
     (`auvform.large.simulate_large`); the exit code (0 converged). ``draw`` (``--plot``) gets the
     `auvform.large.LargeSimulation` and returns the figures it wrote (listed in the JSON).
-    Raises ValueError with a one-line message for what the sparse path does not do."""
+    Raises NotImplementedError with a one-line message for what the sparse path does not do,
+    ValueError for a run beyond its limits."""
     from auvform.certification import complete_gains
     from auvform.large import simulate_large
     from auvform.limits import MAX_STEPS
     from auvform.report.json import jsonable
 
     if len(fleet.sparse) != 1:
-        raise ValueError("simulating several topologies of a large fleet is not supported")
+        raise NotImplementedError("simulating several topologies of a large fleet")
     if overrides.get("runs") not in (None, 1):
-        raise ValueError("--runs: a large fleet is simulated once (one run)")
+        raise NotImplementedError("--runs: a large fleet is simulated once (one run)")
     g = complete_gains(fleet)
     sim = dict(fleet.simulation or {})
     duration = overrides.get("duration") or sim.get("duration") or 300.0
