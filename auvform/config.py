@@ -1847,6 +1847,8 @@ class _Validator:
                 p = beside("edges_file")
                 real = str(p.resolve())
                 known = self.edge_files.get(real)  # the same file again: counted, read once
+                if self.edges_announced > MAX_EDGES:  # told once, at the topology that passed it
+                    raise _Skip
                 self.edges_announced += edge_count(p, shown(p)) if known is None else known.size
                 if self.edges_announced > MAX_EDGES:
                     raise self.fail(

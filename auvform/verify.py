@@ -431,20 +431,47 @@ def _charpoly(A: Any) -> list[Fraction]:
     return [Fraction(int(x.p), int(x.q)) for x in p.coeffs()]
 
 
+ISOLATION_MAX_PRECISION = 1024
+"""Most bits of working precision the root isolation of `roots_inside` may use. Roots that only
+more bits would separate (a fleet whose gains put them within 2⁻¹⁰²⁴ of one another, as a period
+T of 10⁻⁴⁰⁰ does) are left to the Schur–Cohn recursion, whose cost `_record_work` bounds."""
+
+
 def roots_inside(p: Any, radius: Fraction = Fraction(1)) -> bool | None:
     """Every root of the flint ``fmpq_poly`` p in |z| < radius, decided by isolation; None when
-    a root's ball straddles the circle (then `schur_stable` decides).
+    a root's ball straddles the circle, or the roots cannot be isolated within
+    `ISOLATION_MAX_PRECISION` bits (then `schur_stable` decides).
 
-    arb isolates every distinct root in a ball holding exactly one root (squarefree
-    factorization, then refinement: `fmpq_poly.complex_roots`); ball comparisons are True only
-    when certain. A DAG's 80-state mode has 8 distinct roots: microseconds, where the Schur–Cohn
-    recursion on the degree-80 polynomial takes a second.
+    The squarefree factors of p (exact, over the integers) have the same roots as p; arb
+    isolates every root of each factor in a ball holding exactly one root
+    (``acb_poly.roots``, which raises when it cannot within the precision cap); ball
+    comparisons are True only when certain. A DAG's 80-state mode has 8 distinct roots:
+    microseconds, where the Schur–Cohn recursion on the degree-80 polynomial takes a second.
+
+    Examples
+    --------
+    >>> import flint
+    >>> roots_inside(flint.fmpq_poly([-1, 0, 4]))      # 4z² − 1: roots ±1/2
+    True
+    >>> roots_inside(flint.fmpq_poly([-8, 0, 0, 1]))   # z³ − 8: roots of modulus 2
+    False
+    >>> roots_inside(flint.fmpq_poly([-1, 0, 0, 1])) is None   # z³ − 1: on the circle
+    True
     """
     flint = _flint()
     if p.degree() < 1:
         return bool(p.degree() == 0)  # a nonzero constant has no roots
     R = flint.arb(flint.fmpq(Fraction(radius).numerator, Fraction(radius).denominator))
-    moduli = [abs(z) for z, _m in p.complex_roots()]
+    _content, factors = p.numer().factor_squarefree()  # p = numer / denom, same roots
+    moduli = []
+    for f, _mult in factors:
+        if f.degree() < 1:
+            continue
+        try:
+            roots = flint.acb_poly(f).roots(maxprec=ISOLATION_MAX_PRECISION)
+        except ValueError:  # not isolated within the cap: Schur–Cohn decides
+            return None
+        moduli += [abs(z) for z in roots]
     if all(m < R for m in moduli):
         return True
     if any(m >= R for m in moduli):
@@ -1034,7 +1061,19 @@ def verification_work(cert: Certificate, fleet: FleetData | None = None) -> floa
         if problem is not None:
             continue  # refused without work
         total += _record_work(rec, N)
-    return total
+    return total * _bits_factor(data)
+
+
+def _bits_factor(data: FleetData) -> float:
+    """How much longer exact arithmetic takes on this fleet's gains than on gains of at most 64
+    bits (numerators and denominators of α, β and T together), which `_record_work` assumes:
+    every entry of a mode is a polynomial in them, and multiplying b-bit integers costs about b²
+    (a T of 10⁻⁴⁰⁰ has a 1,329-bit denominator: 430×)."""
+    bits = sum(
+        abs(x.numerator).bit_length() + x.denominator.bit_length()
+        for x in (data.alpha, data.beta, data.T)
+    )
+    return max(1.0, bits / 64.0) ** 2
 
 
 def verify_certificate(

@@ -58,6 +58,7 @@ from typing import Any
 import yaml
 from flint import fmpq, fmpq_mat, fmpz_mat
 
+from auvform.limits import MAX_ERRORS
 from tests import certgen as G
 from tests import certpool as P
 from tests import oracle as O
@@ -957,7 +958,15 @@ def _judge_cli(rep: Report, msg: dict[str, Any], find: Any) -> None:
         find("exit-code", f"exit {msg['exit']}, the table says {want} ({msg['inproc']}): "
              f"auvform verify {' '.join(msg['args'])}; stdout {msg['stdout'][:200]!r}")  # fmt: skip
     lines = [x for x in msg["stderr"].splitlines() if x.strip()]
-    if len(lines) > 1:
+    # an invalid fleet file gets every problem at once (docs/commands.md, "Errors"): one
+    # distinct "auvform: error:" line each, at most MAX_ERRORS; anything else is one line
+    every_problem = (
+        msg["inproc"] == "invalid-fleet"
+        and len(lines) <= MAX_ERRORS
+        and len(set(lines)) == len(lines)
+        and all(x.startswith("auvform: error: ") for x in lines)
+    )
+    if len(lines) > 1 and not every_problem:
         find("stderr-lines", f"{len(lines)} lines on stderr: {msg['stderr'][:300]!r}")
 
 

@@ -109,7 +109,7 @@ def test_with_delay_checks_max_increase():
 def test_warnings_when_it_has_no_effect(tmp_path):
     const = loads(HEAD + "delay: {min: 1, max: 5, varying: false, max_increase: 1}\n", "c.yaml")
     (w,) = fleet_warnings(const)
-    assert w.startswith("c.yaml:7: delay.max_increase: ignored: the delay is constant")
+    assert w.startswith("c.yaml:7:41: delay.max_increase: ignored: the delay is constant")
     wide = loads(HEAD + "delay: {min: 1, max: 3, max_increase: 2}\n", "w.yaml")
     (w,) = fleet_warnings(wide)
     assert "every jump is allowed (the arbitrary model)" in w
@@ -140,9 +140,9 @@ def test_schema_lists_the_key():
             jsonschema.validate(doc, schema)
 
 
-def test_readme_format_table_lists_the_key():
-    readme = (ROOT / "README.md").read_text()
-    table = readme[readme.index("## Fleet file format") : readme.index("## Speed")]
+def test_format_table_lists_the_key():
+    doc = (ROOT / "docs" / "format.md").read_text()
+    table = doc[: doc.index("## The simulation section")]
     assert "`delay.max_increase`" in table
 
 
@@ -305,7 +305,9 @@ def test_margins_search_the_delay_under_the_files_age_model():
         seen.append(f.delay)
         return Stub("certified" if f.delay.max <= 5 else "inconclusive")
 
-    out = _delay_margins(fleet, _Verdicts(fleet, fake, None), (0.2, 0.9, 0.2), 8)
+    out = _delay_margins(
+        fleet, _Verdicts(fleet, fake, None, reuse=False, bound=100), (0.2, 0.9, 0.2), 8
+    )
     varying, constant = out
     assert varying.max_increase == 1 and varying.largest == 5 and constant.max_increase is None
     assert all(d.max_increase == (1 if d.varying else None) for d in seen)

@@ -35,6 +35,7 @@ from typer.testing import CliRunner
 
 from auvform.cli import app
 from auvform.config import _SIMULATION_KEYS, MAX_DELAY
+from auvform.limits import MAX_ERRORS
 
 runner = CliRunner()
 EXAMPLES = int(os.environ.get("AUVFORM_FUZZ_EXAMPLES", "0"))
@@ -436,7 +437,9 @@ def check(r, what: str, fmt: str = "text") -> None:
         ), (what, ln)
     if r.exit_code == 2:
         errors = [ln for ln in r.stderr.splitlines() if ln.startswith("auvform: error:")]
-        assert len(errors) == 1, (what, r.stderr[-2000:])
+        # every problem of an invalid file at once (docs/commands.md, "Errors"), none twice
+        assert 1 <= len(errors) <= MAX_ERRORS, (what, r.stderr[-2000:])
+        assert len(set(errors)) == len(errors), (what, r.stderr[-2000:])
     if fmt == "json":
         json.loads(r.stdout)
     elif fmt == "junit":

@@ -188,6 +188,31 @@ def test_a_thousand_exact_schur_records_of_a_200_state_mode(tmp_path):
     assert "too large to re-check" in verify_certificate(big).problems[0]
 
 
+def test_a_period_of_1e_minus_400_is_decided_in_seconds(tmp_path):
+    """T = 10⁻⁴⁰⁰ puts every root within 2⁻¹⁰⁰⁰ of 1: the ball isolation would need thousands
+    of bits (found by bench/certfuzz.py: over 100 s); it gives up at its precision cap and the
+    Schur–Cohn recursion decides, exactly, in milliseconds. The same record at T = 0.2 holds."""
+    degraded = {  # the paper's degraded topology (Example 2): B + L has 4 distinct eigenvalues
+        "name": "degraded",
+        "leader_links": [1, 0, 0, 0],
+        "adjacency": [[0, 1, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0]],
+    }
+    fleet = _fleet_doc(4, 0) | {"delay": None, "topologies": [degraded]}
+    rec = {"kind": "exact-schur", "modes": [{"topology": "degraded", "delay": None}]}
+    rec |= {"gammas": [], "matrices": [], "d_max": None}
+    tiny = fleet | {"gains": {"alpha": "0.25", "beta": "0.92", "T": "1e-400"}}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    r = run("verify", write_cert(tmp_path / "tiny.cert.json", _doc(tiny, [rec])))
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    assert cpu < 8.0, cpu  # CPU seconds of the child (about 1 s, most of it imports), not load
+    assert r.returncode == 0, (r.stdout, r.stderr)  # the roots 1 − O(T) are inside
+    assert "VERIFIED" in r.stdout and "Traceback" not in r.stderr
+    cert = loads(json.dumps(_doc(tiny, [rec])))
+    small = loads(json.dumps(_doc(fleet, [rec])))
+    assert verification_work(cert) > 100 * verification_work(small)  # the bits are counted
+
+
 def test_repeated_records_are_checked_once():
     doc = ex3_doc()
     doc["records"] = doc["records"] * 50
