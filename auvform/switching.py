@@ -1560,12 +1560,13 @@ def _quadratic_bound(
     use_sdp: bool,
     quick: bool,
     notes: list[str],
+    symmetries: Sequence[np.ndarray] = (),
 ) -> tuple[QuadraticCertificate | None, float, str, int]:
     """A verified common quadratic function and the upper bound it gives, with the SDP solves
     spent: the whole SDP when its cost (`sdp_cost`) is within `MAX_SDP_COST`, else the
     block-triangular assembly (`auvform.blockcert`), else the structured margin rounds
     (`_lmi_upper`, within `MAX_LMI_WORK`; a proven rate above one still bounds the growth),
-    else nothing (said in ``notes``)."""
+    else nothing (said in ``notes``). ``symmetries`` (`auvform.symmetry`) come first there."""
     upper, upper_method = bound
     if not use_sdp:
         return None, upper, upper_method, 0
@@ -1579,6 +1580,18 @@ def _quadratic_bound(
             return cert, cert.gamma, CHEAP, solves
         return cert, upper, upper_method, solves
     spent = [0]
+    if symmetries and len(mats) > 1 and lower < 1.0:  # a symmetric fleet: block by block
+        from auvform.symmetry import symmetric_quadratic
+
+        got = symmetric_quadratic(mats, symmetries, MAX_LMI_WORK)
+        if got is not None and got[0] is not None:
+            g, how = got[0], "common quadratic Lyapunov function (symmetry blocks)"
+            return (
+                QuadraticCertificate(g.P[0], g.gamma, g.gammas, g.margin, how),
+                g.gamma,
+                how,
+                got[1],
+            )
     if (
         len(mats) > 1
     ):  # the whole SDP is out of reach; a block-triangular family's blocks may not be
@@ -1725,6 +1738,7 @@ def analyze_switching(
     quick: bool = False,
     rhos: Sequence[float] | None = None,
     hints: Sequence[tuple[np.ndarray, np.ndarray | None]] = (),
+    symmetries: Sequence[np.ndarray] = (),
 ) -> SwitchingAnalysis:
     """Decide stability under arbitrary switching among ``matrices`` where the mathematics allows.
 
@@ -1733,7 +1747,9 @@ def analyze_switching(
     matrices). ``quick`` asks the SDP one permissive question (is there any γ < 1?) instead of
     also tightening γ. ``rhos``, the modes' spectral radii when the caller has them (from
     smaller matrices with the same nonzero spectrum), spare their eigenvalues. ``hints`` are
-    candidate quadratic forms tried (and verified) before any SDP (`cheap_certificate`). All
+    candidate quadratic forms tried (and verified) before any SDP (`cheap_certificate`).
+    ``symmetries``, state permutations commuting with every mode, split the structured solve
+    into blocks (`auvform.symmetry`; re-checked there, the result verified whole). All
     budgets are work counts: the answer is the same on any machine.
     """
     import time
@@ -1781,7 +1797,14 @@ def analyze_switching(
     lower = search.lower
     # 2. a common quadratic Lyapunov function
     cert, upper, upper_method, solves = _quadratic_bound(
-        mats, rhos, lower, (upper, upper_method), use_sdp and lower <= 1 + tol, quick, notes
+        mats,
+        rhos,
+        lower,
+        (upper, upper_method),
+        use_sdp and lower <= 1 + tol,
+        quick,
+        notes,
+        symmetries,
     )
     # 3. without any quadratic function (the whole SDP unaffordable), the greedy cycle first:
     # it costs matrix–vector products, where the deep search below costs N³ per product

@@ -79,6 +79,7 @@ from auvform.switching import (
     replay_growth,
 )
 from auvform.switching import Witness as SwitchingWitnessRaw
+from auvform.symmetry import fleet_symmetries
 from auvform.theorems import failed_inequalities, theorem1, theorem2
 from auvform.topology import Topology, eigenvalues, unreachable_followers
 
@@ -209,6 +210,7 @@ class Context:
                 quick=self.opt.quick,
                 rhos=[rho[m.ref] for m in group],
                 hints=self.opt.hints,
+                symmetries=fleet_symmetries(self.fleet),
             )
             out.append(_Group(name, tuple(group), sa))
         return out
