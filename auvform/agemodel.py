@@ -374,6 +374,7 @@ def _certificates(
     lower: float,
     quick: bool,
     notes: list[str],
+    symmetries: Sequence[np.ndarray] = (),
 ) -> tuple[QuadraticCertificate | GraphCertificate | None, str, int]:
     """A common quadratic function first, asked exactly as `auvform.switching.analyze_switching`
     asks it (`auvform.switching._quadratic_bound`: the whole SDP where affordable, else the
@@ -390,7 +391,7 @@ def _certificates(
     method = ""
     common: list[str] = []
     cert, _upper, _how, solves = _quadratic_bound(
-        mats, rhos, lower, (math.inf, ""), True, quick, common
+        mats, rhos, lower, (math.inf, ""), True, quick, common, symmetries
     )
     if cert is not None:
         best, method = cert, COMMON
@@ -446,6 +447,7 @@ def analyze_age(
     use_sdp: bool = True,
     quick: bool = False,
     rhos: Sequence[float] | None = None,
+    symmetries: Sequence[np.ndarray] = (),
 ) -> AgeAnalysis:
     """Decide stability of the modes under every signal of the age model (``delays[a]`` is mode
     a's delay; topologies switch freely): ``stable`` needs a verified certificate below
@@ -453,7 +455,8 @@ def analyze_age(
     ``replay_matrices`` (the full lifts). Steps: products on short walks; a common quadratic
     function, else one per delay node (`_certificates`); greedy closed walks and the deep
     search on walks. ``quick`` asks each SDP one permissive question (screening in sweeps).
-    Every budget counts work; the answer is the same on any machine.
+    ``symmetries`` split the common function's structured solve (`auvform.symmetry`). Every
+    budget counts work; the answer is the same on any machine.
     """
     t0 = time.monotonic()  # reported, never used in a decision
     mats = [np.asarray(A, dtype=float) for A in matrices]
@@ -474,7 +477,9 @@ def analyze_age(
     if lower > 1 + tol:
         witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)
     if witness is None and use_sdp and lower <= 1 + tol:
-        cert, method, solves = _certificates(mats, delays, max_increase, rhos, lower, quick, notes)
+        cert, method, solves = _certificates(
+            mats, delays, max_increase, rhos, lower, quick, notes, symmetries
+        )
         if cert is not None and cert.gamma < upper:
             upper, upper_method = cert.gamma, method
     if witness is None and not upper < 1 - tol:

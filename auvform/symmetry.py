@@ -59,9 +59,10 @@ __all__ = [
     "symmetric_quadratic",
 ]
 
-SEARCH_NODES = 200_000
-"""Most partial assignments the backtracking search for involutive automorphisms visits (a
-count, never a clock: the same symmetries on any machine)."""
+SEARCH_NODES = 20_000
+"""Most pairings v ↔ w the backtracking search for involutive automorphisms tests against the
+pairs already made (a count, never a clock: the same symmetries on any machine; about 0.2 s
+of numpy)."""
 
 MAX_GENERATORS = 6
 """Most commuting involutions used (a group of order up to 64)."""
@@ -80,7 +81,7 @@ def _compatible(tops: Sequence[Topology]) -> tuple[np.ndarray, list[np.ndarray]]
 
 def _involutions(tops: Sequence[Topology]) -> list[np.ndarray]:
     """Every non-identity involutive automorphism common to ``tops``, in a fixed search order,
-    until `SEARCH_NODES` partial assignments were visited (possibly not all of them)."""
+    until `SEARCH_NODES` pairings were tested (possibly not all of them)."""
     n = tops[0].n
     colour, adj = _compatible(tops)
     out: list[np.ndarray] = []
@@ -89,20 +90,18 @@ def _involutions(tops: Sequence[Topology]) -> list[np.ndarray]:
 
     def consistent(v: int, w: int) -> bool:
         # every pair already mapped keeps its links both ways, in every topology
-        for u in range(n):
-            gu = g[u]
-            if gu < 0:
-                continue
-            for a in adj:
-                if a[v, u] != a[w, gu] or a[u, v] != a[gu, w]:
-                    return False
-        return True
+        nonlocal visited
+        visited += 1
+        done = np.nonzero(g >= 0)[0]
+        img = g[done]
+        return all(
+            np.array_equal(a[v, done], a[w, img]) and np.array_equal(a[done, v], a[img, w])
+            for a in adj
+        )
 
     def search(v: int) -> None:
-        nonlocal visited
         if visited >= SEARCH_NODES:
             return
-        visited += 1
         if v == n:
             if np.any(g != np.arange(n)):
                 out.append(g.copy())

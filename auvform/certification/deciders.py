@@ -199,6 +199,7 @@ class Context:
             parts = [("all", list(self.modes))]
         rho = dict(zip([m.ref for m in self.modes], self.rho))
         out = []
+        sym = fleet_symmetries(self.fleet)
         for name, group in parts:
             sa = analyze_switching(
                 [m.matrix for m in group],
@@ -210,7 +211,7 @@ class Context:
                 quick=self.opt.quick,
                 rhos=[rho[m.ref] for m in group],
                 hints=self.opt.hints,
-                symmetries=fleet_symmetries(self.fleet),
+                symmetries=sym,
             )
             out.append(_Group(name, tuple(group), sa))
         return out
@@ -239,6 +240,7 @@ class Context:
             replay_matrices=[m.full() for m in self.modes],
             quick=self.opt.quick,
             rhos=[rho[m.ref] for m in self.modes],
+            symmetries=fleet_symmetries(self.fleet),
         )
 
 
