@@ -4,10 +4,12 @@ Floating-point certificates fail where the loop is nearly marginal *and* badly c
 (a Jordan block of B + L, e.g. a chain of followers, with ρ within 10⁻⁵ of 1): a Lyapunov
 function then has a condition number near 10¹², beyond what its rounding margin can vouch for.
 There auvform builds the mode's matrix from the gains as written (decimals, as Fractions),
-computes its characteristic polynomial exactly (Berkowitz's division-free algorithm) and decides
-whether every root lies strictly inside the unit circle with the Schur–Cohn recursion, all in
-`fractions.Fraction`. No rounding is involved, so the answer is a proof either way. It costs
-O(N⁴) rational operations, so it is used for small modes only (N ≤ 24).
+computes its characteristic polynomial exactly (`charpoly`: python-flint's ``fmpq_mat.charpoly``,
+returned as Fractions; `berkowitz_charpoly`, the division-free algorithm in plain Fractions, is
+the independent reference the tests compare it with — the characteristic polynomial is unique, so
+the two agree coefficient for coefficient) and decides whether every root lies strictly inside the
+unit circle with the Schur–Cohn recursion in `fractions.Fraction`. No rounding is involved, so
+the answer is a proof either way. The Fraction recursion is used for small modes (N ≤ 24).
 
 Above that, python-flint does the same exactly and much faster (`integer_charpoly`: flint's
 charpoly of the integer matrix den·A, whose roots are den times A's; `schur_stable_integer`:
@@ -41,6 +43,7 @@ __all__ = [
     "EXACT_MAX_DIMENSION",
     "FLINT_MAX_DIMENSION",
     "ExactRoots",
+    "berkowitz_charpoly",
     "charpoly",
     "exact_mode_roots",
     "exact_mode_stable",
@@ -57,7 +60,30 @@ FLINT_MAX_DIMENSION = 160
 
 
 def charpoly(A: Sequence[Sequence[Fraction]]) -> list[Fraction]:
-    """Coefficients of det(zI − A), highest degree first (Berkowitz, no divisions)."""
+    """Coefficients of det(zI − A), highest degree first, exact (python-flint's charpoly).
+
+    The same rationals as `berkowitz_charpoly` (the polynomial is unique), about twenty times
+    faster on Example 3's 12 × 12 blocks; entries may be Fractions, ints or exact decimals' strings
+    of them (anything `fractions.Fraction` takes exactly).
+    """
+    import flint
+
+    n = len(A)
+    if n == 0:
+        return [Fraction(1)]
+    entries = [Fraction(x) for row in A for x in row]
+    if len(entries) != n * n:
+        raise ValueError("charpoly: the matrix is not square")
+    F = flint.fmpq_mat(n, n, [flint.fmpq(x.numerator, x.denominator) for x in entries])
+    c = F.charpoly().coeffs()  # lowest degree first, monic
+    return [Fraction(int(x.p), int(x.q)) for x in reversed(c)]
+
+
+def berkowitz_charpoly(A: Sequence[Sequence[Fraction]]) -> list[Fraction]:
+    """Coefficients of det(zI − A), highest degree first (Berkowitz, no divisions, in Fractions).
+
+    The reference `charpoly` is tested against: O(N⁴) rational operations, no library.
+    """
     n = len(A)
     if n == 0:
         return [Fraction(1)]

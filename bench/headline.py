@@ -42,8 +42,9 @@ differs (a verdict, a JSON document) or a command fails.
     python bench/headline.py --only a,c --repeat 5
     python bench/headline.py --only e --scheduler tcp://HOST:8786
 
-``python bench/run.py`` includes these rows (``run(quick)``); ``--quick`` there runs the quick
-profile.
+``python bench/run.py`` appends this script's output to its report (``--quick`` there runs the
+quick profile here). ``--doc docs/benchmarks.md`` writes the output into that file's
+``## bench/headline.py`` section.
 """
 
 from __future__ import annotations
@@ -463,24 +464,22 @@ def _register_bench_sweep() -> None:
     spec.loader.exec_module(mod)
 
 
-def run(quick: bool = False) -> list:
-    """Rows for bench/run.py (see its docstring): ``--quick`` runs (a), (b), (d) once."""
-    from _common import Row
+def compile_bytecode() -> str:
+    """Byte-compile auvform/ (what ``pip install`` of a wheel does) and say so.
 
-    _register_bench_sweep()
-    got = lines(quick, 1 if quick else 3, set(), None)
-    return [
-        Row(
-            f"headline ({x.key}): {x.benchmark}",
-            x.baseline,
-            x.base.wall,
-            x.ours_name,
-            x.ours.wall,
-            f"goal {x.goal}: {'met' if x.met else 'MISSED'}; baseline {_s(x.base)}; "
-            f"auvform {_s(x.ours)}" + (f"; {x.note}" if x.note else ""),
-        )
-        for x in got
-    ]
+    With ``PYTHONDONTWRITEBYTECODE`` set (as in some sandboxes and CI images) Python never
+    writes ``__pycache__``, and every ``auvform`` process then compiles all its modules from
+    source: about 0.3 s of CPU per process here, which no installed copy pays. The .pyc files
+    are read even with that variable set, so writing them once measures the installed state.
+    """
+    import compileall
+
+    ok = compileall.compile_dir(str(ROOT / "auvform"), quiet=1)
+    env = "set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"
+    return (
+        f"bytecode: auvform/ byte-compiled first ({'ok' if ok else 'FAILED'}; "
+        f"PYTHONDONTWRITEBYTECODE is {env}); --no-compile measures without"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -489,6 +488,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="best of N per process (default 3)")
     ap.add_argument("--only", default="", help="comma-separated subset of a,b,c,d,e")
     ap.add_argument("--scheduler", default=None, help="time (e) on this cluster instead")
+    ap.add_argument("--no-compile", action="store_true", help="do not byte-compile auvform/ first")
+    ap.add_argument(
+        "--doc",
+        default=None,
+        help="also write this output into the markdown FILE's section "
+        "'## bench/headline.py' (replaced if present, else appended)",
+    )
     args = ap.parse_args(argv)
     only = {x.strip() for x in args.only.split(",") if x.strip()}
     if only - {"a", "b", "c", "d", "e"} or args.repeat < 1:
@@ -496,12 +502,19 @@ def main(argv: list[str] | None = None) -> int:
     _register_bench_sweep()
     import platform
 
-    print(
+    out: list[str] = []
+
+    def say(text: str) -> None:
+        out.append(text)
+        print(text, flush=True)
+
+    say(
         f"auvform headline benchmarks: {platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}, best of {1 if args.quick else args.repeat}; "
-        f"load average at start {' '.join(f'{x:.2f}' for x in os.getloadavg())}",
-        flush=True,
+        f"load average at start {' '.join(f'{x:.2f}' for x in os.getloadavg())}"
     )
+    if not args.no_compile:
+        say(compile_bytecode())
     t0 = time.perf_counter()
     try:
         got = lines(args.quick, 1 if args.quick else args.repeat, only, args.scheduler)
@@ -509,15 +522,40 @@ def main(argv: list[str] | None = None) -> int:
         print(f"FAILED: {e}", file=sys.stderr)
         return 1
     for x in got:
-        print(x.text(), flush=True)
+        say(x.text())
     missed = [f"({x.key}) {x.ours_name}" for x in got if not x.met]
-    print(
+    say(
         f"{len(got) - len(missed)} of {len(got)} goals met"
         + (f"; missed: {', '.join(missed)}" if missed else "")
         + f"; {time.perf_counter() - t0:.0f} s in all; load average at end "
         + " ".join(f"{x:.2f}" for x in os.getloadavg())
     )
+    if args.doc is not None:
+        write_section(
+            Path(args.doc), " ".join(["python bench/headline.py", *(argv or sys.argv[1:])]), out
+        )
     return 0
+
+
+SECTION = "## bench/headline.py"
+
+
+def write_section(doc: Path, command: str, out: list[str]) -> None:
+    """Replace (or append) this script's section of a markdown file with ``out``."""
+    text = doc.read_text(encoding="utf-8") if doc.exists() else ""
+    body = (
+        f"{SECTION} (issue 27: the headline commands)\n\n"
+        f"Written by `{command}`; its output verbatim (wall and CPU seconds, the load average\n"
+        "sampled before each measurement; see the script's docstring for what each row runs).\n\n"
+        "```\n" + "\n".join(out) + "\n```\n"
+    )
+    start = text.find(SECTION)
+    if start < 0:
+        text = text.rstrip("\n") + "\n\n" + body
+    else:
+        end = text.find("\n## ", start + len(SECTION))
+        text = text[:start] + body + ("" if end < 0 else text[end + 1 :])
+    doc.write_text(text, encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ Every ``bench/*.py`` module with a ``run(quick: bool) -> list[Row]`` function (`
 ``bench/_common.py``, or any object with the same attributes) is a benchmark; each row times a
 naive baseline and auvform *in the same run* and the table prints their ratio. A benchmark
 script without ``run`` (e.g. ``startup.py``) is run as ``python bench/NAME.py`` in full runs and
-its own output is appended verbatim; ``fuzz.py`` is a fuzzer, not a benchmark, and is skipped.
+its own output is appended verbatim (``headline.py``, the commands of issue 27, also in quick
+runs, with its ``--quick``); ``fuzz.py`` is a fuzzer, not a benchmark, and is skipped.
 ``certfuzz.py`` (crafted certificates, issue 23) runs its quick profile with ``--quick`` (its
 counts are appended; a finding fails the run) and is skipped in full runs (10,000 cases take
 about an hour: run ``python bench/certfuzz.py`` on its own).
@@ -32,6 +33,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 NOT_BENCHMARKS = {"fuzz", "fuzz_cli"}  # fuzzers: long by design, no timing
 QUICK_CHECKS = {"certfuzz": ["--quick"]}  # fuzzers whose quick profile --quick runs
 SCRIPT_ARGS = {"remus": ["configs/paper-example-1.yaml", "--runs", "10"]}  # scripts needing a file
+# scripts (no run(quick)) that also have a quick profile: run with these arguments by --quick
+SCRIPT_QUICK_ARGS = {"headline": ["--quick"]}
 sys.path.insert(0, str(ROOT))
 
 
@@ -117,12 +120,15 @@ def main(argv: list[str] | None = None) -> int:
         mod = _load(path)
         run = getattr(mod, "run", None)
         if run is None:
-            if args.quick:
+            if args.quick and path.stem not in SCRIPT_QUICK_ARGS:
                 print(f"bench/{path.name}: no run(quick); full runs only", file=sys.stderr)
                 continue
+            script_args = (
+                SCRIPT_QUICK_ARGS[path.stem] if args.quick else SCRIPT_ARGS.get(path.stem, [])
+            )
             t1 = time.perf_counter()
             r = subprocess.run(
-                [sys.executable, str(path), *SCRIPT_ARGS.get(path.stem, [])],
+                [sys.executable, str(path), *script_args],
                 capture_output=True,
                 text=True,
                 cwd=ROOT,

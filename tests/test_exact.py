@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from auvform.exact import (
+    berkowitz_charpoly,
     charpoly,
     exact_mode_roots,
     exact_mode_stable,
@@ -28,6 +29,40 @@ def test_charpoly_matches_numpy(entries):
     A = np.array(entries).reshape(3, 3)
     cp = charpoly([[Fraction(int(x)) for x in row] for row in A])
     np.testing.assert_allclose([float(c) for c in cp], np.poly(A), atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.integers(0, 8).flatmap(
+        lambda n: st.lists(
+            st.tuples(st.integers(-50, 50), st.integers(1, 30)), min_size=n * n, max_size=n * n
+        )
+    )
+)
+def test_charpoly_equals_the_berkowitz_reference(entries):
+    """flint's charpoly (the fast path) and Berkowitz in plain Fractions give the same rationals."""
+    n = round(len(entries) ** 0.5)
+    A = [[Fraction(*entries[i * n + j]) for j in range(n)] for i in range(n)]
+    assert charpoly(A) == berkowitz_charpoly(A)
+    assert all(type(c) is Fraction for c in charpoly(A))
+
+
+def test_charpoly_on_the_exact_delay_lifts():
+    """The matrices exact_constant_delay decides (Example 2's reduced lifts, d = 0..4, with the
+    gains as exact decimals): the same polynomial both ways, and its verdict as the float ρ."""
+    from auvform.structure import q
+
+    for d in range(5):
+        R = reduced_delay_matrix(EX2, q(0.068), q(0.272), q(0.2), d, d, exact=True)
+        A = np.asarray(R).tolist()
+        assert charpoly(A) == berkowitz_charpoly(A)
+        rho = spectral_radius(reduced_delay_matrix(EX2, 0.068, 0.272, 0.2, d, d))
+        assert schur_stable(charpoly(A)) == (rho < 1)
+
+
+def test_charpoly_refuses_a_ragged_matrix():
+    with pytest.raises(ValueError):
+        charpoly([[Fraction(1), Fraction(2)], [Fraction(3)]])
 
 
 @given(st.lists(st.floats(-0.99, 0.99), min_size=1, max_size=5), st.floats(1.01, 3))
@@ -70,7 +105,7 @@ def test_flint_schur_cohn_agrees_with_the_fraction_recursion(entries, radius):
     N = int(len(entries) ** 0.5)
     A = np.array([Fraction(a, b) / N for a, b in entries[: N * N]], dtype=object).reshape(N, N)
     p = integer_charpoly(A)
-    cp = charpoly(A.tolist())
+    cp = berkowitz_charpoly(A.tolist())  # the reference, independent of flint
     assert [Fraction(int(c)) for c in p.coeffs()][::-1] == [c * int(p.coeffs()[-1]) for c in cp]
     assert schur_stable_integer(p) == schur_stable(cp)
     assert schur_stable_integer(p, radius) == schur_radius(cp[::-1], radius)
