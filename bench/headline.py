@@ -27,8 +27,9 @@ column, and re-run on a quiet one (``uptime`` below 1) for the wall column.
     candidates one by one (constant delay) and 16 REMUS 100 runs (``simulate --plant
     remus100 --runs 16``); goal ≤ 0.6× the one-process wall time. ``sweep`` and ``simulate``
     have no ``--jobs`` (their one-process kernels already use every free core), so those rows
-    have no ``--jobs`` column. The JSON (without timing fields) of every distributed run must
-    equal the one-process JSON: the script fails (exit 1) if not. The cluster's workers are
+    have no ``--jobs`` column. The JSON of every distributed run must equal the one-process
+    JSON but for where and how it ran (`EXECUTION`: the scheduler's address, the number of
+    chunks, timings): the script fails (exit 1) and names the first difference if not. The cluster's workers are
     separate processes: the CPU column counts the ``auvform`` client process only.
     ``--scheduler tcp://HOST:8786`` times an existing cluster instead (``dask scheduler`` on
     one machine, ``dask worker tcp://HOST:8786`` on each worker machine, the same auvform
@@ -171,18 +172,42 @@ def _check(ok: bool, what: str, t: Timed | None = None) -> None:
         raise Failure(what + tail)
 
 
+EXECUTION = ("scheduler", "chunks", "timings")
+"""JSON keys that say where and how the work ran, not what it found: the scheduler's address,
+how many chunks the runs were cut into (``simulate --plant remus100`` runs one batch locally
+and 8 chunks on a cluster), wall-clock timings. Everything else must be identical."""
+
+
 def _untimed(doc: Any) -> Any:
-    """The JSON without wall-clock fields (``--timings`` is off; the cluster adds none either,
-    but a ``scheduler`` note would be an address, not an answer)."""
+    """The JSON without the `EXECUTION` keys and wall-clock ``*seconds*`` fields."""
     if isinstance(doc, dict):
-        return {
-            k: _untimed(v)
-            for k, v in doc.items()
-            if "seconds" not in k and k not in ("scheduler", "timings")
-        }
+        return {k: _untimed(v) for k, v in doc.items() if "seconds" not in k and k not in EXECUTION}
     if isinstance(doc, list):
         return [_untimed(v) for v in doc]
     return doc
+
+
+def first_difference(a: Any, b: Any, path: str = "") -> str | None:
+    """Where two JSON documents first differ (a path and both values), or None."""
+    if type(a) is not type(b):
+        return f"{path or '/'}: {a!r:.120} vs {b!r:.120}"
+    if isinstance(a, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                return f"{path}/{k}: only in the {'second' if k not in a else 'first'}"
+            got = first_difference(a[k], b[k], f"{path}/{k}")
+            if got is not None:
+                return got
+        return None
+    if isinstance(a, list):
+        if len(a) != len(b):
+            return f"{path}: {len(a)} items vs {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b)):
+            got = first_difference(x, y, f"{path}[{i}]")
+            if got is not None:
+                return got
+        return None
+    return None if a == b else f"{path or '/'}: {a!r:.120} vs {b!r:.120}"
 
 
 @dataclass(frozen=True)
@@ -410,8 +435,13 @@ def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> list[Line
             for label, cmd in variants:
                 t = auvform(cmd, repeat)
                 _check(t.returncode == one.returncode, f"(e) {name} {label}: exit differs", t)
-                same = _untimed(json.loads(t.stdout)) == _untimed(json.loads(one.stdout))
-                _check(same, f"(e) {name} {label}: JSON differs from one process")
+                where_ = first_difference(
+                    _untimed(json.loads(one.stdout)), _untimed(json.loads(t.stdout))
+                )
+                _check(
+                    where_ is None,
+                    f"(e) {name} {label}: JSON differs from one process at {where_}",
+                )
                 lines.append(
                     Line(
                         "e",
@@ -530,6 +560,14 @@ def main(argv: list[str] | None = None) -> int:
         + f"; {time.perf_counter() - t0:.0f} s in all; load average at end "
         + " ".join(f"{x:.2f}" for x in os.getloadavg())
     )
+    if any(x.key == "e" for x in got):
+        say(
+            "on a real cluster: `dask scheduler` on one machine (it prints tcp://HOST:8786), "
+            "`dask worker tcp://HOST:8786` on each worker machine (the same auvform with its "
+            "'cluster' extra), then `auvform certify|sweep|simulate ... --scheduler "
+            "tcp://HOST:8786`; time it with `python bench/headline.py --only e --scheduler "
+            "tcp://HOST:8786`"
+        )
     if args.doc is not None:
         write_section(
             Path(args.doc), " ".join(["python bench/headline.py", *(argv or sys.argv[1:])]), out

@@ -96,3 +96,35 @@ def test_current_drifts_the_vehicles_and_packet_loss_changes_the_run():
     assert not np.allclose(lossy.followers, calm.followers)
     again = simulate_guided(fleet, spec, "fossen", disturbances=Disturbances(packet_loss=0.5))
     np.testing.assert_array_equal(lossy.followers, again.followers)  # seeded
+
+
+def _tracking_totals(X, V, u, T, lo, hi):
+    """The inner-loop shortfall totals of runs lo..hi−1, as `guided_chunk` keeps them."""
+    from auvform.plants.guidance import _ChunkTally
+
+    K = X.shape[0] - 1
+    tally = _ChunkTally(np.zeros((K, 1, 9)), np.zeros((K, 3)))
+    for k in range(K):
+        tally.shortfall(X[:, lo:hi], V[:, lo:hi], k, T, u[k, lo:hi])
+    return {"eps": (tally.ex_max, tally.ex_ss, tally.ev_max, tally.ev_ss, tally.n_eps)}
+
+
+@given(st.integers(0, 2**31), st.integers(1, 5))
+@settings(max_examples=20, deadline=None)
+def test_tracking_rms_does_not_depend_on_the_chunks(seed, size):
+    """The shortfall's sums of squares are kept per run and summed once in run order, so the
+    RMS a cluster's chunks report is the one batch's, bit for bit (a running float per chunk,
+    summed chunk by chunk, differs in the last bits: `simulate --scheduler` printed another
+    position_rms than the local run)."""
+    from auvform.plants.guidance import _run_total
+
+    rng = np.random.default_rng(seed)
+    K, R, n, T = 120, 11, 4, 0.5
+    X = rng.normal(size=(K + 1, R, n, 3)) * rng.uniform(1e-3, 1e3, size=(1, R, 1, 1))
+    V = rng.normal(size=(K + 1, R, n, 3))
+    u = rng.normal(size=(K, R, n, 3))
+    whole = [_tracking_totals(X, V, u, T, 0, R)]
+    parts = [_tracking_totals(X, V, u, T, a, min(R, a + size)) for a in range(0, R, size)]
+    for j in (1, 3):
+        assert _run_total(parts, j) == _run_total(whole, j)
+    assert _run_total([{"eps": (0.0, 0.0, 0.0, 0.0, 0)}], 1) == 0.0  # a chunk with no sample

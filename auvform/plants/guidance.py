@@ -22,6 +22,7 @@ whole batch (docs/remus.md §4).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -383,8 +384,11 @@ class _ChunkTally:
     sat_k: np.ndarray  # (K, 3): vehicles commanded at each actuator's limit, per sample
     ex_max: float = 0.0
     ev_max: float = 0.0
-    ex_ss: float = 0.0
-    ev_ss: float = 0.0
+    # Σ_k Σ_i ε² per run (not one running float): the totals are summed once over the runs in
+    # run order (`simulate_guided`), so they do not depend on how the runs are cut into chunks
+    # (a cluster's chunks give the same RMS as one local batch, bit for bit)
+    ex_ss: np.ndarray | float = 0.0
+    ev_ss: np.ndarray | float = 0.0
     n_eps: int = 0
     n_peak: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sat_count: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -424,8 +428,8 @@ class _ChunkTally:
         evn = np.sqrt((ev * ev).sum(axis=2))
         self.ex_max = max(self.ex_max, float(exn.max()))
         self.ev_max = max(self.ev_max, float(evn.max()))
-        self.ex_ss += float((exn * exn).sum())
-        self.ev_ss += float((evn * evn).sum())
+        self.ex_ss = self.ex_ss + (exn * exn).sum(axis=1)  # (R,): one total per run
+        self.ev_ss = self.ev_ss + (evn * evn).sum(axis=1)
         self.n_eps += exn.size
 
 
@@ -693,6 +697,14 @@ def batched_consensus_held(
     return np.asarray(u)
 
 
+def _run_total(parts: Sequence[Mapping[str, Any]], j: int) -> float:
+    """Σ over every run (in run order) of the per-run totals ``eps[j]`` of the chunks: one
+    summation of the same array however the runs were chunked (a chunk that stopped before its
+    first sample has the scalar 0)."""
+    rows = [np.asarray(q["eps"][j], dtype=float) for q in parts if np.ndim(q["eps"][j]) > 0]
+    return float(np.sum(np.concatenate(rows))) if rows else 0.0
+
+
 def simulate_guided(
     fleet: FleetConfig,
     spec: SimulationSpec,
@@ -742,8 +754,8 @@ def simulate_guided(
     ex_max = max(q["eps"][0] for q in parts)
     ev_max = max(q["eps"][2] for q in parts)
     cnt = max(1, sum(q["eps"][4] for q in parts))
-    ex_rms = math.sqrt(sum(q["eps"][1] for q in parts) / cnt)
-    ev_rms = math.sqrt(sum(q["eps"][3] for q in parts) / cnt)
+    ex_rms = math.sqrt(_run_total(parts, 1) / cnt)
+    ev_rms = math.sqrt(_run_total(parts, 3) / cnt)
     n_peak = np.max([q["n_peak"] for q in parts], axis=0)
     sat_count = np.sum([q["sat_count"] for q in parts], axis=0)
     sat_k = np.sum([q["sat_k"] for q in parts], axis=0) / (R * n)  # fraction of the vehicles
