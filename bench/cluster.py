@@ -60,8 +60,14 @@ REMUS = [
 
 
 def _untimed(doc: Any) -> Any:
+    """Without where and how the work ran (as bench/headline.py's EXECUTION): the scheduler's
+    address, the number of chunks (REMUS: one local batch, 8 on a cluster), timings."""
     if isinstance(doc, dict):
-        return {k: _untimed(v) for k, v in doc.items() if "seconds" not in k and "scheduler" != k}
+        return {
+            k: _untimed(v)
+            for k, v in doc.items()
+            if "seconds" not in k and k not in ("scheduler", "chunks", "timings")
+        }
     if isinstance(doc, list):
         return [_untimed(v) for v in doc]
     return doc

@@ -29,11 +29,15 @@ column, and re-run on a quiet one (``uptime`` below 1) for the wall column.
     have no ``--jobs`` (their one-process kernels already use every free core), so those rows
     have no ``--jobs`` column. The JSON of every distributed run must equal the one-process
     JSON but for where and how it ran (`EXECUTION`: the scheduler's address, the number of
-    chunks, timings): the script fails (exit 1) and names the first difference if not. The cluster's workers are
-    separate processes: the CPU column counts the ``auvform`` client process only.
+    chunks, timings): the script fails (exit 1) and names the first difference if not. The
+    cluster's workers are separate processes: the CPU column counts the client process only.
     ``--scheduler tcp://HOST:8786`` times an existing cluster instead (``dask scheduler`` on
     one machine, ``dask worker tcp://HOST:8786`` on each worker machine, the same auvform
     installed everywhere).
+
+First the script byte-compiles auvform/ (`compile_bytecode`: with ``PYTHONDONTWRITEBYTECODE``
+set, as on this machine, every process would otherwise compile all of auvform from source, a
+cost no installed copy pays); ``--no-compile`` skips that.
 
 A missed goal is reported (``MISSED``), never an error: the exit code is 1 only when an answer
 differs (a verdict, a JSON document) or a command fails.
