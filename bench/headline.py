@@ -408,7 +408,7 @@ def local_cluster(address: str | None) -> Iterator[str]:
         yield cluster.scheduler_address
 
 
-def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> list[Line]:
+def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> Iterator[Line]:
     gate_dir = tmp / "gate"
     gate_dir.mkdir()
     files = sorted((ROOT / "configs").glob("*.yaml")) + sorted((ROOT / "examples").glob("*.yaml"))
@@ -425,63 +425,63 @@ def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> list[Line
         ("16 REMUS 100 runs (`simulate --plant remus100 --runs 16`)", REMUS, False),
     ]
     where = "a 2-worker LocalCluster" if scheduler is None else scheduler
-    lines = []
-    singles = {}
-    for name, args, _ in cases:
-        singles[name] = auvform(args, repeat)
+    # the one-process and --jobs runs before the cluster starts (its idle workers cost a little)
+    local: dict[str, tuple[Timed, Timed | None]] = {}
+    for name, args, has_jobs in cases:
+        one = auvform(args, repeat)
+        _check(one.returncode in (0, 1), f"(e) {name}: exited {one.returncode}", one)
+        local[name] = (one, auvform([*args, "--jobs", "2"], repeat) if has_jobs else None)
+
+    def line(name: str, one: Timed, label: str, t: Timed) -> Line:
+        _check(t.returncode == one.returncode, f"(e) {name} {label}: exit differs", t)
+        diff = first_difference(_untimed(json.loads(one.stdout)), _untimed(json.loads(t.stdout)))
+        _check(diff is None, f"(e) {name} {label}: JSON differs from one process at {diff}")
+        return Line(
+            "e",
+            name,
+            "one process",
+            one,
+            label,
+            t,
+            "≤ 0.6× one process (wall)",
+            t.wall <= 0.6 * one.wall,
+            f"JSON identical to one process; {label} / one process = "
+            f"{t.wall / one.wall:.2f} (wall), CPU of the client only",
+        )
+
+    for name, _args, _ in cases:
+        one, jobs = local[name]
+        if jobs is not None:
+            yield line(name, one, "`--jobs 2`", jobs)
     with local_cluster(scheduler) as address:
-        for name, args, has_jobs in cases:
-            one = singles[name]
-            _check(one.returncode in (0, 1), f"(e) {name}: exited {one.returncode}", one)
-            variants = [(f"`--scheduler` ({where})", [*args, "--scheduler", address])]
-            if has_jobs:
-                variants.insert(0, ("`--jobs 2`", [*args, "--jobs", "2"]))
-            for label, cmd in variants:
-                t = auvform(cmd, repeat)
-                _check(t.returncode == one.returncode, f"(e) {name} {label}: exit differs", t)
-                where_ = first_difference(
-                    _untimed(json.loads(one.stdout)), _untimed(json.loads(t.stdout))
-                )
-                _check(
-                    where_ is None,
-                    f"(e) {name} {label}: JSON differs from one process at {where_}",
-                )
-                lines.append(
-                    Line(
-                        "e",
-                        name,
-                        "one process",
-                        one,
-                        label,
-                        t,
-                        "≤ 0.6× one process (wall)",
-                        t.wall <= 0.6 * one.wall,
-                        f"JSON identical to one process; {label} / one process = "
-                        f"{t.wall / one.wall:.2f} (wall), CPU of the client only",
-                    )
-                )
-    return lines
+        for name, args, _ in cases:
+            one = local[name][0]
+            yield line(
+                name,
+                one,
+                f"`--scheduler` ({where})",
+                auvform([*args, "--scheduler", address], repeat),
+            )
 
 
 QUICK = {"a", "b", "d"}
 
 
-def lines(quick: bool, repeat: int, only: set[str], scheduler: str | None) -> list[Line]:
+def lines(quick: bool, repeat: int, only: set[str], scheduler: str | None) -> Iterator[Line]:
+    """The rows, each as soon as it is measured (a failure later leaves the earlier ones)."""
     wanted = (only or ({"a", "b", "c", "d", "e"} if not quick else QUICK)).copy()
-    out: list[Line] = []
     with tempfile.TemporaryDirectory(prefix="auvform-headline-") as d:
         tmp = Path(d)
         if "a" in wanted:
-            out.append(row_certify(tmp, repeat))
+            yield row_certify(tmp, repeat)
         if "b" in wanted:
-            out.append(row_simulate(repeat, 4 if quick else 20))
+            yield row_simulate(repeat, 4 if quick else 20)
         if "c" in wanted:
-            out.append(row_sweep_delay(repeat, 20 if quick else 100))
+            yield row_sweep_delay(repeat, 20 if quick else 100)
         if "d" in wanted:
-            out.append(row_grid_kernel(repeat, 500 if quick else 3000))
+            yield row_grid_kernel(repeat, 500 if quick else 3000)
         if "e" in wanted:
-            out += rows_distributed(tmp, 1 if quick else max(1, repeat - 1), scheduler)
-    return out
+            yield from rows_distributed(tmp, 1 if quick else max(1, repeat - 1), scheduler)
 
 
 def _register_bench_sweep() -> None:
@@ -550,13 +550,14 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_compile:
         say(compile_bytecode())
     t0 = time.perf_counter()
+    got: list[Line] = []
     try:
-        got = lines(args.quick, 1 if args.quick else args.repeat, only, args.scheduler)
+        for x in lines(args.quick, 1 if args.quick else args.repeat, only, args.scheduler):
+            got.append(x)
+            say(x.text())
     except Failure as e:
-        print(f"FAILED: {e}", file=sys.stderr)
+        say(f"FAILED: {e}")
         return 1
-    for x in got:
-        say(x.text())
     missed = [f"({x.key}) {x.ours_name}" for x in got if not x.met]
     say(
         f"{len(got) - len(missed)} of {len(got)} goals met"
