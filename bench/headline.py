@@ -276,7 +276,7 @@ def row_certify(tmp: Path, repeat: int) -> Line:
         ours,
         "< 1.5 s wall",
         ours.wall < 1.5,
-        f"both certified; auvform: {v_ours['message'][:110]}",
+        f"both certified; auvform: {v_ours['message']}",
     )
 
 
@@ -589,7 +589,9 @@ def write_section(doc: Path, command: str, out: list[str]) -> None:
     body = (
         f"{SECTION} (issue 27: the headline commands)\n\n"
         f"Written by `{command}`; its output verbatim (wall and CPU seconds, the load average\n"
-        "sampled before each measurement; see the script's docstring for what each row runs).\n\n"
+        "sampled before each measurement; see the script's docstring for what each row runs).\n"
+        "The goals are for a quiet machine: with a load above the number of cores, wall times\n"
+        "grow by about load / cores (and parallel runs gain nothing); compare the CPU column.\n\n"
         "```\n" + "\n".join(out) + "\n```\n"
     )
     start = text.find(SECTION)
