@@ -23,7 +23,9 @@ column, and re-run on a quiet one (``uptime`` below 1) for the wall column.
     goal ≥ 6,000×.
 (e) beyond one process: one process against ``certify --jobs 2`` and against a 2-worker
     ``distributed.LocalCluster`` (``--scheduler``) for a gate over every shipped fleet file
-    (copies in a temporary folder: solved, not read from certs/), a sweep certifying its
+    (copies in a temporary folder: solved, not read from certs/; its REMUS vehicle file is
+    about three quarters of the work, which bounds what two workers can gain), a gate over 12
+    variants of Example 3 (files of similar cost, as in a real gate), a sweep certifying its
     candidates one by one (constant delay) and 16 REMUS 100 runs (``simulate --plant
     remus100 --runs 16``); goal ≤ 0.6× the one-process wall time. ``sweep`` and ``simulate``
     have no ``--jobs`` (their one-process kernels already use every free core), so those rows
@@ -408,6 +410,21 @@ def local_cluster(address: str | None) -> Iterator[str]:
         yield cluster.scheduler_address
 
 
+def _ex3_variants(folder: Path, count: int = 12) -> int:
+    """``count`` copies of Example 3 with α = 0.060, 0.061, … (each a new fleet: solved, never
+    reused), named apart; returns ``count``."""
+    folder.mkdir()
+    text = EX3.read_text(encoding="utf-8")
+    for i in range(count):
+        alpha = f"{0.060 + 0.001 * i:.3f}"
+        new = text.replace("alpha: 0.068", f"alpha: {alpha}").replace(
+            "name: paper-example-3", f"name: example-3-alpha-{alpha}"
+        )
+        assert new.count(f"alpha: {alpha}") == 1 and f"example-3-alpha-{alpha}" in new
+        (folder / f"example-3-{i:02d}.yaml").write_text(new, encoding="utf-8")
+    return count
+
+
 def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> Iterator[Line]:
     gate_dir = tmp / "gate"
     gate_dir.mkdir()
@@ -415,8 +432,21 @@ def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> Iterator[
     for p in files:
         shutil.copyfile(p, gate_dir / p.name)
     gate = ["certify", *(str(gate_dir / p.name) for p in files), "-f", "json"]
+    variants = _ex3_variants(tmp / "variants")
+    balanced = ["certify", str(tmp / "variants"), "-f", "json"]
     cases: list[tuple[str, list[str], bool]] = [
-        (f"gate over {len(files)} fleet files (`certify`, with simulation)", gate, True),
+        (
+            f"gate over the {len(files)} shipped fleet files (`certify`, with simulation; "
+            "remus-leader-frame.yaml alone is most of the work)",
+            gate,
+            True,
+        ),
+        (
+            f"gate over {variants} variants of Example 3 (α = 0.060 … 0.071, each solved; "
+            "files of similar cost)",
+            balanced,
+            True,
+        ),
         (
             "sweep certifying its candidates one by one (constant delay 1..3)",
             SWEEP_CERTIFYING,
