@@ -285,7 +285,7 @@ def exact_constant_delay(
     """Exact Schur test of the constant-delay loop Φ_d of (17), one SCC block at a time.
 
     Singletons use `scalar_delay_charpoly` (any d); larger blocks the exact reduced lift of the
-    block (size s(d + 2): Berkowitz in Fractions up to 24, with ``flint`` flint up to
+    block (size s(d + 2): `auvform.exact.charpoly` and Schur–Cohn in Fractions up to 24, with ``flint`` flint up to
     `FLINT_MAX_DIMENSION`). None if a block is too large.
     """
     from auvform.spectra import reduced_delay_matrix
