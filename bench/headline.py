@@ -39,7 +39,8 @@ column, and re-run on a quiet one (``uptime`` below 1) for the wall column.
 
 First the script byte-compiles auvform/ (`compile_bytecode`: with ``PYTHONDONTWRITEBYTECODE``
 set, as on this machine, every process would otherwise compile all of auvform from source, a
-cost no installed copy pays); ``--no-compile`` skips that.
+cost no installed copy pays); ``--no-compile`` skips that (bytecode already in __pycache__ is
+still read: delete it to time compiling from source).
 
 A missed goal is reported (``MISSED``), never an error: the exit code is 1 only when an answer
 differs (a verdict, a JSON document) or a command fails.
@@ -131,14 +132,18 @@ def load_now() -> float:
     return os.getloadavg()[0]
 
 
-def timed(cmd: list[str], repeat: int = 1, cwd: Path = ROOT) -> Timed:
+def timed(
+    cmd: list[str], repeat: int = 1, cwd: Path = ROOT, env: dict[str, str] | None = None
+) -> Timed:
     """Best of ``repeat`` runs of ``cmd`` by wall time, with that run's CPU and load."""
     best: Timed | None = None
     for _ in range(repeat):
         load = load_now()
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        r = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
+        r = subprocess.run(
+            cmd, capture_output=True, text=True, cwd=cwd, env=None if env is None else env
+        )
         wall = time.perf_counter() - t0
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
@@ -269,6 +274,17 @@ def row_certify(tmp: Path, repeat: int) -> Line:
     v_ours = json.loads(ours.stdout)["results"][0]
     v_base = json.loads(base.stdout)["results"][0]
     _check(v_ours["verdict"] == v_base["verdict"] == "certified", "(a) verdicts differ")
+    # the same process with auvform's modules compiled from source (a copy of auvform/ without
+    # __pycache__, first on sys.path; nothing is written): what every process paid here before
+    # the bytecode was compiled. Other packages keep their installed bytecode.
+    src = tmp / "source"
+    if not (src / "auvform").exists():
+        shutil.copytree(
+            ROOT / "auvform", src / "auvform", ignore=shutil.ignore_patterns("__pycache__")
+        )
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    source = timed([sys.executable, "-m", "auvform", *args], repeat, cwd=src, env=env)
+    _check(source.stdout == ours.stdout, "(a) the output differs when compiled from source")
     return Line(
         "a",
         "`auvform certify` Example 3, no stored certificate, with the confirming simulation",
@@ -278,7 +294,8 @@ def row_certify(tmp: Path, repeat: int) -> Line:
         ours,
         "< 1.5 s wall",
         ours.wall < 1.5,
-        f"both certified; auvform: {v_ours['message']}",
+        f"both certified; auvform: {v_ours['message']}; the same auvform process compiling "
+        f"its modules from source (no bytecode): {_s(source)}",
     )
 
 
@@ -476,7 +493,12 @@ def rows_distributed(tmp: Path, repeat: int, scheduler: str | None) -> Iterator[
             "≤ 0.6× one process (wall)",
             t.wall <= 0.6 * one.wall,
             f"JSON identical to one process; {label} / one process = "
-            f"{t.wall / one.wall:.2f} (wall), CPU of the client only",
+            f"{t.wall / one.wall:.2f} (wall); "
+            + (
+                "CPU of the client only (the workers are the cluster's)"
+                if "scheduler" in label
+                else "CPU includes the worker processes"
+            ),
         )
 
     for name, _args, _ in cases:
@@ -542,7 +564,7 @@ def compile_bytecode() -> str:
     env = "set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"
     return (
         f"bytecode: auvform/ byte-compiled first ({'ok' if ok else 'FAILED'}; "
-        f"PYTHONDONTWRITEBYTECODE is {env}); --no-compile measures without"
+        f"PYTHONDONTWRITEBYTECODE is {env})"
     )
 
 
@@ -552,7 +574,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="best of N per process (default 3)")
     ap.add_argument("--only", default="", help="comma-separated subset of a,b,c,d,e")
     ap.add_argument("--scheduler", default=None, help="time (e) on this cluster instead")
-    ap.add_argument("--no-compile", action="store_true", help="do not byte-compile auvform/ first")
+    ap.add_argument(
+        "--no-compile",
+        action="store_true",
+        help="do not byte-compile auvform/ first (existing bytecode is still read)",
+    )
     ap.add_argument(
         "--doc",
         default=None,
@@ -588,7 +614,7 @@ def main(argv: list[str] | None = None) -> int:
     except Failure as e:
         say(f"FAILED: {e}")
         return 1
-    missed = [f"({x.key}) {x.ours_name}" for x in got if not x.met]
+    missed = [f"({x.key}) {x.ours_name} [{x.benchmark.split(' (')[0]}]" for x in got if not x.met]
     say(
         f"{len(got) - len(missed)} of {len(got)} goals met"
         + (f"; missed: {', '.join(missed)}" if missed else "")
