@@ -103,7 +103,7 @@ def connect(address: str) -> Any:
     except Exception as exc:  # a worker that cannot even run a function
         client.close()  # type: ignore[no-untyped-call]
         raise ClusterError(f"--scheduler {address}: the workers failed ({_text(exc)})") from None
-    from auvform import __version__
+    from auvform._version import __version__
 
     if not versions:
         client.close()  # type: ignore[no-untyped-call]
@@ -123,7 +123,7 @@ def _text(exc: BaseException) -> str:
 
 
 def _version() -> str:
-    from auvform import __version__
+    from auvform._version import __version__
 
     return __version__
 

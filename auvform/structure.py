@@ -1,4 +1,7 @@
-"""Exact structure of a topology: strongly connected components and exact per-block stability.
+"""Exact structure of a topology: exact per-block stability over the strongly connected components.
+
+The components themselves (`Component`, `components`) live in `auvform.topology`, which
+`eigenvalues` needs them in; they are re-exported here.
 
 Why it is sound (the derivations are written out in ``docs/theory.md`` §4):
 
@@ -55,7 +58,7 @@ from auvform.exact import (
     schur_stable,
     schur_stable_integer,
 )
-from auvform.topology import Topology
+from auvform.topology import Component, Topology, components
 
 __all__ = [
     "Component",
@@ -75,55 +78,6 @@ Poly = list[Fraction]  # coefficients, highest degree first
 def q(x: float | Fraction) -> Fraction:
     """A gain as the exact decimal it prints as (0.068 means 68/1000, not the nearest double)."""
     return x if isinstance(x, Fraction) else Fraction(repr(float(x)))
-
-
-@dataclass(frozen=True)
-class Component:
-    """One strongly connected component of the follower graph, followers 1-based."""
-
-    followers: tuple[int, ...]
-
-    @property
-    def size(self) -> int:
-        return len(self.followers)
-
-
-def components(top: Topology) -> tuple[Component, ...]:
-    """SCCs of the receive graph in an order that makes M block lower triangular.
-
-    Components come upstream first: every edge i ← j has j's component at or before i's, so
-    in this follower order A is block lower triangular.
-    """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    n = top.n
-    # edge j → i (information flows from j to i when i receives from j)
-    rows, cols = np.nonzero(top.adjacency.T)
-    g = csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-    ncomp, label = connected_components(g, directed=True, connection="strong")
-    members: list[list[int]] = [[] for _ in range(ncomp)]
-    for i in range(n):
-        members[int(label[i])].append(i)
-    # condensation DAG, topological order (Kahn, smallest label first: deterministic)
-    succ: list[set[int]] = [set() for _ in range(ncomp)]
-    indeg = [0] * ncomp
-    for jj, ii in zip(rows, cols):
-        a, b = int(label[jj]), int(label[ii])
-        if a != b and b not in succ[a]:
-            succ[a].add(b)
-            indeg[b] += 1
-    ready = sorted(c for c in range(ncomp) if indeg[c] == 0)
-    order: list[int] = []
-    while ready:
-        c = ready.pop(0)
-        order.append(c)
-        for b in sorted(succ[c]):
-            indeg[b] -= 1
-            if indeg[b] == 0:
-                ready.append(b)
-        ready.sort()
-    return tuple(Component(tuple(i + 1 for i in members[c])) for c in order)
 
 
 def component_topology(top: Topology, comp: Component) -> Topology:

@@ -1,4 +1,4 @@
-"""Communication topologies: B, A, D, L and M = B + L (paper §2.2), reachability, eigenvalues.
+"""Communication topologies: B, A, D, L, M = B + L (paper §2.2), reachability, SCCs, eigenvalues.
 
 Conventions (docs/theory.md §1): ``leader_links`` b_i0 ∈ {0, 1} form B = diag(b_i0);
 ``adjacency`` a_ij = 1 when follower i receives from follower j (row = receiver);
@@ -22,9 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "Component",
     "Topology",
     "TopologyAnalysis",
     "analyze_topology",
+    "components",
     "eigenvalues",
     "unreachable_followers",
 ]
@@ -123,17 +125,64 @@ def unreachable_followers(topology: Topology) -> tuple[int, ...]:
     return tuple(int(i) + 1 for i in np.nonzero(~informed)[0])
 
 
+@dataclass(frozen=True)
+class Component:
+    """One strongly connected component of the follower graph, followers 1-based."""
+
+    followers: tuple[int, ...]
+
+    @property
+    def size(self) -> int:
+        return len(self.followers)
+
+
+def components(top: Topology) -> tuple[Component, ...]:
+    """SCCs of the receive graph in an order that makes M block lower triangular.
+
+    Components come upstream first: every edge i ← j has j's component at or before i's, so
+    in this follower order A is block lower triangular.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = top.n
+    # edge j → i (information flows from j to i when i receives from j)
+    rows, cols = np.nonzero(top.adjacency.T)
+    g = csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    ncomp, label = connected_components(g, directed=True, connection="strong")
+    members: list[list[int]] = [[] for _ in range(ncomp)]
+    for i in range(n):
+        members[int(label[i])].append(i)
+    # condensation DAG, topological order (Kahn, smallest label first: deterministic)
+    succ: list[set[int]] = [set() for _ in range(ncomp)]
+    indeg = [0] * ncomp
+    for jj, ii in zip(rows, cols):
+        a, b = int(label[jj]), int(label[ii])
+        if a != b and b not in succ[a]:
+            succ[a].add(b)
+            indeg[b] += 1
+    ready = sorted(c for c in range(ncomp) if indeg[c] == 0)
+    order: list[int] = []
+    while ready:
+        c = ready.pop(0)
+        order.append(c)
+        for b in sorted(succ[c]):
+            indeg[b] -= 1
+            if indeg[b] == 0:
+                ready.append(b)
+        ready.sort()
+    return tuple(Component(tuple(i + 1 for i in members[c])) for c in order)
+
+
 def eigenvalues(topology: Topology) -> np.ndarray:
     """Eigenvalues of M = B + L, sorted by real then imaginary part (complex array).
 
     M is block triangular over the strongly connected components of the follower graph
-    (`auvform.structure`), so its spectrum is the union of the blocks' spectra: a singleton
+    (`components`; docs/theory.md §4), so its spectrum is the union of the blocks' spectra: a singleton
     block gives its diagonal entry exactly (a directed chain or tree has all its eigenvalues
     exact, where a dense solver smears an n-fold Jordan block by ε^(1/n)); a symmetric block
     uses the symmetric solver, so its spectrum is exactly real.
     """
-    from auvform.structure import components  # structure builds on this module
-
     M = topology.M
     parts: list[np.ndarray] = []
     for comp in components(topology):
