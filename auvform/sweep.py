@@ -57,6 +57,7 @@ from auvform.pointcerts import product_witness as _product_witness
 from auvform.pointcerts import switched_modes as _switched_modes
 from auvform.pointcerts import tighten as _tighten
 from auvform.spectra import quadratic_root_moduli
+from auvform.sweeprows import BOUNDARY  # the rule of both kernels (the row kernel's home)
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
 
@@ -77,7 +78,6 @@ __all__ = [
     "sweep",
 ]
 
-BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
 MAX_SWEEP_WORK = 1e11
 """Largest `grid_work` of one sweep (a few minutes of batched eigenvalues on this machine): a
 larger one is refused before it starts, naming the options that shrink it."""

@@ -39,9 +39,12 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from auvform.sweep import BOUNDARY
+__all__ = ["BOUNDARY", "RowCounts", "count_below", "feasible_mask", "row_sweep"]
 
-__all__ = ["RowCounts", "count_below", "feasible_mask", "row_sweep"]
+BOUNDARY = 1e-6
+"""|ρ − 1| below this is "on the boundary": not counted as a disagreement (by this kernel and
+`auvform.sweep`'s grid kernel alike; defined here so that this module imports nothing of
+`auvform.sweep`, which imports it)."""
 
 RowCounts = tuple[int, int, int]
 """(feasible, theorem_feasible, disagreements)."""
