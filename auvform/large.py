@@ -54,6 +54,8 @@ from typing import Any, Literal
 import numpy as np
 import scipy.sparse as sp
 
+from auvform.sparsetopology import SparseTopology
+
 __all__ = [
     "Disc",
     "LargeAnalysis",
@@ -71,44 +73,6 @@ __all__ = [
 ]
 
 _SCALE = float(1 << 24)  # integer weights ≤ 2^24 keep every sum below 2^53: exact in doubles
-
-
-@dataclass(frozen=True, eq=False)
-class SparseTopology:
-    """One topology of a large fleet: the leader links and the receive graph in CSR form.
-
-    ``leader_links`` is the 0/1 vector b_i0 (int8), ``adjacency`` the CSR matrix A (float64
-    ones; a_ij = 1 when follower i receives from follower j, row = receiver).
-    """
-
-    name: str
-    n: int
-    leader_links: np.ndarray
-    adjacency: sp.csr_matrix
-
-    @classmethod
-    def from_arrays(
-        cls, name: str, n: int, leader: np.ndarray, i: np.ndarray, j: np.ndarray
-    ) -> SparseTopology:
-        """From 0-based leader followers and receive edges (i ← j), checked elsewhere."""
-        b = np.zeros(n, dtype=np.int8)
-        b[np.asarray(leader, dtype=np.int64)] = 1
-        b.setflags(write=False)
-        i = np.asarray(i, dtype=np.int32)
-        j = np.asarray(j, dtype=np.int32)
-        a = sp.csr_matrix((np.ones(i.size), (i, j)), shape=(n, n))
-        a.sum_duplicates()
-        return cls(name, n, b, a)
-
-    @property
-    def edges(self) -> int:
-        """Number of receive edges."""
-        return int(self.adjacency.nnz)
-
-    @property
-    def K(self) -> np.ndarray:
-        """Diagonal of K = B + D (integers, as float64)."""
-        return np.asarray(self.leader_links, dtype=float) + np.diff(self.adjacency.indptr)
 
 
 def reachable_mask(top: SparseTopology) -> np.ndarray:
