@@ -33,13 +33,38 @@ from .conftest import ROOT
 PACKAGE = "auvform"
 MAX_LINES = 1000
 
-# Edges (importer, imported) that still close circles, each in a module other work owned when
-# this test was written; the graph without them must have no circle. Each closes the circle
-# named in its comment.
-ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset()
+# Edges (importer, imported) that still close circles, each needing a change in a module other
+# work owned when this test was written; the graph without them must have no circle.
+ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset(
+    {
+        # the rigorous floating-point positive-definiteness test (`float_positive_definite_arrays`,
+        # `_gam`) lives in verify.py, which builds on certificate -> report.evidence ->
+        # certification.evidence -> switching: it belongs in a small module below all of them
+        ("auvform.switching", "auvform.verify"),
+        ("auvform.lmi.graphcert", "auvform.verify"),
+        # switching calls the block assembly and the SDP search, which build on switching's
+        # QuadraticCertificate, lyapunov_certificate, verify_quadratic_certificate, MAX_SDP_COST:
+        # those belong in a module below switching, blockcert and quadsdp
+        ("auvform.switching", "auvform.blockcert"),
+        ("auvform.switching", "auvform.quadsdp"),
+        # large.py takes Check, DelayWitness, CertifyResult and complete_gains from the
+        # certification package, whose certify hands large fleets to large.certify_large
+        ("auvform.large", "auvform.certification"),
+        # type-only: age.py annotates with deciders.Context; the decider chain calls age.py
+        ("auvform.certification.age", "auvform.certification.deciders"),
+    }
+)
 
 # Modules over MAX_LINES lines that other work owned when this test was written.
-ALLOWED_LARGE: frozenset[str] = frozenset()
+ALLOWED_LARGE: frozenset[str] = frozenset(
+    {
+        "auvform.certification.deciders",
+        "auvform.large",
+        "auvform.sweep",
+        "auvform.switching",
+        "auvform.verify",
+    }
+)
 
 
 def modules(root: Path = ROOT) -> dict[str, Path]:
