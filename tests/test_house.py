@@ -50,8 +50,6 @@ ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset(
         # large.py takes Check, DelayWitness, CertifyResult and complete_gains from the
         # certification package, whose certify hands large fleets to large.certify_large
         ("auvform.large", "auvform.certification"),
-        # type-only: age.py annotates with deciders.Context; the decider chain calls age.py
-        ("auvform.certification.age", "auvform.certification.deciders"),
     }
 )
 

@@ -13,25 +13,52 @@ witnesses count only when the age model allows them (docs/theory.md §10).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import auvform.certification.messages as msg
 from auvform.certification.evidence import (
     CertificateEvidence,
+    CertifyOptions,
     Check,
     DelayWitness,
     ModeRef,
     SwitchingWitness,
 )
-from auvform.certification.modes import respects_dwell
+from auvform.certification.modes import Mode, respects_dwell
 from auvform.certification.steps import Decision, Step
 from auvform.graphcert import GraphCertificate
 
-if TYPE_CHECKING:  # the chain imports this module, never the other way round
+if TYPE_CHECKING:
     from auvform.agemodel import AgeAnalysis
-    from auvform.certification.deciders import Context
 
 __all__ = ["age_check", "age_model", "age_phrase"]
+
+
+class AgeContext(Protocol):
+    """What this decider reads of the chain's context (`auvform.certification.deciders.Context`,
+    which mypy checks against this): a protocol, so that this module needs nothing of the chain
+    that calls it."""
+
+    @property
+    def opt(self) -> CertifyOptions: ...
+
+    @property
+    def modes(self) -> list[Mode]: ...
+
+    @property
+    def age_analysis(self) -> AgeAnalysis | None: ...
+
+    @property
+    def switches_topology(self) -> bool: ...
+
+    @property
+    def dwell(self) -> int | None: ...
+
+    @property
+    def theorem_holds(self) -> bool: ...
+
+    @property
+    def paper(self) -> str: ...
 
 
 def age_phrase(m: int) -> str:
@@ -39,11 +66,11 @@ def age_phrase(m: int) -> str:
     return f"age model: the delay grows by at most {m} sample{'s' if m != 1 else ''} per sample"
 
 
-def _what(ctx: Context) -> str:
+def _what(ctx: AgeContext) -> str:
     return "time-varying delay" if not ctx.switches_topology else "topology and delay"
 
 
-def age_check(ctx: Context, sa: AgeAnalysis) -> Check:
+def age_check(ctx: AgeContext, sa: AgeAnalysis) -> Check:
     """The ``switching`` check of the age model: its bounds, and how they were found."""
     what = f"{_what(ctx)} ({age_phrase(sa.max_increase)})"
     if sa.verdict == "stable":
@@ -82,7 +109,7 @@ def age_check(ctx: Context, sa: AgeAnalysis) -> Check:
     )
 
 
-def _certificate(ctx: Context, sa: AgeAnalysis) -> CertificateEvidence | None:
+def _certificate(ctx: AgeContext, sa: AgeAnalysis) -> CertificateEvidence | None:
     c = sa.certificate
     if c is None or not c.gamma < 1 - ctx.opt.tol:
         return None
@@ -95,7 +122,7 @@ def _certificate(ctx: Context, sa: AgeAnalysis) -> CertificateEvidence | None:
     return CertificateEvidence("all", "quadratic", refs, mats, quadratic=c)
 
 
-def age_model(ctx: Context) -> Step:
+def age_model(ctx: AgeContext) -> Step:
     """A time-varying delay under the age model: certified by a verified certificate on the
     allowed transitions, rejected by a proven closed walk the file allows; else the chain goes
     on (see the module docstring)."""
