@@ -17,9 +17,12 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = ["SparseTopology"]
 
@@ -42,6 +45,8 @@ class SparseTopology:
         cls, name: str, n: int, leader: np.ndarray, i: np.ndarray, j: np.ndarray
     ) -> SparseTopology:
         """From 0-based leader followers and receive edges (i ← j), checked elsewhere."""
+        import scipy.sparse as sp  # here: loading a fleet file does not pay for SciPy
+
         b = np.zeros(n, dtype=np.int8)
         b[np.asarray(leader, dtype=np.int64)] = 1
         b.setflags(write=False)

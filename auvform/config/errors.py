@@ -8,12 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-
-def _escape(text: str) -> str:
-    # imported here: auvform.report's package imports the certifier, which imports this module
-    from auvform.report.escape import escape
-
-    return escape(text)
+from auvform.report.escape import escape as _escape
 
 
 class ConfigError(ValueError):

@@ -20,6 +20,7 @@ from auvform.config.errors import OptionError
 from auvform.config.model import Delay
 from auvform.config.yamldoc import _FLOAT
 from auvform.limits import MAX_DELAY, MAX_GAIN, MAX_NAME, MAX_PERIOD
+from auvform.report.escape import is_clean
 
 # --------------------------------------------------------------------------- rules
 #
@@ -100,8 +101,6 @@ def _quoted(result: tuple[Any, str | None], value: Any) -> tuple[Any, str | None
 
 
 def _rule_name(value: Any) -> tuple[Any, str | None]:
-    from auvform.report.escape import is_clean
-
     if not isinstance(value, str) or not value:
         return None, f"expected a non-empty string, got {_kind(value)}"
     if len(value) > MAX_NAME:
