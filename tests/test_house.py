@@ -25,6 +25,7 @@ itself a failure, so whoever fixes one removes it.
 from __future__ import annotations
 
 import ast
+import functools
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -211,15 +212,21 @@ def test_graph_reads_every_kind_of_import(tmp_path):
     assert circles(graph(tmp_path)) == []
 
 
+@functools.cache
+def package_graph() -> dict[str, dict[str, int]]:
+    """`graph` of this checkout, read once for the tests below."""
+    return graph()
+
+
 def test_no_import_circles():
-    g = graph()
+    g = package_graph()
     left = circles(g, ALLOWED_EDGES)
     assert not left, "import circles:\n" + describe(g, left)
 
 
 def test_allowed_edges_still_close_circles():
     # the allow-list only shrinks: an entry that is no longer an import inside a circle goes
-    g = graph()
+    g = package_graph()
     members = {m: i for i, comp in enumerate(circles(g)) for m in comp}
     stale = sorted(
         (a, b)
