@@ -18,8 +18,8 @@ A circle is a strongly connected component of that graph with more than one modu
 
 `ALLOWED_EDGES` and `ALLOWED_LARGE` list the offenders of modules that other work owned when
 this test was written (they cannot be changed without colliding with it). The lists may only
-shrink: an entry that no longer closes a circle, or a module that is back under the limit, is
-itself a failure, so whoever fixes one removes it.
+shrink: an entry without which the graph has no circle either, or a module that is back under
+the limit, is itself a failure, so whoever fixes one removes it.
 """
 
 from __future__ import annotations
@@ -225,15 +225,15 @@ def test_no_import_circles():
 
 
 def test_allowed_edges_still_close_circles():
-    # the allow-list only shrinks: an entry that is no longer an import inside a circle goes
+    # the allow-list only shrinks: an entry goes once the graph has no circle without it
+    # (the import is gone, or the circle it closed is broken elsewhere)
     g = package_graph()
-    members = {m: i for i, comp in enumerate(circles(g)) for m in comp}
     stale = sorted(
         (a, b)
         for a, b in ALLOWED_EDGES
-        if b not in g.get(a, {}) or a not in members or members[a] != members.get(b)
+        if b not in g.get(a, {}) or not circles(g, ALLOWED_EDGES - {(a, b)})
     )
-    assert not stale, f"remove from ALLOWED_EDGES (no longer in a circle): {stale}"
+    assert not stale, f"remove from ALLOWED_EDGES (closes no circle any more): {stale}"
 
 
 def test_no_module_over_the_limit():
