@@ -31,6 +31,8 @@ from fractions import Fraction
 import numpy as np
 import scipy.sparse as sp
 
+from auvform.effort import scaled
+
 __all__ = ["BLOCK_MAX", "BLOCK_WORK", "ExactBlock", "block_stable", "exact_blocks"]
 
 BLOCK_MAX = 64
@@ -85,7 +87,7 @@ def exact_blocks(
             mult[seen[key]] += 1
             continue
         work += float(cnt) ** 3
-        if work > BLOCK_WORK:
+        if work > scaled(BLOCK_WORK):  # `auvform.effort`: --effort
             return (), rows
         seen[key] = len(firsts)
         firsts.append(members)

@@ -47,6 +47,7 @@ __all__ = [
     "parse_choice",
     "parse_delay_range",
     "parse_delay_schedule",
+    "parse_effort",
     "parse_gain",
     "parse_grid_axis",
     "parse_integer",
@@ -306,6 +307,16 @@ def parse_certify_search(search_depth: str, product_work: str) -> tuple[int, flo
     work = parse_number(product_work, "--product-work", lo=1e6, lo_inclusive=True)
     assert depth is not None and work is not None  # parsed from non-None texts
     return depth, work
+
+
+def parse_effort(text: str | float) -> float:
+    """``--effort`` of ``certify``, ``sweep`` and ``margins``: a factor on every work budget,
+    from `auvform.effort.MIN_EFFORT` (0.01) to `~auvform.effort.MAX_EFFORT` (1e6). The bounds
+    are restated here (`auvform.effort` is not imported: ``--help`` stays fast); a test checks
+    they agree."""
+    v = parse_number(text, "--effort", lo=0.01, hi=1e6, lo_inclusive=True)
+    assert v is not None  # parsed from a non-None value
+    return v
 
 
 def parse_plant_options(

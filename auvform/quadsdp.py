@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from auvform import progress
+from auvform.effort import scaled
 from auvform.switching import (
     MAX_SDP_COST,
     QuadraticCertificate,
@@ -203,7 +204,7 @@ def margin_certificate(
     from auvform.switching import MAX_MARGIN_COST
 
     mats = [np.asarray(A, dtype=float) for A in matrices]
-    if sdp_cost(mats[0].shape[0], len(mats)) > MAX_MARGIN_COST:
+    if sdp_cost(mats[0].shape[0], len(mats)) > scaled(MAX_MARGIN_COST):
         return None
     P0 = _precondition(mats) if start is None else start
     L0 = _pnorm_factor(P0)
@@ -235,7 +236,7 @@ def quadratic_certificate(
     ``gamma`` with its own tolerance.
     """
     mats = [np.asarray(A, dtype=float) for A in matrices]
-    if sdp_cost(mats[0].shape[0], len(mats)) > MAX_SDP_COST:
+    if sdp_cost(mats[0].shape[0], len(mats)) > scaled(MAX_SDP_COST):
         return None
     P0 = _precondition(mats)
     L0 = _pnorm_factor(P0)

@@ -45,6 +45,8 @@ from typing import Literal
 import numpy as np
 import scipy.sparse as sp
 
+from auvform.effort import advice, scaled
+
 __all__ = [
     "FACTOR_ENTRIES",
     "FACTOR_WORK",
@@ -149,7 +151,7 @@ def definite_lower_bound(
     H: sp.csr_matrix,
     *,
     shift: float | None = None,
-    max_work: float = FACTOR_WORK,
+    max_work: float | None = None,
     max_entries: float = FACTOR_ENTRIES,
 ) -> DefiniteBound | None:
     """A proven ℓ > 0 with λ_min(H) ≥ ℓ for a symmetric H given exactly, or None.
@@ -172,6 +174,8 @@ def definite_lower_bound(
     if not np.all(np.isfinite(data)):
         return None
     perm, b = factor_shape(H)
+    if max_work is None:
+        max_work = scaled(FACTOR_WORK)  # `auvform.effort`: --effort
     if n * float(b + 1) ** 2 > max_work or n * float(b + 1) > max_entries:
         return None
     Hp = H[perm][:, perm].tocoo()
@@ -204,7 +208,7 @@ def definite_lower_bound(
 
 
 def lanczos_extreme(
-    M: sp.csr_matrix, which: Literal["LA", "SA"], *, max_work: float = LANCZOS_WORK
+    M: sp.csr_matrix, which: Literal["LA", "SA"], *, max_work: float | None = None
 ) -> tuple[float, np.ndarray] | None:
     """An estimate (θ, x) of the largest (``which`` "LA") or smallest ("SA") eigenpair of M.
 
@@ -225,6 +229,8 @@ def lanczos_extreme(
         return float(w[j]), np.asarray(V[:, j])
     ncv = min(n - 1, 32, max(4, int(2e7 // n)))  # the Krylov basis: at most 160 MB
     per_restart = ncv * (M.nnz + n) + ncv * ncv * n
+    if max_work is None:
+        max_work = scaled(LANCZOS_WORK)  # `auvform.effort`: --effort
     maxiter = int(max(1, min(10_000, max_work // per_restart)))
     v0 = np.random.default_rng(20250525).standard_normal(n)  # fixed: determinism
     with single_blas(), warnings.catch_warnings():
@@ -335,7 +341,9 @@ def symmetric_bounds(
             None, None, rq, theta, False, True, -1, "exact Rayleigh quotient of a Lanczos vector"
         )
     _, bw = factor_shape(M)
-    if n * float(bw + 1) ** 2 > FACTOR_WORK or n * float(bw + 1) > FACTOR_ENTRIES:
+    flops = n * float(bw + 1) ** 2
+    if flops > scaled(FACTOR_WORK) or n * float(bw + 1) > FACTOR_ENTRIES:
+        memory = n * float(bw + 1) > FACTOR_ENTRIES  # a memory bound: no effort raises it
         return SymmetricBounds(
             None,
             None,
@@ -344,7 +352,8 @@ def symmetric_bounds(
             False,
             False,
             -1,
-            f"a Cholesky factorization of bandwidth {bw} would exceed its budget",
+            f"a Cholesky factorization of bandwidth {bw} would exceed its "
+            + ("memory bound" if memory else f"budget; it {advice(flops, FACTOR_WORK)}"),
         )
     hi = None
     sigmas: list[float] = []

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvform import progress
+from auvform import frontier, progress
 from auvform.config import Delay, FleetConfig
 from auvform.options import parse_grid_axis
 from auvform.spectra import quadratic_root_moduli
@@ -900,7 +900,40 @@ def certify_best(
     from auvform._threads import single_blas
 
     with single_blas():  # thousands of 6 × 6 … 24 × 24 matrix operations
+        c = ranked[0]
+        if frontier.heavy(
+            _block_modes(fleet, _switched_modes(fleet, c["alpha"], c["beta"], c["T"])).blocks
+        ):
+            return _certify_best_frontier(fleet, result, ranked, top, budget, clock, deadline)
         return _certify_best_switched(fleet, ranked, top, budget, clock, deadline)
+
+
+def _certify_best_frontier(
+    fleet: FleetConfig,
+    result: SweepResult,
+    ranked: list[RankedPoint],
+    top: int,
+    budget: CertifyBudget,
+    clock: Callable[[], float],
+    deadline: float | None,
+) -> tuple[list[RankedPoint], RankedPoint | None, list[str]]:
+    """Points whose blocks need the structured solver: `auvform.frontier.search_best` (the
+    whole ranking, neighbours' certificates re-verified first, warm starts, a pattern search
+    on the grid), ``budget.solves`` structured solves."""
+    helpers = frontier.Helpers(
+        point=lambda a, b, t: _block_modes(fleet, _switched_modes(fleet, a, b, t)),
+        witness=_product_witness,
+        confirm=_confirm_by_simulation,
+    )
+    return frontier.search_best(
+        fleet,
+        result,
+        ranked,
+        top,
+        budget.solves,
+        lambda: deadline is not None and clock() > deadline,
+        helpers,
+    )
 
 
 def _stride_order(n: int, top: int) -> list[int]:

@@ -39,6 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from auvform import progress
+from auvform.effort import advice, scaled
 from auvform.lmi.graphcert import (
     EPS,
     MODE_REL_ERROR,
@@ -392,6 +393,11 @@ class ProductSearch:
     products: int
     complete: bool
     stopped_by: str  # "depth", "work", "width", "pruned", "certificate" (not searched: certified)
+    work: float = 0.0
+    """Work spent, in the N³ units of ``max_work``."""
+    next_work: float = math.inf
+    """Work of the level that was not started (stopped by "work" or "depth"; inf otherwise):
+    a budget of ``work + next_work`` reaches depth ``depth + 1``."""
 
 
 def search_products(
@@ -443,10 +449,12 @@ def search_products(
     count = 0
     stopped = "depth"
     depth = 0
+    next_work = math.inf
     for k in range(1, max_depth + 1):
         level = prods.shape[0] * unit * 3.0  # eigenvalues of the canonical ones, and norms
         if work + level > max_work and k > 1:
             stopped = "work"
+            next_work = level
             break
         work += level
         progress.tick("switching product search", k, max_depth)
@@ -473,6 +481,10 @@ def search_products(
                 upper = min(upper, th)
             break
         if k == max_depth:
+            # the next level: every survivor extended by every mode (as below)
+            alive = int(keep.sum())
+            alive = alive if alive * m <= max_width else max(1, max_width // m)
+            next_work = alive * m * unit * 3.0
             break
         seqs, prods, nprods, grow = seqs[keep], prods[keep], nprods[keep], grow[keep]
         if seqs.shape[0] * m > max_width:
@@ -498,6 +510,8 @@ def search_products(
         products=count,
         complete=complete,
         stopped_by=stopped,
+        work=work,
+        next_work=next_work if stopped in ("work", "depth") else math.inf,
     )
 
 
@@ -638,7 +652,7 @@ def prove_cycle_growth(matrices: Sequence[np.ndarray], sequence: Sequence[int], 
     k = len(sequence)
     if k == 0 or not (r > 0 and math.isfinite(r)):
         return False
-    if proof_work(matrices, k) > MAX_PROOF_WORK:
+    if proof_work(matrices, k) > scaled(MAX_PROOF_WORK):
         return False
     with single_blas():  # k small steps: BLAS threads would only wait on each other
         partials: list[float] = []
@@ -764,7 +778,7 @@ def growth_proof(
         if log_rho <= 0.0:
             return None
         rates = [math.exp(f * log_rho / k) for f in (0.9, 0.5, 0.1)]
-        if proof_work(matrices, k) <= MAX_PROOF_WORK:
+        if proof_work(matrices, k) <= scaled(MAX_PROOF_WORK):
             ops = _proof_operators(matrices, k)  # once for every rate tried
             for r in rates:
                 if r > 1.0 and _prove_from_product(ops, sequence, r, Pi, logscale, partials):
@@ -1269,7 +1283,7 @@ def _gc_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> DwellCertific
     mats = [g[0] for g in groups]
     N = mats[0].shape[0]
     m = len(mats)
-    if sdp_cost(N, m * (m + 1)) > MAX_SDP_COST:
+    if sdp_cost(N, m * (m + 1)) > scaled(MAX_SDP_COST):
         return None
     powers = [np.linalg.matrix_power(A, tau) for A in mats]
     Pv = [cp.Variable((N, N), symmetric=True) for _ in range(m)]
@@ -1313,7 +1327,7 @@ def _lifted_dwell(groups: Sequence[Sequence[np.ndarray]], tau: int) -> bool:
     s = search_products(blocks, max_depth=4, max_width=2048)
     if s.complete and s.upper < 1.0:
         return True
-    if sdp_cost(blocks[0].shape[0], len(blocks)) > MAX_SDP_COST:
+    if sdp_cost(blocks[0].shape[0], len(blocks)) > scaled(MAX_SDP_COST):
         return False
     cert, _ = sdp_certificate(blocks, [0.999, 1 - 1e-6])
     return bool(cert is not None and cert.gamma < 1.0)
@@ -1588,19 +1602,46 @@ def _quadratic_bound(
         if cert is not None and cert.gamma < upper:
             return cert, cert.gamma, cert.method, spent[0]
     lmi_cost = _lmi_round_work(N, len(mats))
-    if lmi_cost <= MAX_LMI_WORK and len(mats) > 1 and lower < 1.0:
+    lmi_memory = _lmi_memory(N)
+    fits = lmi_cost <= scaled(MAX_LMI_WORK) and lmi_memory <= LMI_MEMORY
+    if fits and len(mats) > 1 and lower < 1.0:
         cert, solves, norm_bound = _lmi_upper(mats, spent[0])
         if cert is not None and cert.gamma < upper:
             return cert, cert.gamma, "common quadratic Lyapunov function", solves
         if norm_bound < upper:  # no Lyapunov function, but a quadratic norm bounds the growth
             return None, norm_bound, "a common quadratic norm, its rate above one", solves
         return None, upper, upper_method, solves
-    notes.append(
-        f"a common quadratic Lyapunov function on the {N}-dimensional state with {len(mats)} "
-        f"modes would cost {lmi_cost:.1e} work units per round of the structured solver (at "
-        f"most {MAX_LMI_WORK:.1e}), so it was skipped; only product bounds were used"
-    )
+    if len(mats) > 1 and lower < 1.0:
+        what = (
+            f"a common quadratic Lyapunov function on the {N}-dimensional state with "
+            f"{len(mats)} modes"
+        )
+        if lmi_memory > LMI_MEMORY:  # memory: no effort reaches it
+            notes.append(
+                f"{what} would need {lmi_memory / 2**30:.1f} GiB for the structured solver's "
+                f"Newton matrix (at most {LMI_MEMORY / 2**30:.0f} GiB, whatever the effort), so "
+                "it was skipped; only product bounds were used"
+            )
+        else:
+            notes.append(
+                f"{what} would cost {lmi_cost:.1e} work units per round of the structured "
+                f"solver (at most {scaled(MAX_LMI_WORK):.1e}), so it was skipped; only product "
+                f"bounds were used; it {advice(lmi_cost, MAX_LMI_WORK)}"
+            )
     return None, upper, upper_method, spent[0]
+
+
+LMI_MEMORY = 1 << 30
+"""Largest Newton matrix of the structured solver on a common function, in bytes (its K·m
+unknowns squared, m = N(N + 1)/2: about 150 dimensions). A memory bound, not a work budget:
+``--effort`` does not raise it (`auvform.effort`)."""
+
+
+def _lmi_memory(N: int) -> float:
+    """Bytes of the Newton matrix of one round of `auvform.lmi.solve.solve_graph` on a common
+    function of an N-dimensional state (one node: m = N(N + 1)/2 unknowns and the margin)."""
+    m = N * (N + 1) // 2 + 1
+    return 8.0 * float(m) ** 2
 
 
 def _lmi_round_work(N: int, modes: int) -> float:
@@ -1633,7 +1674,7 @@ def _lmi_upper(
         return g.gamma
 
     progress.tick_item("structured LMI solves", 1.0, [1.0])
-    run = solve_graph(graph, check=check, stop_below=1.0, max_work=MAX_LMI_WORK)
+    run = solve_graph(graph, check=check, stop_below=1.0, max_work=scaled(MAX_LMI_WORK))
     return (found[0] if found else None), solves + len(run.rounds), bound[0]
 
 
@@ -1734,11 +1775,15 @@ def analyze_switching(
     also tightening γ. ``rhos``, the modes' spectral radii when the caller has them (from
     smaller matrices with the same nonzero spectrum), spare their eigenvalues. ``hints`` are
     candidate quadratic forms tried (and verified) before any SDP (`cheap_certificate`). All
-    budgets are work counts: the answer is the same on any machine.
+    budgets are work counts: the answer is the same on any machine. ``max_work`` is the
+    product budget at effort 1: it is multiplied by the current `auvform.effort` factor, like
+    every other budget here.
     """
     import time
 
     t0 = time.monotonic()  # reported, never used in a decision
+    base_work = max_work
+    max_work = scaled(max_work)
     mats = [np.asarray(A, dtype=float) for A in matrices]
     rhos = (
         tuple(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in mats)
@@ -1798,11 +1843,24 @@ def analyze_switching(
         )
         if deep.lower >= lower:
             search = deep if deep.depth >= search.depth or deep.lower > search.lower else search
-        if deep.stopped_by in ("work", "width"):
+        if deep.stopped_by == "work":
             notes.append(
-                f"the product search stopped at depth {deep.depth} because of its "
-                + ("work budget" if deep.stopped_by == "work" else "width limit")
-                + ", not because the mathematics settled it"
+                f"the product search stopped at depth {deep.depth} because of its work budget, "
+                f"not because the mathematics settled it; depth {deep.depth + 1} "
+                + advice(deep.work + deep.next_work, base_work)
+            )
+        elif deep.stopped_by == "width":
+            notes.append(
+                f"the product search stopped at depth {deep.depth} because of its width limit "
+                "(a memory bound: no option raises it), not because the mathematics settled it"
+            )
+        elif deep.stopped_by == "depth" and deep.complete and deep.depth < 40:
+            cost = deep.work + deep.next_work
+            more = "" if cost <= max_work else " " + advice(cost, base_work)
+            notes.append(
+                f"the product search reached its depth limit {deep.depth}; depth "
+                f"{deep.depth + 1} needs --search-depth {deep.depth + 1}"
+                + more.replace(" needs ", " and ", 1)
             )
     if witness is None and lower > 1 + tol:
         witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)

@@ -131,6 +131,13 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
         If the gains are incomplete.
     """
     opt = options or CertifyOptions()
+    from auvform.effort import effort
+
+    with effort(opt.effort):  # every work budget times --effort (None: the caller's factor)
+        return _certify(fleet, opt)
+
+
+def _certify(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
     if fleet.sparse:  # a large fleet (edges_file, above MAX_FOLLOWERS): the sparse path
         from auvform.large import certify_large
 

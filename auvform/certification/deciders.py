@@ -50,6 +50,7 @@ from auvform.certification.modes import (
     mode_memory,
 )
 from auvform.config import FleetConfig
+from auvform.effort import advice, scaled
 from auvform.exact import FLINT_MAX_DIMENSION, exact_mode_stable
 from auvform.spectra import (
     lifted_delay_matrix,
@@ -179,7 +180,7 @@ class Context:
         g = self.g
         refs = [(top, d) for top in self.fleet.topologies for d in self.delay_values]
         rho = self.rho
-        budget = FLINT_WORK
+        budget = scaled(FLINT_WORK)
         use: set[int] = set()
         for k in sorted(range(len(refs)), key=lambda k: abs(rho[k] - 1)):
             w = flint_work(*refs[k])
@@ -511,12 +512,14 @@ def _worst_eigenvalue(top: Topology, g: Gains3) -> tuple[complex, float, tuple[i
     return best
 
 
-def _too_large(ctx: Context, what: str) -> Step:
-    """Inconclusive before the work: ``what`` would exceed its bound (a size, not a time)."""
+def _too_large(ctx: Context, what: str, knob: str = "") -> Step:
+    """Inconclusive before the work: ``what`` would exceed its bound (a size, not a time);
+    ``knob`` is the option that would run it ("needs --effort 4 (…)"), if any."""
     return Step(
         decision=Decision(
             "inconclusive",
-            f"{what}: skipped; lower delay.max or the number of topologies",
+            f"{what}: skipped; " + (f"it {knob}, or " if knob else "") + "lower delay.max or "
+            "the number of topologies",
             "resources",
             key="delay" if ctx.fleet.delay else "topologies",
         )
@@ -527,13 +530,14 @@ def eigen_budget(ctx: Context) -> Step:
     """Refuse, before computing them, mode eigenvalues whose work would exceed the bound
     (estimated from sizes, `eig_work`: the same answer on any machine)."""
     work = eig_work(ctx.fleet)
-    if work <= MAX_EIG_WORK:
+    if work <= scaled(MAX_EIG_WORK):
         return Step()
     return _too_large(
         ctx,
         f"the eigenvalues of the {len(ctx.fleet.topologies)} × {len(ctx.delay_values)} modes "
-        f"would cost {work:.1e} work units (at most {MAX_EIG_WORK:.1e}: Σ size³ over their "
-        "strongly connected blocks)",
+        f"would cost {work:.1e} work units (at most {scaled(MAX_EIG_WORK):.1e}: Σ size³ over "
+        "their strongly connected blocks)",
+        advice(work, MAX_EIG_WORK),
     )
 
 
@@ -843,7 +847,9 @@ def krasovskii(ctx: Context) -> Step:
     n, tops = ctx.fleet.followers, ctx.fleet.topologies
     lift = sdp_cost(n * (delay.max + 2), len(ctx.modes))
     cost = krasovskii_cost(n, delay.min, len(tops))
-    if lift <= MAX_SDP_COST or cost > MAX_SDP_COST:
+    # the lift's own SDP is asked up to MAX_SDP_COST (a choice of method: not scaled); the
+    # functional's SDP is a budget (scaled by --effort, `auvform.effort`)
+    if lift <= MAX_SDP_COST or cost > scaled(MAX_SDP_COST):
         return Step()
     lower = max(ctx.rho)
     targets = [1 - 1e-6] if ctx.opt.quick else [1 - 1e-6, lower + 0.5 * (1 - lower)]
@@ -1023,7 +1029,8 @@ def dwell(ctx: Context) -> Step:
     for grp in ctx.groups:
         by_top = [[m for m in grp.modes if m.topology.name == nm] for nm in names]
         mats = [[m.matrix for m in ms] for ms in by_top]
-        dr = dwell_time_bound(mats, tau, sdp_solves=ctx.opt.sdp_solves)
+        solves = max(1, math.ceil(scaled(ctx.opt.sdp_solves)))  # a work budget: --effort
+        dr = dwell_time_bound(mats, tau, sdp_solves=solves)
         results.append((grp, by_top, dr))
     certified = all(dr.certified for _, _, dr in results)
     smallest = [dr.smallest_certified for _, _, dr in results]
@@ -1126,8 +1133,12 @@ def undecided(ctx: Context) -> Step:
         f"{lower:.6f} ≤ JSR ≤ {upper:.6f}"
     )
     notes = [n for grp in ctx.groups for n in grp.analysis.notes]
-    if notes:
-        text += f" ({notes[0]}; raise --search-depth or --product-work)"
+    # the steps a budget stopped, each with the option that would run it (`auvform.effort`);
+    # otherwise what the search found, without advice that could not change the verdict
+    knobs = [n for n in notes if "needs --" in n]
+    shown = knobs[:2] or notes[:1]
+    if shown:
+        text += f" ({'; '.join(shown)})"
     if ctx.dwell is not None:
         text += f"; no certificate or dwell-respecting witness for dwell {ctx.dwell} was found"
     return Step(decision=Decision("inconclusive", text, "undecided"))

@@ -41,7 +41,9 @@ class CertifyOptions:
 
     ``product_work`` bounds each product search in N³ units of matrix work, ``sdp_solves`` the
     SDP solves of a dwell bisection; ``simulation_steps`` fixes the confirming simulation's
-    length (default: long enough to show the verdict, at most 20,000 steps).
+    length (default: long enough to show the verdict, at most 20,000 steps). ``effort``
+    multiplies every work budget (`auvform.effort`: ``--effort``); None keeps the factor of
+    the caller's block (1 by default).
     """
 
     tol: float = 1e-9
@@ -52,6 +54,7 @@ class CertifyOptions:
     simulation_steps: int | None = None
     seed: int = 0
     quick: bool = False  # one permissive SDP question per mode set (screening in sweeps)
+    effort: float | None = None
     hints: tuple[tuple[np.ndarray, np.ndarray | None], ...] = field(
         default=(), compare=False, repr=False
     )

@@ -19,11 +19,13 @@ from auvform.cli.common import (
     FORMATS_ALL,
     AlphaOption,
     BetaOption,
+    EffortOption,
     PeriodOption,
     ProgressOption,
     QuietOption,
     TimingsOption,
     _check_output,
+    _effort,
     _fail,
     _format,
     _gains,
@@ -110,6 +112,7 @@ def certify(
             "verdicts never depend on the machine's speed); at least 1e6.",
         ),
     ] = "4e9",
+    effort: EffortOption = "1",
     save_certificate: Annotated[
         Path | None,
         typer.Option(
@@ -202,7 +205,9 @@ def certify(
         (search_depth, product_work),
         (output, save_certificate, certificates),
     )
-    opts = CertifyOptions(simulate=simulate, search_depth=depth, product_work=work)
+    opts = CertifyOptions(
+        simulate=simulate, search_depth=depth, product_work=work, effort=_effort(effort, fmt)
+    )
     workers = _check_workers(jobs, scheduler, certificates, fmt)
     if cache is not None and (scheduler is not None or (cache.exists() and not cache.is_dir())):
         _fail(f"--cache: {str(cache)!r} must be a local folder (and not with --scheduler)", fmt)
@@ -396,14 +401,17 @@ def certify_file(
     store status, fleet (None for a large or invalid one), warnings and error lines for
     stderr. An invalid file or an internal error becomes its result, never an exception that
     stops the gate."""
+    from auvform.effort import effort
+
     gains, opts, certificates, cache, vehicle = shared
     index, f = item
     fleets: dict[int, FleetConfig] = {}
     warnings: list[str] = []
     said: list[str] = []
-    r, status = _certify_one(
-        f, index, gains, opts, (certificates, cache), fleets, warnings, said, vehicle
-    )
+    with effort(opts.effort):  # --effort on every path: large fleets and the store too
+        r, status = _certify_one(
+            f, index, gains, opts, (certificates, cache), fleets, warnings, said, vehicle
+        )
     return r, status, fleets.get(index), warnings, said
 
 

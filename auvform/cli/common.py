@@ -102,6 +102,27 @@ ProgressOption = Annotated[
 ]
 
 SimulateQuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress on stderr.")]
+EffortOption = Annotated[
+    str,
+    typer.Option(
+        "--effort",
+        metavar="N",
+        help="Multiply every work budget by N (0.01–1e6; SDP, structured solver, product "
+        "search, growth proofs, eigenvalues, exact arithmetic, sweep grid and certifying "
+        "budget). Work units, never seconds: the same N gives the same answer on any "
+        "machine. A step skipped for its budget says which N would run it.",
+    ),
+]
+
+
+def _effort(text: str, fmt: str) -> float:
+    """``--effort`` parsed (`auvform.options.parse_effort`), or one line and exit 2."""
+    from auvform.options import OptionError, parse_effort
+
+    try:
+        return parse_effort(text)
+    except OptionError as exc:
+        _fail(str(exc), fmt, exc)
 
 
 def _version(value: bool) -> None:

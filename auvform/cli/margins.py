@@ -12,10 +12,12 @@ from auvform.cli.common import (
     FORMATS_TEXT_JSON,
     AlphaOption,
     BetaOption,
+    EffortOption,
     PeriodOption,
     ProgressOption,
     SimulateQuietOption,
     TextJsonFormat,
+    _effort,
     _fail,
     _format,
     _gains,
@@ -45,6 +47,7 @@ def margins(
     max_delay: Annotated[
         str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
     ] = "8",
+    effort: EffortOption = "1",
     quiet: SimulateQuietOption = False,
     progress: ProgressOption = None,
 ) -> None:
@@ -67,12 +70,16 @@ def margins(
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     from auvform.config import ConfigError
+    from auvform.effort import effort as effort_block
     from auvform.margins import margins as run_margins
+
+    factor = _effort(effort, fmt)
 
     try:
         fleet, held = _margins_fleet(_load(str(file)).with_gains(a, b, t))
         with _progress_view(quiet, progress).phase(f"bisecting the margins of {file}"):
-            m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
+            with effort_block(factor):  # every certify call's budgets times --effort
+                m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
     except ValueError as exc:

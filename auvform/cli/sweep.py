@@ -13,12 +13,14 @@ import typer
 
 from auvform.cli.common import (
     FORMATS_TEXT_JSON,
+    EffortOption,
     GridAxisOption,
     ProgressOption,
     SimulateQuietOption,
     TextJsonFormat,
     TimingsOption,
     _check_output,
+    _effort,
     _fail,
     _format,
     _load,
@@ -98,6 +100,7 @@ def sweep(
             "(needs the 'cluster' extra); the result is the same as locally.",
         ),
     ] = None,
+    effort: EffortOption = "1",
     quiet: SimulateQuietOption = False,
     progress: ProgressOption = None,
     timings: TimingsOption = False,
@@ -112,6 +115,9 @@ def sweep(
     fmt, top_v, margin_v, budget, delay_v = _parse_sweep_options(
         format, top, margin, (budget, time_limit), delay, out_file, plot
     )
+    from auvform.effort import effort as effort_block
+
+    factor = _effort(effort, fmt)  # every budget times --effort: the grid's, certifying's
     if scheduler is not None:
         from auvform.cluster import ClusterError, parse_address
 
@@ -123,7 +129,10 @@ def sweep(
         except ClusterError as exc:
             _fail(str(exc), fmt)
     t_start = time.perf_counter()
-    fleet, grid, about = _sweep_fleet_and_grid(file, fmt, (alpha, beta, T), delay, delay_v, varying)
+    with effort_block(factor):
+        fleet, grid, about = _sweep_fleet_and_grid(
+            file, fmt, (alpha, beta, T), delay, delay_v, varying
+        )
     if fleet.sparse:  # a large fleet: the grid on the sparse enclosure (auvform.large)
         from auvform.report.large import large_sweep
 
@@ -145,7 +154,8 @@ def sweep(
         from auvform.cluster import ClusterError
 
         try:
-            doc = sweep_document(fleet, result, top_v, certify_best, budget, scheduler)
+            with effort_block(factor):
+                doc = sweep_document(fleet, result, top_v, certify_best, budget, scheduler)
         except ClusterError as exc:
             _fail(str(exc), fmt)
     if about is not None:  # the delay was given in seconds: say what it became
@@ -264,14 +274,15 @@ def _sweep_fleet_and_grid(
     if fleet.delay is not None and fleet.delay.seconds is not None:
         fleet, about = _sweep_delay_in_samples(fleet, grid, fmt)
         d = fleet.delay
+    from auvform.effort import advice, scaled
     from auvform.sweep import MAX_SWEEP_WORK, grid_work
 
     work = grid_work(fleet, grid.points, d)
-    if work > MAX_SWEEP_WORK:
+    if work > scaled(MAX_SWEEP_WORK):
         _fail(
             f"--alpha/--beta/--T/--delay: the sweep of {grid.points} points would cost "
-            f"{work:.1e} work units (at most {MAX_SWEEP_WORK:.1e}): use fewer grid points "
-            "or a smaller delay range",
+            f"{work:.1e} work units (at most {scaled(MAX_SWEEP_WORK):.1e}): use fewer grid "
+            f"points or a smaller delay range; it {advice(work, MAX_SWEEP_WORK)}",
             fmt,
         )
     return fleet, grid, about
