@@ -22,7 +22,7 @@ geometry, spending structured-solver calls ("solves", counted, never timed):
 
 Every point is decided cheapest first: a product of at most 100 short products whose
 ρ(Π)^(1/k) > 1 rejects it (replayed on the full lifts); otherwise, per diagonal block of its
-SCC cascade (`auvform.sweep._block_modes`), the certificates of the nearest certified points
+SCC cascade (`auvform.pointcerts.block_modes`), the certificates of the nearest certified points
 are **re-verified on this point's own matrices** (`auvform.lmi.graphcert.verify_graph_certificate`,
 independently of the solver: a certificate is a proof for the matrices it is verified on,
 wherever it came from), and only then one call of `auvform.lmi.solve.solve_graph` **warm
@@ -45,14 +45,14 @@ import numpy as np
 
 from auvform import progress
 from auvform.effort import needed, scaled
+from auvform.pointcerts import TOL, block_modes, product_witness, switched_modes
 
 if TYPE_CHECKING:
     from auvform.config import FleetConfig
     from auvform.switching import QuadraticCertificate
 
-__all__ = ["MAX_ROUNDS", "REUSE_NEAREST", "FrontierSearch", "Helpers", "heavy", "search_best"]
+__all__ = ["MAX_ROUNDS", "REUSE_NEAREST", "FrontierSearch", "heavy", "search_best"]
 
-TOL = 1e-9  # certified only when the verified bound is below 1 − TOL (as `certify`)
 MAX_ROUNDS = 3
 """Structured-solver rounds per solve: a warm start from a neighbour certifies in one round
 where it can (the 6-follower line: 1 or 2), and a point without a quadratic function below one
@@ -64,24 +64,14 @@ TIGHTEN_ROUNDS = 3
 """Re-centred rounds that tighten the best point's rate (its settling time) once it is found."""
 
 
-def heavy(blocks: list[list[np.ndarray]]) -> bool:
-    """Whether some diagonal block's dense SDP is over `auvform.switching.MAX_SDP_COST` (a
-    choice of method, not a budget: the structured solver is faster there)."""
+def heavy(fleet: FleetConfig, c: dict[str, Any]) -> bool:
+    """Whether some diagonal block of candidate ``c``'s modes has a dense SDP over
+    `auvform.switching.MAX_SDP_COST` (a choice of method, not a budget: the structured solver
+    is faster there)."""
     from auvform.switching import MAX_SDP_COST, sdp_cost
 
+    blocks = block_modes(fleet, switched_modes(fleet, c["alpha"], c["beta"], c["T"])).blocks
     return any(sdp_cost(b[0].shape[0], len(b)) > MAX_SDP_COST for b in blocks)
-
-
-@dataclass(frozen=True)
-class Helpers:
-    """What the search takes from `auvform.sweep` (passed in: this module imports no sweep):
-    ``point(α, β, T)`` the block cascade of a point (`auvform.sweep._block_modes` of its
-    switched modes), ``witness(modes)`` the short-product lower bound and its sequence, and
-    ``confirm(fleet, rate, summary)`` the confirming simulation of a certified point."""
-
-    point: Callable[[float, float, float], Any]
-    witness: Callable[[list[np.ndarray]], tuple[float, tuple[int, ...]]]
-    confirm: Callable[[Any, float, str], Any]
 
 
 @dataclass
@@ -109,12 +99,10 @@ class FrontierSearch:
         ranked: list[dict[str, Any]],
         solves: int,
         out_of_time: Callable[[], bool],
-        helpers: Helpers,
     ) -> None:
         self.fleet, self.result, self.ranked = fleet, result, ranked
         self.max_solves = solves
         self.out_of_time = out_of_time
-        self.helpers = helpers
         self.solves = 0
         self.examined = 0
         self.reused = 0
@@ -181,7 +169,9 @@ class FrontierSearch:
     def point(self, ix: tuple[int, int, int]) -> Any:
         if ix not in self.points:
             c = self.entry(ix)
-            self.points[ix] = self.helpers.point(c["alpha"], c["beta"], c["T"])
+            self.points[ix] = block_modes(
+                self.fleet, switched_modes(self.fleet, c["alpha"], c["beta"], c["T"])
+            )
         return self.points[ix]
 
     def _nearest(self, ix: tuple[int, int, int], certified: bool) -> list[tuple[int, int, int]]:
@@ -206,7 +196,7 @@ class FrontierSearch:
         pt = self.point(ix)
         self.examined += 1
         progress.tick("certifying sweep points (structured solves)", self.solves, self.max_solves)
-        lower, seq = self.helpers.witness(pt.full)
+        lower, seq = product_witness(pt.full)
         if lower > 1.0 + TOL:
             self._reject(ix, c, seq, lower)
             return False
@@ -340,19 +330,19 @@ class FrontierSearch:
             if any(u) and all(shape[k] > 1 or u[k] == 0 for k in range(3))
         ]
         while step >= 1:
-            polls = []
+            polls: list[tuple[int, int, int]] = []
             for u in units:
-                ix = tuple(best[k] + step * u[k] for k in range(3))
-                if ix in self._rank_of and self._rank_of[ix] < self._rank_of[best]:  # type: ignore[index]
+                ix = (best[0] + step * u[0], best[1] + step * u[1], best[2] + step * u[2])
+                if ix in self._rank_of and self._rank_of[ix] < self._rank_of[best]:
                     polls.append(ix)
-            polls.sort(key=lambda ix: self._rank_of[ix])  # type: ignore[index]
+            polls.sort(key=lambda ix: self._rank_of[ix])
             moved = False
             for ix in polls:
-                got = self.attempt(ix)  # type: ignore[arg-type]
+                got = self.attempt(ix)
                 if got is None:
                     return best
                 if got:
-                    best, moved = ix, True  # type: ignore[assignment]
+                    best, moved = ix, True
                     break
             if not moved:
                 step //= 2
@@ -424,17 +414,22 @@ def search_best(
     result: Any,
     ranked: list[dict[str, Any]],
     top: int,
-    solves: int,
-    out_of_time: Callable[[], bool],
-    helpers: Helpers,
+    limits: tuple[int, Callable[[], float], float | None],
+    confirm: Callable[[FleetConfig, float, str], Any],
 ) -> tuple[list[dict[str, Any]], dict[str, Any] | None, list[str]]:
     """`FrontierSearch.first`, `~FrontierSearch.improve` and `~FrontierSearch.tighten`, then
-    the best point confirmed by simulation (``helpers.confirm``): (the ranked points with the
-    examined ones beyond the candidates, the best certified point or None, notes). ``solves``
-    is the budget of structured solves at effort 1 (``sweep --budget``; times ``--effort``).
+    the best point confirmed by simulation (``confirm(fleet, rate, summary)``, a
+    `CertifyResult`): (the ranked points with the examined ones beyond the candidates, the best
+    certified point or None, notes). ``limits`` are (the budget of structured solves at effort
+    1, ``sweep --budget``, times ``--effort``; the clock; the explicit deadline or None).
     """
+    solves, clock, deadline = limits
     search = FrontierSearch(
-        fleet, result, ranked, max(1, math.ceil(scaled(solves))), out_of_time, helpers
+        fleet,
+        result,
+        ranked,
+        max(1, math.ceil(scaled(solves))),
+        lambda: deadline is not None and clock() > deadline,
     )
     notes: list[str] = []
     best = search.first(top)
@@ -469,7 +464,7 @@ def search_best(
         f"stable under every switching sequence: {len(pt.blocks)} diagonal block"
         f"{'s' if len(pt.blocks) > 1 else ''}, verified quadratic bound max γ = {rate:.6f}"
     )
-    confirmed = helpers.confirm(fleet.with_gains(c["alpha"], c["beta"], c["T"]), rate, summary)
+    confirmed = confirm(fleet.with_gains(c["alpha"], c["beta"], c["T"]), rate, summary)
     c["verdict"] = confirmed.verdict
     c["settling_time"] = confirmed.settling_seconds
     c["certificate"] = {

@@ -17,7 +17,6 @@ that the file allows (docs/theory.md §3–§5).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -26,6 +25,8 @@ from functools import cached_property
 import numpy as np
 
 import auvform.certification.messages as msg
+from auvform.agemodel import AgeAnalysis, analyze_age, respects_age
+from auvform.certification.age import age_model, age_phrase
 from auvform.certification.evidence import (
     CertificateEvidence,
     CertifyOptions,
@@ -37,7 +38,6 @@ from auvform.certification.evidence import (
     Run,
     SwitchingWitness,
     UnreachableWitness,
-    Verdict,
     Witness,
 )
 from auvform.certification.modes import (
@@ -48,7 +48,9 @@ from auvform.certification.modes import (
     build_modes,
     eig_work,
     mode_memory,
+    respects_dwell,
 )
+from auvform.certification.steps import Decision, Step
 from auvform.config import FleetConfig
 from auvform.effort import advice, scaled
 from auvform.exact import FLINT_MAX_DIMENSION, exact_mode_stable
@@ -89,30 +91,6 @@ FLINT_NEAR = 1e-3
 """Modes with |ρ − 1| at most this get exact flint decisions of their large blocks."""
 FLINT_WORK = 4 * 160.0**4
 """Most Σ N⁴ of flint blocks per fleet (about four 160-dimensional blocks, a few seconds)."""
-
-
-@dataclass(frozen=True)
-class Decision:
-    """A settled verdict, with the key of the file it points at."""
-
-    verdict: Verdict
-    message: str
-    method: str
-    witness: Witness | None = None
-    rate: float | None = None
-    kappa: float | None = None
-    gamma: float | None = None  # the κ bound's contraction: ‖z(k)‖ ≤ κ γ^k ‖z(0)‖
-    key: str = "gains"
-    certificates: tuple[CertificateEvidence, ...] = ()
-
-
-@dataclass(frozen=True)
-class Step:
-    """What one decider found: checks to report, notes, and maybe the decision."""
-
-    checks: tuple[Check, ...] = ()
-    decision: Decision | None = None
-    notes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -235,6 +213,32 @@ class Context:
             )
             out.append(_Group(name, tuple(group), sa))
         return out
+
+    @property
+    def age(self) -> int | None:
+        """The age model's max_increase when it constrains the delay sequences, else None."""
+        d = self.fleet.delay
+        return None if d is None else d.age
+
+    @cached_property
+    def age_analysis(self) -> AgeAnalysis | None:
+        """The switched system on the walks of the age model's transition graph (topologies
+        switching freely), or None under the arbitrary model (`auvform.agemodel`)."""
+        if self.age is None:
+            return None
+        rho = dict(zip([m.ref for m in self.modes], self.rho))
+        return analyze_age(
+            [m.matrix for m in self.modes],
+            [m.ref for m in self.modes],
+            [int(m.delay or 0) for m in self.modes],
+            self.age,
+            tol=self.opt.tol,
+            max_depth=self.opt.search_depth,
+            max_work=self.opt.product_work,
+            replay_matrices=[m.full() for m in self.modes],
+            quick=self.opt.quick,
+            rhos=[rho[m.ref] for m in self.modes],
+        )
 
 
 def mode_rho(top: Topology, g: Gains3, delay: int | None) -> float:
@@ -788,6 +792,13 @@ def component_families(ctx: Context) -> Step:
         if sa.verdict == "unstable" and sa.witness is not None:
             w = sa.witness
             dw = _delay_witness(w)
+            if not respects_age(dw.sequence, ctx.age):
+                return Step(
+                    notes=(
+                        f"component {label}: the delays {msg.fmt_modes(dw.sequence)} grow, but "
+                        "the age model does not allow them; analysing the whole fleet",
+                    )
+                )
             text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
             check = Check(
                 "components",
@@ -926,6 +937,11 @@ def _per_mode_ok(ctx: Context) -> str:
 def _switching_check(ctx: Context, grp: _Group) -> Check:
     sa = grp.analysis
     what = _what(ctx) if grp.name == "all" else f"{_what(ctx)} {grp.name}"
+    holds = True if sa.verdict == "stable" else (False if sa.verdict == "unstable" else None)
+    if (
+        ctx.age is not None
+    ):  # the age model's question is another check's (auvform.certification.age)
+        what += " under every delay sequence (the arbitrary model, which covers the age model)"
     if sa.verdict == "stable":
         s = f"{what}: stable, JSR ≤ {sa.upper:.6f} ({sa.upper_method})"
     elif sa.verdict == "unstable" and sa.witness is not None:
@@ -933,11 +949,15 @@ def _switching_check(ctx: Context, grp: _Group) -> Check:
             f"{what}: unstable, the sequence {msg.fmt_modes(sa.witness.sequence)} grows "
             f"×{sa.witness.growth:.6f} per step"
         )
+        seq = [int(r.delay or 0) for r in sa.witness.sequence if isinstance(r, ModeRef)]
+        if not respects_age(seq, ctx.age):
+            s += f" (it raises the delay by more than {ctx.age} per step: not an age-model signal)"
+            holds = None
     else:
         s = f"{what}: undecided, {sa.lower:.6f} ≤ JSR ≤ {sa.upper:.6f}"
     return Check(
         "switching",
-        True if sa.verdict == "stable" else (False if sa.verdict == "unstable" else None),
+        holds,
         s,
         {
             "lower": sa.lower,
@@ -1000,24 +1020,6 @@ def switched_certify(ctx: Context) -> Step:
     )
 
 
-def _respects_dwell(seq: Sequence[ModeRef], dwell: int) -> bool:
-    """Every run of one topology, counted cyclically, lasts at least ``dwell`` samples."""
-    tops = [s.topology for s in seq]
-    if len(set(tops)) <= 1:
-        return True
-    k = next(i for i in range(len(tops)) if tops[i] != tops[i - 1])
-    rot = tops[k:] + tops[:k]  # starts at a switch
-    run = 1
-    for a, b in itertools.pairwise(rot):
-        if a == b:
-            run += 1
-        else:
-            if run < dwell:
-                return False
-            run = 1
-    return run >= dwell
-
-
 def dwell(ctx: Context) -> Step:
     """Topologies that switch no faster than every ``switching.dwell`` samples: certified by
     verified multiple Lyapunov functions, rejected by a proven dwell-respecting witness."""
@@ -1036,7 +1038,18 @@ def dwell(ctx: Context) -> Step:
     smallest = [dr.smallest_certified for _, _, dr in results]
     small = None if any(s is None for s in smallest) else max(s for s in smallest if s is not None)
     method = ", ".join(sorted({dr.method for _, _, dr in results}))
-    rejected = next(((g, bt, dr) for g, bt, dr in results if dr.witness is not None), None)
+    rejected = next(
+        (
+            (g, bt, dr)
+            for g, bt, dr in results
+            if dr.witness is not None
+            and respects_age(
+                [int(bt[gi][mi].delay or 0) for gi, mi, t in dr.witness for _ in range(t)],
+                ctx.age,
+            )
+        ),
+        None,
+    )
     data = {
         "dwell": tau,
         "dwell_certified": True if certified else (False if rejected else None),
@@ -1044,7 +1057,7 @@ def dwell(ctx: Context) -> Step:
         "dwell_method": method,
     }
     summary = (
-        f"switching no faster than every {tau} samples: "
+        f"switching no faster than {msg.every(tau)}: "
         + ("certified" if certified else ("refuted" if rejected else "undecided"))
         + f"; {'smallest certified dwell: ' + str(small) if small else 'no dwell time certified'}"
         + f" ({method})"
@@ -1057,7 +1070,7 @@ def dwell(ctx: Context) -> Step:
             Decision(
                 "certified",
                 f"{_per_mode_ok(ctx)}; arbitrary switching is not proven stable, but switching no "
-                f"faster than every {tau} samples is (smallest certified dwell: {small})",
+                f"faster than {msg.every(tau)} is (smallest certified dwell: {small})",
                 "dwell",
                 key="switching",
                 certificates=tuple(
@@ -1102,8 +1115,10 @@ def switched_reject(ctx: Context) -> Step:
         if grp.analysis.verdict != "unstable" or w is None:
             continue
         seq = tuple(s for s in w.sequence if isinstance(s, ModeRef))
-        if ctx.dwell is not None and not _respects_dwell(seq, ctx.dwell):
+        if ctx.dwell is not None and not respects_dwell(seq, ctx.dwell):
             continue
+        if not respects_age([int(s.delay or 0) for s in seq], ctx.age):
+            continue  # a witness of the arbitrary model that the age model does not allow
         if ctx.fleet.delay is None:
             sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth)
             text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
@@ -1128,15 +1143,21 @@ def undecided(ctx: Context) -> Step:
     """Nothing settled it: inconclusive, with the bounds and what stopped the search."""
     upper = max(grp.analysis.upper for grp in ctx.groups)
     lower = max(grp.analysis.lower for grp in ctx.groups)
+    notes = [n for grp in ctx.groups for n in grp.analysis.notes]
+    what = _what(ctx)
+    sa = ctx.age_analysis
+    if sa is not None:  # the age model's bounds: closed walks below, either certificate above
+        lower, upper = sa.lower, min(upper, sa.upper)
+        what += f" ({age_phrase(sa.max_increase)})"
     text = (
-        f"{_per_mode_ok(ctx)}, but stability under {_what(ctx)} is not proven either way: "
+        f"{_per_mode_ok(ctx)}, but stability under {what} is not proven either way: "
         f"{lower:.6f} ≤ JSR ≤ {upper:.6f}"
     )
-    notes = [n for grp in ctx.groups for n in grp.analysis.notes]
     # the steps a budget stopped, each with the option that would run it (`auvform.effort`);
     # otherwise what the search found, without advice that could not change the verdict
-    knobs = [n for n in notes if "needs --" in n]
-    shown = knobs[:2] or notes[:1]
+    said = (list(sa.notes) if sa is not None else []) + notes
+    knobs = [n for n in said if "needs --" in n]
+    shown = knobs[:2] or said[:1]
     if shown:
         text += f" ({'; '.join(shown)})"
     if ctx.dwell is not None:
@@ -1157,6 +1178,7 @@ DECIDERS: tuple[Decider, ...] = (
     per_mode,
     component_families,
     krasovskii,
+    age_model,
     switched_certify,
     dwell,
     switched_reject,
@@ -1173,6 +1195,23 @@ class Outcome:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
+def _fold_arbitrary_switching(checks: list[Check]) -> list[Check]:
+    """A dwell certificate answers the file's question; the analysis of *arbitrary* switching
+    (which the dwell time excludes) moves into the dwell check (``arbitrary_switching``), so a
+    certified verdict shows no "switching: no" row beside it."""
+    arbitrary = [c for c in checks if c.name == "switching"]
+    out = []
+    for c in checks:
+        if c.name == "switching":
+            continue
+        if c.name == "dwell" and arbitrary:
+            extra = "; ".join(f"arbitrary switching (not allowed): {a.summary}" for a in arbitrary)
+            data = {**c.data, "arbitrary_switching": [dict(a.data) for a in arbitrary]}
+            c = Check(c.name, c.holds, f"{c.summary}; {extra}", data, c.paper, c.method)
+        out.append(c)
+    return out
+
+
 def decide(ctx: Context, deciders: Sequence[Decider] = DECIDERS) -> Outcome:
     """Run the deciders in order until one settles the verdict."""
     checks: list[Check] = []
@@ -1182,5 +1221,7 @@ def decide(ctx: Context, deciders: Sequence[Decider] = DECIDERS) -> Outcome:
         checks.extend(step.checks)
         notes.extend(step.notes)
         if step.decision is not None:
+            if step.decision.verdict == "certified" and step.decision.method == "dwell":
+                checks = _fold_arbitrary_switching(checks)
             return Outcome(tuple(checks), step.decision, tuple(notes))
     raise AssertionError("the last decider always decides")  # pragma: no cover

@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from auvform.graphcert import GraphCertificate
 from auvform.spectra import settling_samples
 from auvform.switching import DwellCertificate, QuadraticCertificate
 
@@ -23,6 +24,7 @@ __all__ = [
     "DelayWitness",
     "DwellWitness",
     "EigenvalueWitness",
+    "InputProblem",
     "ModeRef",
     "ProductWitness",
     "Run",
@@ -186,14 +188,33 @@ Witness = (
 
 @dataclass(frozen=True, eq=False)
 class CertificateEvidence:
-    """A verified certificate and the modes (analysis matrices) it was verified on."""
+    """A verified certificate and the modes (analysis matrices) it was verified on.
+
+    ``path-dependent``: one function per delay node of the age model (``graph``, verified on
+    `auvform.agemodel.age_problem` of these modes with ``max_increase``; docs/theory.md §10).
+    """
 
     label: str
-    kind: Literal["quadratic", "per-mode", "dwell"]
+    kind: Literal["quadratic", "per-mode", "dwell", "path-dependent"]
     modes: tuple[ModeRef, ...]
     matrices: tuple[np.ndarray, ...]
     quadratic: QuadraticCertificate | None = None
     dwell: DwellCertificate | None = None
+    graph: GraphCertificate | None = None
+    max_increase: int | None = None
+
+
+@dataclass(frozen=True)
+class InputProblem:
+    """One problem of an invalid file: where (1-based line and column, or None), the key path,
+    the message, and ``text``, the whole ``file:line:column: key: message`` line (escaped)."""
+
+    file: str
+    line: int | None
+    column: int | None
+    key: str
+    message: str
+    text: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,6 +236,11 @@ class CertifyResult:
     method: str | None = None  # the decider that settled the verdict
     certificates: tuple[CertificateEvidence, ...] = ()
     notes: tuple[str, ...] = ()
+    column: int | None = None  # of ``line``, when known
+    errors: tuple[InputProblem, ...] = ()  # an invalid file: every problem found (the first
+    # is ``message``); ``errors_truncated``: the loader stopped at its limit (MAX_ERRORS)
+    errors_truncated: bool = False
+    delay_model: str | None = None  # `auvform.config.Delay.model`: what the verdict is about
 
     @property
     def settling_samples(self) -> float | None:

@@ -95,7 +95,14 @@ def certify(
         ),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write the report to this file.")
+        Path | None,
+        typer.Option(
+            "--output",
+            "-o",
+            metavar="FILE",
+            help="Write the report to FILE: .txt or .log (text, or github with -f github), "
+            ".json or .xml (JUnit); the suffix chooses the format.",
+        ),
     ] = None,
     simulate: Annotated[
         bool, typer.Option("--simulate/--no-simulate", help="Confirm each verdict by simulation.")
@@ -125,8 +132,9 @@ def certify(
         typer.Option(
             "--certificates",
             metavar="DIR",
-            help="Folder of stored certificates DIR/<stem>.cert.json: reuse each one that "
-            "still verifies against its file, solve (and store) the others.",
+            help="Folder of stored certificates DIR/<stem>.cert.json (created if missing, not "
+            "its parents): reuse each one that still verifies against its file, solve (and "
+            "store) the others.",
         ),
     ] = None,
     exclude: Annotated[
@@ -245,23 +253,34 @@ def _check_certify_options(
     search_depth, product_work = search
     output, save_certificate, certificates = outputs
 
-    fmt = _format(
-        format or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text"), FORMATS_ALL
-    )
+    given = _format(format, FORMATS_ALL) if format is not None else None
+    _check_output(output, "--output")  # a folder, device, FIFO or missing parent first
+    if output is not None:  # the suffix of -o chooses the format (auvform.report.outputs)
+        from auvform.report.outputs import OutputError, report_format
+
+        try:
+            given = report_format(output, "--output", given)
+        except OutputError as exc:
+            _fail(str(exc), given)
+    fmt = given or ("github" if os.environ.get("GITHUB_ACTIONS") == "true" else "text")
     gains = _gains(alpha, beta, T, fmt)
     try:
         depth, work = parse_certify_search(search_depth, product_work)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
-    _check_output(output, "--output")
     _check_output(save_certificate, "--save-certificate", (".npz", ".json"))
+    if certificates is not None:
+        from auvform.report.outputs import OutputError, check_dir_target
+
+        try:
+            check_dir_target(certificates, "--certificates")
+        except OutputError as exc:
+            _fail(str(exc), fmt)
     if certificates is not None and (alpha, beta, T) != (None, None, None):
         _fail(
             "--certificates cannot be combined with --alpha/--beta/--T (the store is keyed by file)",
             fmt,
         )
-    if certificates is not None and certificates.exists() and not certificates.is_dir():
-        _fail(f"--certificates: {str(certificates)!r} is not a folder", fmt)
     files = expand_paths(paths, exclude or ())
     if not files:
         _fail("no *.yaml or *.yml files found in " + ", ".join(map(str, paths)), fmt)
@@ -327,15 +346,12 @@ def _certify_files(
     ``--scheduler``) the files are certified in parallel (`auvform.cluster.ordered_map`) and
     still streamed in input order, with the same stderr lines: each file's result depends only
     on the file and the options."""
-    from auvform.cluster import ClusterError, ordered_map
-    from auvform.report.outputs import describe_os_error
+    import io
 
-    sink = None  # the -o file, opened before the work (a folder or missing parent is told at once)
-    if output is not None:
-        try:
-            sink = open(output, "w", encoding="utf-8")
-        except OSError as exc:
-            _fail(f"--output: cannot write {str(output)!r}: {describe_os_error(exc)}")
+    from auvform.cluster import ClusterError, ordered_map
+
+    # the -o file (checked before the work) is written atomically once every file is done
+    sink = io.StringIO() if output is not None else None
     stream = _ResultStream(fmt, sink, output)
     stream.timings = timings
     certificates, cache = stores
@@ -377,7 +393,7 @@ def _certify_files(
                 i += 1
                 seconds.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
-                _warn(w)
+                stream.warn(w)  # on stderr, or ::warning annotations
                 warnings += w
                 for line in said:
                     _say(line)
@@ -444,7 +460,7 @@ def _certify_one(
 
             return certify_large(fleet, opts), None
         fleets[index] = fleet
-        warnings += fleet_warnings(fleet)
+        warnings += fleet_warnings(fleet)  # told by the stream (stderr, or ::warning)
         if certificates is not None:
             from auvform.gate import certify_with_store
 
@@ -469,7 +485,7 @@ def _certify_one(
             r = vehicle_check(fleet, r, req)
     except ConfigError as exc:
         r = invalid_result(exc)
-        said.append(f"auvform: error: {exc}")
+        said.extend(f"auvform: error: {line}" for line in exc.lines())
     except Exception as exc:  # a bug: never certify, never hide it, never stop the gate
         r = internal_error_result(f, exc)
         said.append(f"auvform: internal error (please report): {f}: {type(exc).__name__}: {exc}")
@@ -531,8 +547,9 @@ def _save_json_certificate(result: Any, fleet: FleetConfig | None, path: Path) -
 
 class _ResultStream:
     """Prints each result as it is decided (text, github); JSON and JUnit are one document,
-    written when every file is done. Failures to write the -o file become one line and exit 2;
-    failures on stdout propagate to `_stdout_guard`.
+    written when every file is done. With -o the report is gathered in ``sink`` and written
+    atomically at the end (`auvform.report.outputs.write_text`); a failure to write it is one
+    line and exit 2; failures on stdout propagate to `_stdout_guard`.
 
     ``certificate_status`` (with ``--certificates``): per result "reused", "solved",
     "re-solved" or None (invalid file), written into the JSON document as ``"certificate"``.
@@ -546,33 +563,35 @@ class _ResultStream:
         self.delays: list[dict[str, Any] | None] = []  # delays given in seconds, per result
         self.timings = False  # --timings: wall-clock times in the JSON and JUnit documents
         if fmt == "text" and sink is not None:
-            from rich.console import Console
+            from auvform.cli.common import console_for
 
-            self.console = Console(file=sink, highlight=False, width=120)
+            self.console = console_for(sink)
         elif fmt == "text":
             self.console = _out()
 
     @contextlib.contextmanager
     def _writing(self) -> Iterator[None]:
+        yield
         if self.sink is None:
-            yield
             sys.stdout.flush()
-            return
-        try:
-            yield
-            if not self.sink.closed:
-                self.sink.flush()
-        except OSError as exc:
-            from auvform.report.outputs import describe_os_error
-
-            with contextlib.suppress(OSError):
-                self.sink.close()
-            _fail(f"--output: cannot write {str(self.output)!r}: {describe_os_error(exc)}")
 
     def _write(self, text: str) -> None:
         fh = self.sink if self.sink is not None else sys.stdout
         if text:
             fh.write(text if text.endswith("\n") else text + "\n")
+
+    def warn(self, warnings: Sequence[str]) -> None:
+        """Warnings about the input: ``::warning`` annotations in the github format (where the
+        errors go), otherwise lines on stderr."""
+        if not warnings:
+            return
+        if self.fmt != "github":
+            _warn(warnings)
+            return
+        from auvform.report.github import render_warnings
+
+        with self._writing():
+            self._write(render_warnings(warnings))
 
     def add(self, r: Any, fleet: FleetConfig | None = None) -> None:
         about = None  # a delay given in seconds: the samples it became, said with the result
@@ -620,6 +639,10 @@ class _ResultStream:
                 from auvform.report.junit import render_junit
 
                 self._write(render_junit(results, seconds if self.timings else None))
-        if self.sink is not None:
-            with self._writing():
-                self.sink.close()
+        if self.sink is not None and self.output is not None:
+            from auvform.report.outputs import OutputError, write_text
+
+            try:
+                write_text(self.output, self.sink.getvalue(), "--output")
+            except OutputError as exc:
+                _fail(str(exc))

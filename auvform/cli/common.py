@@ -37,22 +37,43 @@ app = typer.Typer(
 
 _consoles: dict[str, Console] = {}
 
+UNWRAPPED = 1_000_000
+"""The width of a console whose stream is not a terminal (a pipe, a file, a CI log): so wide
+that no line is ever broken by rich; a terminal keeps its own width."""
+
+
+def _is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError, OSError):  # closed, or not a real stream
+        return False
+
+
+def console_for(file: Any = None, stderr: bool = False) -> Console:
+    """A rich console on ``file`` (default stdout, or stderr): the terminal's width on a
+    terminal, and `UNWRAPPED` elsewhere, so a log or a file gets whole lines (rich would wrap
+    them at 80 columns, and a pipe's reader a sentence broken in two)."""
+    from rich.console import Console
+
+    stream = file if file is not None else (sys.stderr if stderr else sys.stdout)
+    wide = None if _is_terminal(stream) else UNWRAPPED
+    return Console(file=file, stderr=stderr, highlight=False, soft_wrap=False, width=wide)
+
 
 def _out() -> Console:
-    """The stdout console (created on first use: rich costs start-up time)."""
-    if "out" not in _consoles:
-        from rich.console import Console
-
-        _consoles["out"] = Console(highlight=False, soft_wrap=False)
-    return _consoles["out"]
+    """The stdout console (created on first use: rich costs start-up time); one per kind of
+    stream, since the commands' stdout is a terminal or not (`console_for`)."""
+    key = "out-terminal" if _is_terminal(sys.stdout) else "out"
+    if key not in _consoles:
+        _consoles[key] = console_for()
+    return _consoles[key]
 
 
 def _err() -> Console:
-    if "err" not in _consoles:
-        from rich.console import Console
-
-        _consoles["err"] = Console(stderr=True, highlight=False)
-    return _consoles["err"]
+    key = "err-terminal" if _is_terminal(sys.stderr) else "err"
+    if key not in _consoles:
+        _consoles[key] = console_for(stderr=True)
+    return _consoles[key]
 
 
 def _say(line: str) -> None:
@@ -142,8 +163,12 @@ def _main(
 
 
 def _fail(message: str, fmt: str | None = None, error: Any = None) -> NoReturn:
-    """Bad input: one line on stderr, an ``invalid`` document on stdout for JSON, exit 2."""
-    _say(f"auvform: error: {message}")
+    """Bad input: one line on stderr (one per problem when ``error`` is a `ConfigError` of a
+    file with several), an ``invalid`` document on stdout for JSON, exit 2."""
+    several = getattr(error, "errors", ())
+    lines = error.lines() if len(several) > 1 and str(error) == message else [message]
+    for line in lines:
+        _say(f"auvform: error: {line}")
     if fmt == "json":
         import json
 
@@ -152,8 +177,14 @@ def _fail(message: str, fmt: str | None = None, error: Any = None) -> NoReturn:
             "message": message,
             "file": getattr(error, "file", None),
             "line": getattr(error, "line", None),
+            "column": getattr(error, "column", None),
             "key": getattr(error, "key", None) or getattr(error, "flag", None),
         }
+        if several:
+            from auvform.report.json import problems_to_list
+
+            doc["errors"] = problems_to_list(several)
+            doc["errors_truncated"] = bool(getattr(error, "truncated", False))
         with _stdout_guard():
             _write_stdout(json.dumps(doc))
     raise typer.Exit(2)
@@ -251,13 +282,35 @@ def _check_output(path: Path | None, flag: str, suffixes: Sequence[str] | None =
         _fail(str(exc))
 
 
-def _write_or_fail(fn: Any, *args: Any) -> Any:
-    from auvform.report.outputs import OutputError
+def _check_plot_dir(path: Path | None, flag: str = "--plot") -> None:
+    """A folder of figures (`auvform.report.outputs.check_plot_dir`), checked before the work."""
+    if path is None:
+        return
+    from auvform.report.outputs import OutputError, check_plot_dir
+
+    try:
+        check_plot_dir(path, flag)
+    except OutputError as exc:
+        _fail(str(exc))
+
+
+def _say_figures(written: Sequence[Path], folder: Path) -> None:
+    """``auvform: wrote 2 figures to out/: region.png, region.svg`` on stderr."""
+    names = ", ".join(p.name for p in written)
+    _say(f"auvform: wrote {len(written)} figures to {folder}: {names}")
+
+
+def _write_or_fail(fn: Any, *args: Any, flag: str = "--plot") -> Any:
+    """Call a writer; its `OutputError` (or an `OSError` from a figure library) is one line
+    and exit 2."""
+    from auvform.report.outputs import OutputError, describe_os_error
 
     try:
         return fn(*args)
     except OutputError as exc:
         _fail(str(exc))
+    except OSError as exc:
+        _fail(f"{flag}: cannot write: {describe_os_error(exc)}")
 
 
 def _gains(alpha: str | None, beta: str | None, T: str | None, fmt: str) -> tuple[Any, Any, Any]:

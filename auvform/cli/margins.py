@@ -17,6 +17,7 @@ from auvform.cli.common import (
     ProgressOption,
     SimulateQuietOption,
     TextJsonFormat,
+    _check_plot_dir,
     _effort,
     _fail,
     _format,
@@ -25,7 +26,9 @@ from auvform.cli.common import (
     _out,
     _progress_view,
     _say,
+    _say_figures,
     _stdout_guard,
+    _write_or_fail,
     _write_stdout,
     app,
 )
@@ -47,6 +50,14 @@ def margins(
     max_delay: Annotated[
         str, typer.Option(metavar="D", help="Largest d_max tried for the delay margins (0–50).")
     ] = "8",
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="DIR",
+            help="Draw the margins into this folder (margins.png and margins.svg: the delay "
+            "bars and the gain box with every point tested; created, not its parents).",
+        ),
+    ] = None,
     effort: EffortOption = "1",
     quiet: SimulateQuietOption = False,
     progress: ProgressOption = None,
@@ -69,6 +80,7 @@ def margins(
         steps_v, max_delay_v = parse_margins_options(steps, max_delay)
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
+    _check_plot_dir(plot)
     from auvform.config import ConfigError
     from auvform.effort import effort as effort_block
     from auvform.margins import margins as run_margins
@@ -84,6 +96,10 @@ def margins(
         _fail(str(exc), fmt, exc)
     except ValueError as exc:
         _fail(str(exc), fmt)
+    if plot is not None:
+        from auvform.plot import plot_margins
+
+        _say_figures(_write_or_fail(plot_margins, m, plot, held is not None), plot)
     with _stdout_guard():
         if fmt == "json":
             import json

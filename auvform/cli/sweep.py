@@ -20,6 +20,7 @@ from auvform.cli.common import (
     TextJsonFormat,
     TimingsOption,
     _check_output,
+    _check_plot_dir,
     _effort,
     _fail,
     _format,
@@ -27,6 +28,7 @@ from auvform.cli.common import (
     _out,
     _progress_view,
     _say,
+    _say_figures,
     _stdout_guard,
     _warn,
     _write_or_fail,
@@ -68,7 +70,12 @@ def sweep(
         Path | None, typer.Option("--out", help="Write the grid to FILE.csv or FILE.npz.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw the feasible region to FILE.png, .svg or .pdf.")
+        Path | None,
+        typer.Option(
+            metavar="DIR",
+            help="Draw the feasible region into this folder (region.png and region.svg; the "
+            "folder is created, not its parents).",
+        ),
     ] = None,
     top: Annotated[
         str, typer.Option(metavar="K", help="Certify up to this many best points (1–100).")
@@ -212,7 +219,7 @@ def _parse_sweep_options(
     except OptionError as exc:
         _fail(str(exc), fmt, exc)
     _check_output(out_file, "--out", (".csv", ".npz"))
-    _check_output(plot, "--plot", (".png", ".svg", ".pdf"))
+    _check_plot_dir(plot)
     from auvform.sweep import CertifyBudget
 
     return fmt, top_v, margin_v, CertifyBudget(solves=budget_v, time_limit=limit_v), delay_v
@@ -253,6 +260,9 @@ def _sweep_fleet_and_grid(
         if d is None
         else ("0.01:0.5:40", "0.05:2:40", "0.1:0.5:3")
     )
+    if d is not None and d.seconds is not None and fleet.gains.T is not None:
+        # a delay in seconds is one sample range per T: the file's own T by default
+        defaults = (defaults[0], defaults[1], repr(float(fleet.gains.T)))
 
     def axis(text: str, name: str) -> Any:
         # the intended decimals (0.3, not linspace's 0.30000000000000004): these are what is
@@ -301,14 +311,15 @@ def _sweep_delay_in_samples(
     assert d is not None and d.seconds is not None
     periods = sorted({float(t) for t in grid.T})
     if len(periods) != 1:
+        own = fleet.gains.T if fleet.gains.T is not None else periods[0]
         _fail(
             f"{fleet.path}: the delay is given in seconds ({d.describe(None)} at the file's T), "
             f"which is a different sample range at each T of the grid "
             f"({', '.join(f'{t:g}' for t in periods)} s): sweep one T at a time (--T "
-            f"{periods[0]:g}) or give --delay MIN:MAX in samples",
+            f"{own:g}, the file's) or give --delay MIN:MAX in samples",
             fmt,
         )
-    at = Delay.from_seconds(*d.seconds, periods[0], d.varying)
+    at = Delay.from_seconds(*d.seconds, periods[0], d.varying, d.max_increase)
     try:
         fleet = fleet.with_delay(replace(at, seconds=None), source="--T")
     except ConfigError as exc:
@@ -348,12 +359,7 @@ def _write_sweep_outputs(
     if plot is not None:
         from auvform.plot import plot_sweep
 
-        try:
-            plot_sweep(
-                result, plot, best=doc["best"], paper=doc.get("file_gains"), title=fleet.name
-            )
-        except OSError as exc:
-            from auvform.report.outputs import describe_os_error
-
-            _fail(f"--plot: cannot write {str(plot)!r}: {describe_os_error(exc)}")
-        _say(f"auvform: wrote {plot}")
+        written = _write_or_fail(
+            plot_sweep, result, plot, doc["best"], doc.get("file_gains"), fleet.name
+        )
+        _say_figures(written, plot)

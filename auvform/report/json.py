@@ -18,6 +18,7 @@ VERDICTS = ("certified", "rejected", "inconclusive", "invalid")
 __all__ = [
     "delay_to_dict",
     "jsonable",
+    "problems_to_list",
     "result_to_dict",
     "results_to_json",
     "summary_counts",
@@ -47,6 +48,8 @@ def delay_to_dict(delay: Delay, T: float | None) -> dict[str, Any]:
     """A delay bound given in seconds: the samples it became at T, and the rounding used
     (`auvform.config.Delay.from_seconds`)."""
     out: dict[str, Any] = {"min": delay.min, "max": delay.max, "varying": delay.varying}
+    if delay.max_increase is not None:
+        out.update(max_increase=delay.max_increase, model=delay.model)
     if delay.seconds is not None:
         out.update(
             min_s=float(delay.seconds[0]),
@@ -67,6 +70,7 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
         "verdict": r.verdict,
         "message": r.message,
         "line": r.line,
+        "column": r.column,
         "key": r.key,
         "checks": [
             {
@@ -82,7 +86,11 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
         "witness": witness_to_dict(r.witness),
         "method": r.method,
         "notes": list(r.notes),
+        "delay_model": r.delay_model,
     }
+    if r.verdict == "invalid":  # every problem of the file, each at its own position
+        out["errors"] = problems_to_list(r.errors)
+        out["errors_truncated"] = r.errors_truncated
     if r.rate is not None:
         out["convergence"] = {
             "rate": r.rate,
@@ -93,6 +101,21 @@ def result_to_dict(r: CertifyResult) -> dict[str, Any]:
         }
     doc: dict[str, Any] = jsonable(out)
     return doc
+
+
+def problems_to_list(problems: Sequence[Any]) -> list[dict[str, Any]]:
+    """The problems of an invalid file (`auvform.certification.InputProblem`, or
+    `auvform.config.ConfigError`) as JSON objects: file, line, column, key, message."""
+    return [
+        {
+            "file": p.file,
+            "line": p.line,
+            "column": p.column,
+            "key": p.key or None,
+            "message": p.message,
+        }
+        for p in problems
+    ]
 
 
 def summary_counts(results: Sequence[CertifyResult]) -> dict[str, int]:

@@ -32,9 +32,30 @@ def _mark(holds: bool | None) -> Text:
     return Text("yes", style="green") if holds else Text("no", style="red")
 
 
+def _message_lines(r: CertifyResult) -> list[str]:
+    """The message, or for an invalid file every problem found (each its own line)."""
+    if r.verdict != "invalid" or len(r.errors) <= 1:
+        return [r.message]
+    lines = [p.text for p in r.errors]
+    if r.errors_truncated:
+        lines.append(f"stopped after {len(r.errors)} errors")
+    return lines
+
+
 def render_text(results: Sequence[CertifyResult], console: Console) -> None:
     for r in results:
         render_result(r, console)
+
+
+def delay_model_text(model: str) -> str:
+    """``age, max increase 1`` → what it allows, in words (`auvform.config.Delay.model`)."""
+    if model.startswith("age, max increase "):
+        m = int(model.rsplit(" ", 1)[1])
+        return (
+            f"age (the delay grows by at most {m} sample{'s' if m != 1 else ''} per sample "
+            "and may drop freely)"
+        )
+    return f"{model} (the delay may jump anywhere in its range at every sample)"
 
 
 def render_result(r: CertifyResult, console: Console, about: Sequence[str] = ()) -> None:
@@ -47,7 +68,10 @@ def render_result(r: CertifyResult, console: Console, about: Sequence[str] = ())
     if r.name:
         title.append(f"  ({escape(r.name)})", style="dim")
     console.print(title)
-    console.print(Text("  " + escape(r.message)))
+    for line in _message_lines(r):
+        console.print(Text("  " + escape(line)))
+    if r.delay_model is not None and r.delay_model != "constant":
+        console.print(Text(f"  delay model: {delay_model_text(r.delay_model)}", style="dim"))
     for line in about:
         console.print(Text("  " + escape(line), style="dim"))
     if r.checks:
