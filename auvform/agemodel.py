@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvform import progress
+from auvform.effort import advice, scaled
 from auvform.graphcert import (
     MAX_GRAPH_WORK,
     GraphCertificate,
@@ -200,10 +201,11 @@ def search_walks(
     lower = -1.0
     best_seq: tuple[int, ...] = (0,)
     upper, complete, count, stopped, depth = math.inf, True, 0, "depth", 0
+    next_work = math.inf
     for k in range(1, max_depth + 1):
         level = prods.shape[0] * unit * 3.0
         if work + level > max_work and k > 1:
-            stopped = "work"
+            stopped, next_work = "work", level
             break
         work += level
         progress.tick("product search on allowed transitions", k, max_depth)
@@ -252,7 +254,7 @@ def search_walks(
         seqs, prods = np.concatenate(new_seqs), np.concatenate(new_prods)
     if not complete and stopped == "depth":
         stopped = "width"
-    return ProductSearch(lower, best_seq, upper, depth, count, complete, stopped)
+    return ProductSearch(lower, best_seq, upper, depth, count, complete, stopped, work, next_work)
 
 
 def greedy_walk(
@@ -398,12 +400,13 @@ def _certificates(
             return best, method, solves
     problem = age_problem(mats, delays, max_increase)
     work = graph_round_work(problem)
-    if work > MAX_GRAPH_WORK:
+    if work > scaled(MAX_GRAPH_WORK):
         notes.append(
             f"quadratic functions per delay node ({len(problem.nodes)} nodes, "
             f"{len(problem.constraints)} LMIs on the {N}-dimensional state) would cost "
             f"{work:.1e} work units per round of the structured solver (at most "
-            f"{MAX_GRAPH_WORK:.1e}), so they were skipped"
+            f"{scaled(MAX_GRAPH_WORK):.1e}), so they were skipped; it "
+            + advice(work, MAX_GRAPH_WORK)
         )
         return best, method, solves
     gwork = GraphWork()
@@ -456,6 +459,7 @@ def analyze_age(
     Every budget counts work; the answer is the same on any machine.
     """
     t0 = time.monotonic()  # reported, never used in a decision
+    base_work, max_work = max_work, scaled(max_work)  # --effort (`auvform.effort`)
     mats = [np.asarray(A, dtype=float) for A in matrices]
     allowed = transitions(delays, max_increase)
     rhos = (
@@ -503,10 +507,16 @@ def analyze_age(
                 upper_method = f"products on walks of length ≤ {deep.depth} (Gripenberg)"
             if deep.lower > lower:
                 lower, search = deep.lower, deep
-            if deep.stopped_by in ("work", "width"):
+            if deep.stopped_by == "work":
                 notes.append(
                     f"the product search on walks stopped at depth {deep.depth} because of its "
-                    + ("work budget" if deep.stopped_by == "work" else "width limit")
+                    f"work budget; depth {deep.depth + 1} "
+                    + advice(deep.work + deep.next_work, base_work)
+                )
+            elif deep.stopped_by == "width":
+                notes.append(
+                    f"the product search on walks stopped at depth {deep.depth} because of its "
+                    "width limit (a memory bound: no option raises it)"
                 )
             if lower > 1 + tol and deep.lower >= lower:
                 witness = _witness(mats, labels, deep.best_sequence, lower, replay_matrices)

@@ -45,7 +45,17 @@ import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["MAX_EFFORT", "MIN_EFFORT", "advice", "effort", "factor", "needed", "scaled"]
+__all__ = [
+    "MAX_EFFORT",
+    "MIN_EFFORT",
+    "advice",
+    "count_advice",
+    "effort",
+    "factor",
+    "needed",
+    "scaled",
+    "scaled_count",
+]
 
 MIN_EFFORT = 0.01
 """Smallest ``--effort``: a hundredth of every budget (a quick screen)."""
@@ -84,6 +94,12 @@ def scaled(limit: float) -> float:
     return float(limit) * _FACTOR.get()
 
 
+def scaled_count(limit: int) -> int:
+    """A budget counted in whole steps (solves, candidates) times the current factor, rounded
+    up, at least 1."""
+    return max(1, math.ceil(scaled(limit)))
+
+
 def needed(cost: float, limit: float) -> float:
     """The smallest round factor (1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 times a power of ten) at which
     ``cost`` fits in ``limit`` (a budget at effort 1): ``limit × needed ≥ cost``; inf when no
@@ -111,3 +127,9 @@ def advice(cost: float, limit: float) -> str:
     if not math.isfinite(f):
         return f"cannot run at any --effort (about {cost:.1e} work units)"
     return f"needs --effort {f:g} (about {cost:.1e} work units)"
+
+
+def count_advice(spent: int) -> str:
+    """What one more step of a budget of whole steps needs, once ``spent`` (the scaled count,
+    `scaled_count`) are used up: "the next one needs --effort N"."""
+    return f"the next one needs --effort {needed(spent + 1, spent / factor()):g}"

@@ -11,8 +11,8 @@ further down the ranking, towards the file's own gains. So the search here works
 ranking (every exactly feasible grid point, from the sweep's ρ array) and on the grid's
 geometry, spending structured-solver calls ("solves", counted, never timed):
 
-1. **a first certified point**: the ``top`` best-ranked points, then every tenth of the ranking
-   (ranks 1 … top, then top + k·n/10), until one is certified;
+1. **a first certified point**: the best-ranked point, then every tenth of the ranking
+   (rank 1, then top + 1 + k·n/10), until one is certified;
 2. **a pattern search towards better ranks** from the best certified point c: poll the grid
    points c + s·u (u a unit step along α, β, T and the diagonals) ranked better than c, best
    rank first; the first one certified becomes c; when none is, halve s. It stops at s = 0,
@@ -39,29 +39,55 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
 from auvform import progress
-from auvform.effort import needed, scaled
+from auvform.effort import count_advice, scaled, scaled_count
 from auvform.pointcerts import TOL, block_modes, product_witness, switched_modes
 
 if TYPE_CHECKING:
     from auvform.config import FleetConfig
     from auvform.switching import QuadraticCertificate
 
-__all__ = ["MAX_ROUNDS", "REUSE_NEAREST", "FrontierSearch", "heavy", "search_best"]
+__all__ = [
+    "MAX_ROUNDS",
+    "REUSE_NEAREST",
+    "FrontierSearch",
+    "heavy",
+    "scaled_budget",
+    "search_best",
+]
 
-MAX_ROUNDS = 3
-"""Structured-solver rounds per solve: a warm start from a neighbour certifies in one round
-where it can (the 6-follower line: 1 or 2), and a point without a quadratic function below one
-stops after two (no margin at γ = 1, the excess above one not halved)."""
+MAX_ROUNDS = 2
+"""Structured-solver rounds per solve from the preconditioner or an uncertified point's function
+(the 6-follower line with the paper's gains: the first round verifies 1.0001, the second
+0.99988, `auvform.lmi.solve`); a point without a quadratic function below one stops there."""
+WARM_ROUNDS = 1
+"""Rounds of a solve warm started from a certified neighbour's function: on the 6-follower line
+every point such a start certified, it certified in the first round (a second round only
+confirmed a failure, at twice the cost)."""
 REUSE_NEAREST = 3
 """Certified points, nearest on the grid first, whose certificates are re-verified at a point
 before it is solved."""
+_B = TypeVar("_B")
 TIGHTEN_ROUNDS = 3
 """Re-centred rounds that tighten the best point's rate (its settling time) once it is found."""
+
+
+def scaled_budget(budget: _B) -> _B:
+    """A `auvform.sweep.CertifyBudget` with its counts (candidates, solves) times the current
+    ``--effort`` factor (`auvform.effort.scaled_count`); its time limit, a clock, unchanged."""
+    import dataclasses
+
+    b: Any = budget
+    return cast(
+        "_B",
+        dataclasses.replace(
+            b, candidates=scaled_count(b.candidates), solves=scaled_count(b.solves)
+        ),
+    )
 
 
 def heavy(fleet: FleetConfig, c: dict[str, Any]) -> bool:
@@ -268,11 +294,14 @@ class FrontierSearch:
         from auvform.lmi import LyapunovGraph, solve_graph
         from auvform.switching import MAX_LMI_WORK
 
-        start = None
-        for j in self._nearest(ix, certified=False):
+        start, rounds = None, MAX_ROUNDS
+        # the nearest certified point's function first (one round), else the nearest examined
+        for j in self._nearest(ix, certified=True) + self._nearest(ix, certified=False):
             P = self.seen[j].start[b] if b < len(self.seen[j].start) else None
             if P is not None and P.shape == blk[0].shape:
                 start = [P]
+                if self.seen[j].certs is not None:  # a certified neighbour's function
+                    rounds = WARM_ROUNDS
                 break
         graph = LyapunovGraph.common(blk)
         found: list[QuadraticCertificate] = []
@@ -293,7 +322,7 @@ class FrontierSearch:
                 check=check,
                 stop_below=1.0 - TOL,
                 max_work=scaled(MAX_LMI_WORK),
-                max_rounds=MAX_ROUNDS,
+                max_rounds=rounds,
             )
         except ValueError:  # a start that is not positive definite here: begin afresh
             run = solve_graph(
@@ -307,11 +336,13 @@ class FrontierSearch:
     # ------------------------------------------------------------------ the search
 
     def first(self, top: int) -> tuple[int, int, int] | None:
-        """The ``top`` best-ranked points, then every tenth of the ranking, until one is
-        certified (None: none was, or the budget or time ran out: `stopped`)."""
+        """The best-ranked point, then every tenth of the ranking from rank ``top`` + 1, until
+        one is certified (None: none was, or the budget or time ran out: `stopped`). Not the
+        ``top`` best one by one: on these fleets they are rarely certifiable (module doc), and
+        the pattern search climbs back towards them from the first certified point."""
         n = len(self._order)
         stride = max(1, (n - top) // 10)
-        for r in list(range(min(top, n))) + list(range(top, n, stride)):
+        for r in [0, *range(max(1, top), n, stride)]:
             got = self.attempt(self._order[r])
             if got is None:
                 return None
@@ -420,15 +451,16 @@ def search_best(
     """`FrontierSearch.first`, `~FrontierSearch.improve` and `~FrontierSearch.tighten`, then
     the best point confirmed by simulation (``confirm(fleet, rate, summary)``, a
     `CertifyResult`): (the ranked points with the examined ones beyond the candidates, the best
-    certified point or None, notes). ``limits`` are (the budget of structured solves at effort
-    1, ``sweep --budget``, times ``--effort``; the clock; the explicit deadline or None).
+    certified point or None, notes). ``limits`` are (the budget of structured solves,
+    ``sweep --budget`` times ``--effort``: `scaled_budget`; the clock; the explicit deadline or
+    None).
     """
     solves, clock, deadline = limits
     search = FrontierSearch(
         fleet,
         result,
         ranked,
-        max(1, math.ceil(scaled(solves))),
+        solves,
         lambda: deadline is not None and clock() > deadline,
     )
     notes: list[str] = []
@@ -442,9 +474,8 @@ def search_best(
         )
     elif search.stopped == "solves":
         notes.append(
-            f"work budget of {search.max_solves} structured solves used up; the next one needs "
-            f"--effort {needed(search.max_solves + 1, solves):g} (or --budget "
-            f"{search.max_solves + 1})"
+            f"work budget of {search.max_solves} structured solves used up; "
+            + count_advice(search.max_solves)
         )
     notes.append(
         f"examined {search.examined} points with {search.solves} structured solves "
@@ -473,11 +504,17 @@ def search_best(
         "blocks": [int(b[0].shape[0]) for b in pt.blocks],
         "gammas": [float(v.gamma) for v in certs],
     }
-    if c["rank"] > top:
+    if c["rank"] > 1:
+        tried = sum(1 for j in search.seen if search._rank_of[j] < c["rank"] - 1)
         notes.append(
-            f"the {top} best points were not certified; the best certified one is rank "
-            f"{c['rank']}, a local optimum of the rank over the certified region (no grid "
-            "neighbour ranked better was certified), not a proof that none is"
+            f"the best certified point found is rank {c['rank']} ({tried} better-ranked points "
+            "were tried and not certified): "
+            + (
+                "where the budget stopped the search, not a local optimum"
+                if search.stopped
+                else "a local optimum of the rank over the certified region (no grid neighbour "
+                "ranked better was certified), not a proof that none is"
+            )
         )
     if confirmed.verdict != "certified":
         notes.append("the simulation did not confirm the best point (please report)")

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auvform import progress
+from auvform.effort import scaled
 from auvform.lmi import GraphCertificate, LyapunovGraph
 from auvform.switching import MAX_LMI_WORK
 
@@ -130,7 +131,7 @@ def graph_certificate(
     estimate (at least one: only a bound)."""
     from auvform.lmi import solve_graph
 
-    if graph_round_work(problem) > MAX_GRAPH_WORK:
+    if graph_round_work(problem) > scaled(MAX_GRAPH_WORK):  # --effort (`auvform.effort`)
         return None
     graph = problem.graph()
     best: list[GraphCertificate] = []
@@ -145,7 +146,9 @@ def graph_certificate(
 
     progress.tick_item("structured LMI solves (graph)", 1.0, [1.0])
     stop = 1.0 if target is None else min(1.0, target)
-    run = solve_graph(graph, start=start, check=check, stop_below=stop, max_work=MAX_GRAPH_WORK)
+    run = solve_graph(
+        graph, start=start, check=check, stop_below=stop, max_work=scaled(MAX_GRAPH_WORK)
+    )
     if work is not None:
         work.solves += len(run.rounds)
     return best[0] if best else None

@@ -47,6 +47,7 @@ import numpy as np
 
 from auvform import frontier, progress
 from auvform.config import Delay, FleetConfig
+from auvform.effort import count_advice
 from auvform.options import parse_grid_axis
 from auvform.pointcerts import TOL
 from auvform.pointcerts import Point as _Point
@@ -796,10 +797,9 @@ def certify_best(
 
     Returns (ranked candidates with the verdicts found, the best certified point or None, notes).
     """
-    if budget is None:
-        budget = CertifyBudget()
-    elif not isinstance(budget, CertifyBudget):
-        budget = CertifyBudget(solves=int(budget))
+    if not isinstance(budget, CertifyBudget):
+        budget = CertifyBudget() if budget is None else CertifyBudget(solves=int(budget))
+    budget = frontier.scaled_budget(budget)  # the counts times --effort (`auvform.effort`)
     ranked = ranked_candidates(result)
     if not ranked:
         return ranked, None, ["no grid point is exactly feasible"]
@@ -841,7 +841,7 @@ def _certify_best_direct(
     found: dict[int, tuple[str, str | None, float | None]] = {}
     for pos, i in enumerate(order):
         if tried >= budget.candidates:
-            notes.append(f"work budget of {budget.candidates} candidates used up")
+            notes.append(f"{budget.candidates} candidates used up; {count_advice(tried)}")
             break
         if deadline is not None and clock() > deadline:
             notes.append(
@@ -1030,7 +1030,7 @@ def _certify_best_switched(
             "candidates: this result depends on the machine's speed"
         )
     elif stopped == "solves":
-        notes.append(f"work budget of {budget.solves} SDP solves used up")
+        notes.append(f"{budget.solves} SDP solves used up; {count_advice(budget.solves)}")
     notes.append(
         f"examined {search.examined} candidates with {search.work[0]} SDP solves "
         "(block-triangular SCC cascade, certificates reused across candidates)"
