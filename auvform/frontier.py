@@ -342,12 +342,14 @@ class FrontierSearch:
         the pattern search climbs back towards them from the first certified point."""
         n = len(self._order)
         stride = max(1, (n - top) // 10)
-        for r in [0, *range(max(1, top), n, stride)]:
-            got = self.attempt(self._order[r])
+        ranks: list[int] = [0, *range(max(1, top), n, stride)]
+        for r in ranks:
+            ix = self._order[r]
+            got = self.attempt(ix)
             if got is None:
                 return None
             if got:
-                return self._order[r]
+                return ix
         return None
 
     def improve(self, best: tuple[int, int, int]) -> tuple[int, int, int]:
