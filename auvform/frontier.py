@@ -115,7 +115,8 @@ class FrontierSearch:
 
     ``ranked`` are the sweep's candidates (dicts with rank, alpha, beta, T, rho) and
     ``result`` its `auvform.sweep.SweepResult`; with the ρ array kept, every feasible grid point
-    is in the ranking, else the candidates only.
+    is in the ranking, else the candidates only. ``reuse`` False certifies every point from
+    scratch (no neighbour's certificate, no warm start): the naive baseline of bench/tune.py.
     """
 
     def __init__(
@@ -125,10 +126,12 @@ class FrontierSearch:
         ranked: list[dict[str, Any]],
         solves: int,
         out_of_time: Callable[[], bool],
+        reuse: bool = True,
     ) -> None:
         self.fleet, self.result, self.ranked = fleet, result, ranked
         self.max_solves = solves
         self.out_of_time = out_of_time
+        self.reuse = reuse  # False: every point from scratch (the naive baseline of bench/)
         self.solves = 0
         self.examined = 0
         self.reused = 0
@@ -171,6 +174,8 @@ class FrontierSearch:
         r = self._rank_of[ix]
         if r < len(self.ranked):
             return self.ranked[r]
+        if ix in self._entries:  # examined: the dict the results are written into
+            return self._entries[ix]
         g = self.result.grid
         assert self.result.rho is not None  # only the array extends the ranking
         return {
@@ -277,7 +282,7 @@ class FrontierSearch:
     ) -> QuadraticCertificate | None:
         """The certificate of one of the `REUSE_NEAREST` nearest certified points, verified on
         this block's own matrices, or None (re-verified here, never trusted)."""
-        for j in self._nearest(ix, certified=True)[:REUSE_NEAREST]:
+        for j in self._nearest(ix, certified=True)[:REUSE_NEAREST] if self.reuse else []:
             certs = self.seen[j].certs
             assert certs is not None
             got = _verified([certs[b].P], blk, "re-verified at a neighbouring point")
@@ -296,7 +301,8 @@ class FrontierSearch:
 
         start, rounds = None, MAX_ROUNDS
         # the nearest certified point's function first (one round), else the nearest examined
-        for j in self._nearest(ix, certified=True) + self._nearest(ix, certified=False):
+        near = self._nearest(ix, certified=True) + self._nearest(ix, certified=False)
+        for j in near if self.reuse else []:
             P = self.seen[j].start[b] if b < len(self.seen[j].start) else None
             if P is not None and P.shape == blk[0].shape:
                 start = [P]
@@ -480,7 +486,8 @@ def search_best(
             + count_advice(search.max_solves)
         )
     notes.append(
-        f"examined {search.examined} points with {search.solves} structured solves "
+        f"examined {search.examined} point{'s' if search.examined != 1 else ''} with "
+        f"{search.solves} structured solve{'s' if search.solves != 1 else ''} "
         f"({search.reused} block certificates were a neighbour's, re-verified on the point's "
         "own modes; solves warm started from the nearest point's function)"
     )

@@ -129,13 +129,15 @@ def test_the_sweep_returns_a_certified_best_point_through_the_structured_solver(
     assert best["verdict"] == "certified"
     assert "structured interior point" in best["certificate"]["method"]
     assert max(best["certificate"]["gammas"]) < 1.0
-    assert any("structured solves" in n for n in doc["notes"])
+    assert any("structured solve" in n for n in doc["notes"])
     fleet = load(str(line3))
     pt = frontier.block_modes(
         fleet, frontier.switched_modes(fleet, best["alpha"], best["beta"], best["T"])
     )
     assert best["rank"] == 1 or any("better-ranked points" in n for n in doc["notes"])
     assert pt.blocks  # the best point's modes exist (its certificate was verified on them)
+    row = next(c for c in doc["top"] if c["rank"] == best["rank"])
+    assert row["verdict"] == "certified" and row["settling_time"] == best["settling_time"] > 0
 
 
 def test_a_used_up_solve_budget_names_the_effort_that_goes_on(line3, monkeypatch):
@@ -151,7 +153,7 @@ def test_a_used_up_solve_budget_names_the_effort_that_goes_on(line3, monkeypatch
         line3, "--budget", "1", "--effort", "2", alpha="0.3:0.9:3", beta="1:3:3"
     )
     examined2 = next(n for n in doc2["notes"] if n.startswith("examined"))
-    assert "with 1 structured solves" in examined and "with 1 structured" not in examined2
+    assert "with 1 structured solve " in examined and "with 1 structured" not in examined2
     assert not any(
         "structured solves used up; the next one needs --effort 2" in n for n in doc2["notes"]
     )
