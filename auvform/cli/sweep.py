@@ -89,7 +89,9 @@ def sweep(
     budget: Annotated[
         str,
         typer.Option(
-            metavar="N", help="SDP solves allowed for certifying candidates (work, not seconds)."
+            metavar="N",
+            help="SDP (or structured-solver) solves allowed for certifying candidates, times "
+            "--effort (work, not seconds).",
         ),
     ] = "40",
     time_limit: Annotated[
