@@ -129,7 +129,9 @@ def advice(cost: float, limit: float) -> str:
     return f"needs --effort {f:g} (about {cost:.1e} work units)"
 
 
-def count_advice(spent: int) -> str:
-    """What one more step of a budget of whole steps needs, once ``spent`` (the scaled count,
-    `scaled_count`) are used up: "the next one needs --effort N"."""
-    return f"the next one needs --effort {needed(spent + 1, spent / factor()):g}"
+def count_advice(spent: int, what: str) -> str:
+    """The note of a budget of whole steps (``what``: "SDP solves") used up after ``spent``
+    (the scaled count, `scaled_count`): "work budget of 40 SDP solves used up; the next one
+    needs --effort 1.5"."""
+    f = needed(spent + 1, spent / factor())
+    return f"work budget of {spent} {what} used up; the next one needs --effort {f:g}"

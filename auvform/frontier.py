@@ -12,7 +12,7 @@ ranking (every exactly feasible grid point, from the sweep's ρ array) and on th
 geometry, spending structured-solver calls ("solves", counted, never timed):
 
 1. **a first certified point**: the best-ranked point, then every tenth of the ranking
-   (rank 1, then top + 1 + k·n/10), until one is certified;
+   (rank 1, then ranks top + 1 + k·⌊(n − top)/10⌋), until one is certified;
 2. **a pattern search towards better ranks** from the best certified point c: poll the grid
    points c + s·u (u a unit step along α, β, T and the diagonals) ranked better than c, best
    rank first; the first one certified becomes c; when none is, halve s. It stops at s = 0,
@@ -26,9 +26,11 @@ SCC cascade (`auvform.pointcerts.block_modes`), the certificates of the nearest 
 are **re-verified on this point's own matrices** (`auvform.lmi.graphcert.verify_graph_certificate`,
 independently of the solver: a certificate is a proof for the matrices it is verified on,
 wherever it came from), and only then one call of `auvform.lmi.solve.solve_graph` **warm
-started** from the nearest examined point's function (``start=``; certified or not: a start is a
-coordinate system, never evidence), its candidates verified the same way. Nothing the solver
-returns is trusted; a wrong warm start or a failed round can only fail to certify.
+started** from the nearest certified point's function (``start=``, one round: `WARM_ROUNDS`; a
+start is a coordinate system, never evidence), or, before any point is certified, from the
+solver's preconditioner (a first round whose rate is above 1 + `FIRST_ROUND_CUT` goes no
+further), its candidates verified the same way. Nothing the solver returns is trusted; a wrong
+warm start or a failed round can only fail to certify.
 
 Blocks whose dense SDP is within ``MAX_SDP_COST`` never come here: `auvform.sweep` keeps its
 SDP search for them (the paper's fleets).
@@ -64,6 +66,10 @@ MAX_ROUNDS = 2
 """Structured-solver rounds per solve from the preconditioner or an uncertified point's function
 (the 6-follower line with the paper's gains: the first round verifies 1.0001, the second
 0.99988, `auvform.lmi.solve`); a point without a quadratic function below one stops there."""
+FIRST_ROUND_CUT = 0.1
+"""A solve whose first round's floating-point rate exceeds 1 + FIRST_ROUND_CUT goes no further:
+on the 6-follower line every point certified had a first-round rate of 1.002 to 1.006, every
+point not certified 1.8 to 130 (a heuristic that can only lose a certificate, never make one)."""
 WARM_ROUNDS = 1
 """Rounds of a solve warm started from a certified neighbour's function: on the 6-follower line
 every point such a start certified, it certified in the first round (a second round only
@@ -103,7 +109,7 @@ def heavy(fleet: FleetConfig, c: dict[str, Any]) -> bool:
 @dataclass
 class _Seen:
     """What is known at one grid point: its verdict, its certificates (one per block) and the
-    last function found per block (certified or not: warm starts only)."""
+    function per block a warm start may begin from (a certified point's own)."""
 
     verdict: str
     certs: list[QuadraticCertificate] | None = None
@@ -294,20 +300,20 @@ class FrontierSearch:
     def _solve(
         self, ix: tuple[int, int, int], b: int, blk: list[np.ndarray]
     ) -> tuple[QuadraticCertificate | None, np.ndarray | None]:
-        """One structured solve on block ``b`` warm started from the nearest examined point's
-        function: its certificate (verified) or None, and its best function (for later starts)."""
+        """One structured solve on block ``b`` (module doc: from the nearest certified point's
+        function, else from the preconditioner): its certificate (verified) or None, and its
+        best function."""
         from auvform.lmi import LyapunovGraph, solve_graph
         from auvform.switching import MAX_LMI_WORK
 
         start, rounds = None, MAX_ROUNDS
-        # the nearest certified point's function first (one round), else the nearest examined
-        near = self._nearest(ix, certified=True) + self._nearest(ix, certified=False)
-        for j in near if self.reuse else []:
+        # the nearest certified point's function (one round), else from the preconditioner: an
+        # uncertified point's function is a worse start (on the 6-follower line the first
+        # certified point of the ranking's tenths failed from its neighbour's, not afresh)
+        for j in self._nearest(ix, certified=True) if self.reuse else []:
             P = self.seen[j].start[b] if b < len(self.seen[j].start) else None
             if P is not None and P.shape == blk[0].shape:
-                start = [P]
-                if self.seen[j].certs is not None:  # a certified neighbour's function
-                    rounds = WARM_ROUNDS
+                start, rounds = [P], WARM_ROUNDS
                 break
         graph = LyapunovGraph.common(blk)
         found: list[QuadraticCertificate] = []
@@ -321,22 +327,36 @@ class FrontierSearch:
             return got.gamma
 
         self.solves += 1
-        try:
-            run = solve_graph(
-                graph,
-                start=start,
-                check=check,
-                stop_below=1.0 - TOL,
-                max_work=scaled(MAX_LMI_WORK),
-                max_rounds=rounds,
+        budget = scaled(MAX_LMI_WORK)
+
+        def run(begin: list[np.ndarray] | None, k: int, work: float) -> Any:
+            return solve_graph(
+                graph, start=begin, check=check, stop_below=1.0 - TOL, max_work=work, max_rounds=k
             )
-        except ValueError:  # a start that is not positive definite here: begin afresh
-            run = solve_graph(
-                graph, check=check, stop_below=1.0 - TOL, max_work=scaled(MAX_LMI_WORK),
-                max_rounds=MAX_ROUNDS,
-            )  # fmt: skip
+
+        if rounds == WARM_ROUNDS:
+            try:
+                got = run(start, rounds, budget)
+                best = found[0] if found and found[0].gamma < 1.0 - TOL else None
+                assert start is not None  # a certified neighbour's function
+                fn = got.functions[0] if got.functions is not None else start[0]
+                return best, fn
+            except ValueError:  # not positive definite here: from the preconditioner
+                start = None
+        # one round, unchecked (its function is kept even when it does not verify), then the
+        # rest only when its rate is within FIRST_ROUND_CUT of one
+        try:
+            one = solve_graph(graph, start=start, max_work=budget, max_rounds=1)
+        except ValueError:
+            one = solve_graph(graph, max_work=budget, max_rounds=1)
+        if one.functions is None:
+            return None, start[0] if start else None
+        fn = one.functions[0]
+        if check(one.functions) >= 1.0 - TOL and one.rate <= 1.0 + FIRST_ROUND_CUT:
+            more = run(list(one.functions), MAX_ROUNDS - 1, budget - one.work)
+            if more.functions is not None:
+                fn = more.functions[0]
         best = found[0] if found and found[0].gamma < 1.0 - TOL else None
-        fn = run.functions[0] if run.functions is not None else (start[0] if start else None)
         return best, fn
 
     # ------------------------------------------------------------------ the search
@@ -481,15 +501,12 @@ def search_best(
             "on the machine's speed"
         )
     elif search.stopped == "solves":
-        notes.append(
-            f"work budget of {search.max_solves} structured solves used up; "
-            + count_advice(search.max_solves)
-        )
+        notes.append(count_advice(search.max_solves, "structured solves"))
     notes.append(
         f"examined {search.examined} point{'s' if search.examined != 1 else ''} with "
         f"{search.solves} structured solve{'s' if search.solves != 1 else ''} "
         f"({search.reused} block certificates were a neighbour's, re-verified on the point's "
-        "own modes; solves warm started from the nearest point's function)"
+        "own modes; solves warm started from the nearest certified point's function)"
     )
     ranked_out = search.extended()
     if best is None:

@@ -841,7 +841,7 @@ def _certify_best_direct(
     found: dict[int, tuple[str, str | None, float | None]] = {}
     for pos, i in enumerate(order):
         if tried >= budget.candidates:
-            notes.append(f"{budget.candidates} candidates used up; {count_advice(tried)}")
+            notes.append(count_advice(budget.candidates, "candidates"))
             break
         if deadline is not None and clock() > deadline:
             notes.append(
@@ -1030,7 +1030,7 @@ def _certify_best_switched(
             "candidates: this result depends on the machine's speed"
         )
     elif stopped == "solves":
-        notes.append(f"{budget.solves} SDP solves used up; {count_advice(budget.solves)}")
+        notes.append(count_advice(budget.solves, "SDP solves"))
     notes.append(
         f"examined {search.examined} candidates with {search.work[0]} SDP solves "
         "(block-triangular SCC cascade, certificates reused across candidates)"

@@ -309,8 +309,14 @@ def test_certify_best_counts_solves_not_seconds():
 
     fleet, r = _delay_sweep_small()
     ranked, _best, notes = certify_best(fleet, r, top=3, budget=CertifyBudget(solves=1))
-    assert any("work budget of 1 SDP solves used up" in n for n in notes)
+    assert "work budget of 1 SDP solves used up; the next one needs --effort 2" in notes
     assert len(_verdicts(ranked)) <= 1
+    from auvform.effort import effort
+
+    with effort(2):  # the advice followed: a second solve runs
+        _ranked2, _best2, notes2 = certify_best(fleet, r, top=3, budget=CertifyBudget(solves=1))
+    assert "work budget of 1 SDP solves used up; the next one needs --effort 2" not in notes2
+    assert any("with 2 SDP solves" in n for n in notes2)
 
 
 def test_certify_best_block_certificates_verify_on_the_points_own_modes():
