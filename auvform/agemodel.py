@@ -54,6 +54,7 @@ from auvform.graphcert import (
     graph_certificate,
     graph_round_work,
 )
+from auvform.skipnotes import search_note
 from auvform.switching import (
     DEFAULT_PRODUCT_WORK,
     EIG_UNITS,
@@ -507,17 +508,9 @@ def analyze_age(
                 upper_method = f"products on walks of length ≤ {deep.depth} (Gripenberg)"
             if deep.lower > lower:
                 lower, search = deep.lower, deep
-            if deep.stopped_by == "work":
-                notes.append(
-                    f"the product search on walks stopped at depth {deep.depth} because of its "
-                    f"work budget; depth {deep.depth + 1} "
-                    + advice(deep.work + deep.next_work, base_work)
-                )
-            elif deep.stopped_by == "width":
-                notes.append(
-                    f"the product search on walks stopped at depth {deep.depth} because of its "
-                    "width limit (a memory bound: no option raises it)"
-                )
+            note = search_note(deep, base_work, "the product search on walks")
+            if note is not None and not note.startswith("the product search on walks reached"):
+                notes.append(note)
             if lower > 1 + tol and deep.lower >= lower:
                 witness = _witness(mats, labels, deep.best_sequence, lower, replay_matrices)
     if witness is not None:

@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from auvform import progress
-from auvform.effort import advice, scaled
+from auvform import progress, skipnotes
+from auvform.effort import scaled
 from auvform.lmi.graphcert import (
     EPS,
     MODE_REL_ERROR,
@@ -393,11 +393,8 @@ class ProductSearch:
     products: int
     complete: bool
     stopped_by: str  # "depth", "work", "width", "pruned", "certificate" (not searched: certified)
-    work: float = 0.0
-    """Work spent, in the N³ units of ``max_work``."""
-    next_work: float = math.inf
-    """Work of the level that was not started (stopped by "work" or "depth"; inf otherwise):
-    a budget of ``work + next_work`` reaches depth ``depth + 1``."""
+    work: float = 0.0  # spent, in the N³ units of max_work; work + next_work reaches depth + 1
+    next_work: float = math.inf  # the level not started (stopped by "work" or "depth")
 
 
 def search_products(
@@ -453,8 +450,7 @@ def search_products(
     for k in range(1, max_depth + 1):
         level = prods.shape[0] * unit * 3.0  # eigenvalues of the canonical ones, and norms
         if work + level > max_work and k > 1:
-            stopped = "work"
-            next_work = level
+            stopped, next_work = "work", level
             break
         work += level
         progress.tick("switching product search", k, max_depth)
@@ -481,8 +477,7 @@ def search_products(
                 upper = min(upper, th)
             break
         if k == max_depth:
-            # the next level: every survivor extended by every mode (as below)
-            alive = int(keep.sum())
+            alive = int(keep.sum())  # the next level: every survivor times every mode (below)
             alive = alive if alive * m <= max_width else max(1, max_width // m)
             next_work = alive * m * unit * 3.0
             break
@@ -1602,8 +1597,7 @@ def _quadratic_bound(
         if cert is not None and cert.gamma < upper:
             return cert, cert.gamma, cert.method, spent[0]
     lmi_cost = _lmi_round_work(N, len(mats))
-    lmi_memory = _lmi_memory(N)
-    fits = lmi_cost <= scaled(MAX_LMI_WORK) and lmi_memory <= LMI_MEMORY
+    fits = lmi_cost <= scaled(MAX_LMI_WORK) and skipnotes.lmi_memory(N) <= skipnotes.LMI_MEMORY
     if fits and len(mats) > 1 and lower < 1.0:
         cert, solves, norm_bound = _lmi_upper(mats, spent[0])
         if cert is not None and cert.gamma < upper:
@@ -1611,37 +1605,9 @@ def _quadratic_bound(
         if norm_bound < upper:  # no Lyapunov function, but a quadratic norm bounds the growth
             return None, norm_bound, "a common quadratic norm, its rate above one", solves
         return None, upper, upper_method, solves
-    if len(mats) > 1 and lower < 1.0:
-        what = (
-            f"a common quadratic Lyapunov function on the {N}-dimensional state with "
-            f"{len(mats)} modes"
-        )
-        if lmi_memory > LMI_MEMORY:  # memory: no effort reaches it
-            notes.append(
-                f"{what} would need {lmi_memory / 2**30:.1f} GiB for the structured solver's "
-                f"Newton matrix (at most {LMI_MEMORY / 2**30:.0f} GiB, whatever the effort), so "
-                "it was skipped; only product bounds were used"
-            )
-        else:
-            notes.append(
-                f"{what} would cost {lmi_cost:.1e} work units per round of the structured "
-                f"solver (at most {scaled(MAX_LMI_WORK):.1e}), so it was skipped; only product "
-                f"bounds were used; it {advice(lmi_cost, MAX_LMI_WORK)}"
-            )
+    if len(mats) > 1 and lower < 1.0:  # the knob that runs it, or why none does
+        notes.append(skipnotes.lmi_skip_note(N, len(mats), lmi_cost, MAX_LMI_WORK))
     return None, upper, upper_method, spent[0]
-
-
-LMI_MEMORY = 1 << 30
-"""Largest Newton matrix of the structured solver on a common function, in bytes (its K·m
-unknowns squared, m = N(N + 1)/2: about 150 dimensions). A memory bound, not a work budget:
-``--effort`` does not raise it (`auvform.effort`)."""
-
-
-def _lmi_memory(N: int) -> float:
-    """Bytes of the Newton matrix of one round of `auvform.lmi.solve.solve_graph` on a common
-    function of an N-dimensional state (one node: m = N(N + 1)/2 unknowns and the margin)."""
-    m = N * (N + 1) // 2 + 1
-    return 8.0 * float(m) ** 2
 
 
 def _lmi_round_work(N: int, modes: int) -> float:
@@ -1843,25 +1809,9 @@ def analyze_switching(
         )
         if deep.lower >= lower:
             search = deep if deep.depth >= search.depth or deep.lower > search.lower else search
-        if deep.stopped_by == "work":
-            notes.append(
-                f"the product search stopped at depth {deep.depth} because of its work budget, "
-                f"not because the mathematics settled it; depth {deep.depth + 1} "
-                + advice(deep.work + deep.next_work, base_work)
-            )
-        elif deep.stopped_by == "width":
-            notes.append(
-                f"the product search stopped at depth {deep.depth} because of its width limit "
-                "(a memory bound: no option raises it), not because the mathematics settled it"
-            )
-        elif deep.stopped_by == "depth" and deep.complete and deep.depth < 40:
-            cost = deep.work + deep.next_work
-            more = "" if cost <= max_work else " " + advice(cost, base_work)
-            notes.append(
-                f"the product search reached its depth limit {deep.depth}; depth "
-                f"{deep.depth + 1} needs --search-depth {deep.depth + 1}"
-                + more.replace(" needs ", " and ", 1)
-            )
+        note = skipnotes.search_note(deep, base_work)
+        if note is not None:
+            notes.append(note)
     if witness is None and lower > 1 + tol:
         witness = _witness(mats, labels, search.best_sequence, lower, replay_matrices)
         if witness is None:

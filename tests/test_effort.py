@@ -19,6 +19,7 @@ from typer.testing import CliRunner
 import auvform.certification.deciders as deciders
 import auvform.switching as switching
 from auvform import effort as eff
+from auvform import skipnotes
 from auvform.cli import app
 from auvform.options import OptionError, parse_effort
 from auvform.spectra import reduced_delay_matrix
@@ -249,7 +250,7 @@ def test_a_memory_bound_is_never_advised_away(monkeypatch):
     top = Topology.from_edges("line", 3, [1], [(1, 2), (2, 1), (2, 3), (3, 2)])
     mats = [reduced_delay_matrix(top, 0.068, 0.272, 0.2, d, 3) for d in range(4)]
     monkeypatch.setattr(switching, "MAX_SDP_COST", 0.0)
-    monkeypatch.setattr(switching, "LMI_MEMORY", 1.0)
+    monkeypatch.setattr(skipnotes, "LMI_MEMORY", 1.0)
     r = switching.analyze_switching(mats, list(range(4)), max_depth=3)
     note = next(n for n in r.notes if "structured solver" in n)
     assert "whatever the effort" in note and "needs --effort" not in note
