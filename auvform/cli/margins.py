@@ -12,11 +12,13 @@ from auvform.cli.common import (
     FORMATS_TEXT_JSON,
     AlphaOption,
     BetaOption,
+    EffortOption,
     PeriodOption,
     ProgressOption,
     SimulateQuietOption,
     TextJsonFormat,
     _check_plot_dir,
+    _effort,
     _fail,
     _format,
     _gains,
@@ -56,6 +58,7 @@ def margins(
             "bars and the gain box with every point tested; created, not its parents).",
         ),
     ] = None,
+    effort: EffortOption = "1",
     quiet: SimulateQuietOption = False,
     progress: ProgressOption = None,
 ) -> None:
@@ -79,12 +82,16 @@ def margins(
         _fail(str(exc), fmt, exc)
     _check_plot_dir(plot)
     from auvform.config import ConfigError
+    from auvform.effort import effort as effort_block
     from auvform.margins import margins as run_margins
+
+    factor = _effort(effort, fmt)
 
     try:
         fleet, held = _margins_fleet(_load(str(file)).with_gains(a, b, t))
         with _progress_view(quiet, progress).phase(f"bisecting the margins of {file}"):
-            m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
+            with effort_block(factor):  # every certify call's budgets times --effort
+                m = run_margins(fleet, steps=steps_v, max_delay=max_delay_v)
     except ConfigError as exc:
         _fail(str(exc), fmt, exc)
     except ValueError as exc:
