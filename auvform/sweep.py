@@ -45,8 +45,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvform import progress
+from auvform import frontier, progress
 from auvform.config import Delay, FleetConfig
+from auvform.effort import count_advice
 from auvform.options import parse_grid_axis
 from auvform.pointcerts import TOL
 from auvform.pointcerts import Point as _Point
@@ -57,6 +58,7 @@ from auvform.pointcerts import product_witness as _product_witness
 from auvform.pointcerts import switched_modes as _switched_modes
 from auvform.pointcerts import tighten as _tighten
 from auvform.spectra import quadratic_root_moduli
+from auvform.sweeprows import BOUNDARY  # the rule of both kernels (the row kernel's home)
 from auvform.theorems import theorem1_holds, theorem1_holds_real, theorem2_holds
 from auvform.topology import Topology, eigenvalues
 
@@ -77,7 +79,6 @@ __all__ = [
     "sweep",
 ]
 
-BOUNDARY = 1e-6  # |ρ − 1| below this is "on the boundary": not counted as a disagreement
 MAX_SWEEP_WORK = 1e11
 """Largest `grid_work` of one sweep (a few minutes of batched eigenvalues on this machine): a
 larger one is refused before it starts, naming the options that shrink it."""
@@ -796,10 +797,9 @@ def certify_best(
 
     Returns (ranked candidates with the verdicts found, the best certified point or None, notes).
     """
-    if budget is None:
-        budget = CertifyBudget()
-    elif not isinstance(budget, CertifyBudget):
-        budget = CertifyBudget(solves=int(budget))
+    if not isinstance(budget, CertifyBudget):
+        budget = CertifyBudget() if budget is None else CertifyBudget(solves=int(budget))
+    budget = frontier.scaled_budget(budget)  # the counts times --effort (`auvform.effort`)
     ranked = ranked_candidates(result)
     if not ranked:
         return ranked, None, ["no grid point is exactly feasible"]
@@ -814,6 +814,10 @@ def certify_best(
     from auvform._threads import single_blas
 
     with single_blas():  # thousands of 6 × 6 … 24 × 24 matrix operations
+        if frontier.heavy(fleet, ranked[0]):  # the structured solver: `auvform.frontier`
+            return frontier.search_best(
+                fleet, result, ranked, top, (budget.solves, clock, deadline), _confirm_by_simulation
+            )
         return _certify_best_switched(fleet, ranked, top, budget, clock, deadline)
 
 
@@ -837,7 +841,7 @@ def _certify_best_direct(
     found: dict[int, tuple[str, str | None, float | None]] = {}
     for pos, i in enumerate(order):
         if tried >= budget.candidates:
-            notes.append(f"work budget of {budget.candidates} candidates used up")
+            notes.append(count_advice(budget.candidates, "candidates"))
             break
         if deadline is not None and clock() > deadline:
             notes.append(
@@ -1026,7 +1030,7 @@ def _certify_best_switched(
             "candidates: this result depends on the machine's speed"
         )
     elif stopped == "solves":
-        notes.append(f"work budget of {budget.solves} SDP solves used up")
+        notes.append(count_advice(budget.solves, "SDP solves"))
     notes.append(
         f"examined {search.examined} candidates with {search.work[0]} SDP solves "
         "(block-triangular SCC cascade, certificates reused across candidates)"

@@ -152,6 +152,13 @@ def certify(fleet: FleetConfig, options: CertifyOptions | None = None) -> Certif
         If the gains are incomplete.
     """
     opt = options or CertifyOptions()
+    from auvform.effort import effort
+
+    with effort(opt.effort):  # every work budget times --effort (None: the caller's factor)
+        return _certify(fleet, opt)
+
+
+def _certify(fleet: FleetConfig, opt: CertifyOptions) -> CertifyResult:
     g = complete_gains(fleet)
     ctx = Context(fleet, g, opt)
     if _small(fleet):

@@ -35,18 +35,15 @@ from auvform.certification.evidence import (
 from auvform.certification.steps import Decision, Step
 from auvform.sparserecords import block_witness_record, components_record
 from auvform.spectra import lifted_delay_matrix, reduced_delay_matrix, spectral_radius
-from auvform.structure import (
-    certified_block_rho,
-    component_topology,
-    components,
-    exact_constant_delay,
-)
+from auvform.structure import certified_block_rho, component_topology, exact_constant_delay
 from auvform.switching import analyze_switching
-from auvform.topology import Topology
+from auvform.topology import Topology, components
 
 if TYPE_CHECKING:
-    from auvform.certification.deciders import Context
     from auvform.large import Structure
+
+Context = Any
+"""`auvform.certification.deciders.Context` (not imported: the chain imports this module)."""
 
 __all__ = ["Part", "constant_components", "dense_parts", "sparse_parts", "varying_components"]
 

@@ -22,7 +22,7 @@ the Cholesky factor where only that proof decides (docs/certificates.md §4).
 from __future__ import annotations
 
 from fractions import Fraction
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
@@ -50,8 +50,8 @@ from auvform.sparserecords import block_witness_record, enclosure_record
 from auvform.structure import certified_block_rho
 from auvform.topology import Topology
 
-if TYPE_CHECKING:
-    from auvform.certification.deciders import Context
+Context = Any
+"""`auvform.certification.deciders.Context` (not imported: the chain imports this module)."""
 
 __all__ = ["large_blocks", "large_components", "large_enclosure", "large_undecided"]
 
