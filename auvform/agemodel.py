@@ -54,24 +54,21 @@ from auvform.graphcert import (
     graph_certificate,
     graph_round_work,
 )
-from auvform.skipnotes import search_note
-from auvform.switching import (
+from auvform.growth import _log_product, _operators
+from auvform.products import (
     DEFAULT_PRODUCT_WORK,
     EIG_UNITS,
     GREEDY_FACTOR,
     PRODUCT_SLACK,
     ProductSearch,
-    QuadraticCertificate,
-    Witness,
     _batched_norm,
     _batched_rho,
     _canonical,
-    _log_product,
-    _operators,
     _period,
-    _pnorm_factor,
-    _witness,
 )
+from auvform.quadcert import QuadraticCertificate, _pnorm_factor
+from auvform.skipnotes import search_note
+from auvform.switching import Witness, _witness
 
 __all__ = [
     "AgeAnalysis",

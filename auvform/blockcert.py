@@ -6,10 +6,10 @@ the largest joint spectral radius of its diagonal-block families, and a quadrati
 block, weighted so that upstream blocks dominate the couplings, is a quadratic function for the
 whole state (docs/theory.md §3, "Block-triangular families"). The SDPs are then solved on the
 blocks only: for the paper's Example 3 (blocks of 12, 6 and 6 in a 24-dimensional lift) one
-solve costs about 1/50 of the whole one (`auvform.switching.sdp_cost`).
+solve costs about 1/50 of the whole one (`auvform.quadcert.sdp_cost`).
 
 Nothing here is trusted: the assembled P is verified on the full matrices by
-`auvform.switching.verify_quadratic_certificate`, exactly like a P from the whole SDP, so a
+`auvform.quadcert.verify_quadratic_certificate`, exactly like a P from the whole SDP, so a
 wrong block split or a bad weighting can only fail to certify.
 
 Example
@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from auvform.switching import (
+from auvform.quadcert import (
     QuadraticCertificate,
     lyapunov_certificate,
     verify_quadratic_certificate,

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from auvform.quadcert import QuadraticCertificate, verify_quadratic_certificate
 from auvform.spectra import _delay_gains, reduced_basis, reduced_delay_matrix
-from auvform.switching import QuadraticCertificate, verify_quadratic_certificate
 from auvform.topology import Topology
 
 __all__ = [
@@ -159,7 +159,7 @@ def _precondition(
 ) -> np.ndarray:
     """L with LLᵀ the average normalized Lyapunov function of the loops x(k+1) = (A₀ + A_d(d))x:
     the LMIs are solved for x̃ = Lᵀx, where the slow consensus modes are not ill-scaled."""
-    from auvform.switching import _precondition as lift_precondition
+    from auvform.quadcert import _precondition as lift_precondition
 
     mats = []
     for top in tops:

@@ -1,20 +1,20 @@
 """Common quadratic Lyapunov functions by a direct Clarabel SDP (no cvxpy), for gain sweeps.
 
-`auvform.switching.sdp_certificate` builds its SDP with cvxpy, which costs about a second to
-import and a second or more per problem to canonicalize. A sweep that certifies candidates one
-after another needs the same SDP many times, so this module writes it straight into Clarabel's
-conic form ``min cᵀx  s.t.  A x + s = b,  s ∈ K``:
+An SDP built with cvxpy costs about a second to import and a second or more per problem to
+canonicalize. A sweep that certifies candidates one after another needs the same SDP many
+times, so this module writes it straight into Clarabel's conic form
+``min cᵀx  s.t.  A x + s = b,  s ∈ K``:
 
     find P̃ = P̃ᵀ, t:  minimize t  subject to  P̃ − I ⪰ 0,  t I − P̃ ⪰ 0,
                                               γ² P̃ − Ãᵢᵀ P̃ Ãᵢ ⪰ 0  for every mode i,
 
-in preconditioned coordinates Ãᵢ = L₀ᵀ Aᵢ L₀⁻ᵀ (the same formulation and the same
-preconditioner as `auvform.switching.sdp_certificate`). PSD constraints use Clarabel's
+in preconditioned coordinates Ãᵢ = L₀ᵀ Aᵢ L₀⁻ᵀ (L₀ from `auvform.quadcert._precondition`, for
+every caller: `sdp_certificate`, `quadratic_certificate`). PSD constraints use Clarabel's
 ``PSDTriangleConeT``: the upper triangle, column by column, off-diagonal entries scaled by √2
 (``svec``), so ⟨svec X, svec Y⟩ = tr(XY).
 
 The solver is never evidence: every P it returns is mapped back, P = L₀ P̃ L₀ᵀ, and checked by
-`auvform.switching.verify_quadratic_certificate` on the caller's own matrices. Clarabel runs
+`auvform.quadcert.verify_quadratic_certificate` on the caller's own matrices. Clarabel runs
 single-threaded (``max_threads = 1``) so that its iterates, and hence the verdicts, do not depend
 on thread timing.
 """
@@ -30,7 +30,8 @@ import scipy.sparse as sp
 
 from auvform import progress
 from auvform.effort import scaled
-from auvform.switching import (
+from auvform.quadcert import (
+    MAX_MARGIN_COST,
     MAX_SDP_COST,
     QuadraticCertificate,
     _pnorm_factor,
@@ -46,6 +47,7 @@ __all__ = [
     "SdpWork",
     "margin_certificate",
     "quadratic_certificate",
+    "sdp_certificate",
     "smat",
     "svec",
     "svec_map",
@@ -199,10 +201,8 @@ def margin_certificate(
     used as the preconditioner instead, with the tighter box `RECENTRED_CONDITION` (a
     re-centring step: on the 4-follower ring led at follower 1 with delay 0..7 the first solve
     verifies γ = 1.000078 and the re-centred one 0.999966). The result is verified like any
-    other candidate. No solve when it would cost more than `auvform.switching.MAX_MARGIN_COST`.
+    other candidate. No solve when it would cost more than `auvform.quadcert.MAX_MARGIN_COST`.
     """
-    from auvform.switching import MAX_MARGIN_COST
-
     mats = [np.asarray(A, dtype=float) for A in matrices]
     if sdp_cost(mats[0].shape[0], len(mats)) > scaled(MAX_MARGIN_COST):
         return None
@@ -231,7 +231,7 @@ def quadratic_certificate(
 
     One Clarabel solve per target, counted in ``work``; no solve is started once
     ``work.solves`` reaches ``max_solves``, and none at all when one would cost more than
-    `auvform.switching.MAX_SDP_COST`. Stops at the first target whose candidate verifies
+    `auvform.quadcert.MAX_SDP_COST`. Stops at the first target whose candidate verifies
     below 1. Returns None when nothing verifies (positive definite P); the caller compares
     ``gamma`` with its own tolerance.
     """
@@ -261,3 +261,19 @@ def quadratic_certificate(
         if cert.gamma < 1.0:
             break
     return best
+
+
+def sdp_certificate(
+    matrices: Sequence[np.ndarray],
+    targets: Sequence[float],
+) -> tuple[QuadraticCertificate | None, int]:
+    """Search a common quadratic Lyapunov function by SDP, for each target γ in turn.
+
+    For target γ: minimize t subject to I ⪯ P̃ ⪯ t I and γ² P̃ − Ãᵢᵀ P̃ Ãᵢ ⪰ 0, in preconditioned
+    coordinates Ãᵢ = Lᵀ Aᵢ L⁻ᵀ, written straight into Clarabel's conic form
+    (`quadratic_certificate`). Each candidate is mapped back and verified with
+    `verify_quadratic_certificate`; the best verified one is returned with the number of solves.
+    """
+    work = SdpWork()
+    cert = quadratic_certificate(matrices, targets, work=work)
+    return cert, work.solves

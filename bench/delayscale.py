@@ -141,6 +141,7 @@ def greedy_row() -> Any:
     """2,048 greedy steps on the 64-follower undirected chain, dense modes against sparse."""
     from _common import Row
 
+    import auvform.growth as gr
     import auvform.switching as sw
     from auvform._threads import single_blas
     from auvform.certification.modes import Gains3, build_modes
@@ -159,11 +160,11 @@ def greedy_row() -> Any:
         t0 = time.perf_counter()
         ours = sw.greedy_cycle(mats, **kw)
         t1 = time.perf_counter()
-        saved, sw.SPARSE_DENSITY = sw.SPARSE_DENSITY, -1.0  # every mode dense
+        saved, gr.SPARSE_DENSITY = gr.SPARSE_DENSITY, -1.0  # every mode dense
         try:
             base = sw.greedy_cycle(mats, **kw)
         finally:
-            sw.SPARSE_DENSITY = saved
+            gr.SPARSE_DENSITY = saved
         t2 = time.perf_counter()
     same = "same result" if base == ours else "DIFFERENT results"
     found = (

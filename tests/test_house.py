@@ -36,22 +36,13 @@ MAX_LINES = 1000
 
 # Edges (importer, imported) that still close circles, each needing a change in a module other
 # work owned when this test was written; the graph without them must have no circle.
-ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset(
-    {
-        # switching calls the block assembly and the SDP search, which build on switching's
-        # QuadraticCertificate, lyapunov_certificate, verify_quadratic_certificate, MAX_SDP_COST:
-        # those belong in a module below switching, blockcert and quadsdp
-        ("auvform.switching", "auvform.blockcert"),
-        ("auvform.switching", "auvform.quadsdp"),
-    }
-)
+ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset()
 
 # Modules over MAX_LINES lines that other work owned when this test was written.
 ALLOWED_LARGE: frozenset[str] = frozenset(
     {
         "auvform.certification.deciders",
         "auvform.sweep",
-        "auvform.switching",
         "auvform.verify",
     }
 )

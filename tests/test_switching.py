@@ -231,18 +231,18 @@ def _undirected_chain_modes(n: int, d_max: int) -> list[np.ndarray]:
 
 
 def test_sparse_products_and_replays_agree_with_dense(monkeypatch):
-    import auvform.switching as sw
+    import auvform.growth as gr
 
     mats = _undirected_chain_modes(12, 6)  # N = 96, 2 % nonzero
-    ops, work = sw._operators(mats)
+    ops, work = gr._operators(mats)
     assert not isinstance(ops[0], np.ndarray)
     assert work == 2 * sum(np.count_nonzero(A) for A in mats)
     seq = [0] * 40 + [6] * 60 + [3] * 7
-    sparse = sw._log_product(mats, seq)
+    sparse = gr._log_product(mats, seq)
     replay_sparse = replay_growth(mats, seq)
-    monkeypatch.setattr(sw, "SPARSE_DENSITY", -1.0)  # everything dense
-    assert isinstance(sw._operators(mats)[0][0], np.ndarray)
-    dense = sw._log_product(mats, seq)
+    monkeypatch.setattr(gr, "SPARSE_DENSITY", -1.0)  # everything dense
+    assert isinstance(gr._operators(mats)[0][0], np.ndarray)
+    dense = gr._log_product(mats, seq)
     assert sparse is not None and dense is not None
     assert abs(sparse[2] - dense[2]) < 1e-9 * len(seq)
     assert np.allclose(sparse[0] * np.exp(sparse[1] - dense[1]), dense[0], atol=1e-10)
@@ -250,11 +250,12 @@ def test_sparse_products_and_replays_agree_with_dense(monkeypatch):
 
 
 def test_greedy_cycle_on_sparse_modes_is_the_dense_one(monkeypatch):
+    import auvform.growth as gr
     import auvform.switching as sw
 
     mats = _undirected_chain_modes(12, 6)
     g_sparse, c_sparse = sw.greedy_cycle(mats)
-    monkeypatch.setattr(sw, "SPARSE_DENSITY", -1.0)
+    monkeypatch.setattr(gr, "SPARSE_DENSITY", -1.0)
     g_dense, c_dense = sw.greedy_cycle(mats, max_work=1e13)  # dense steps cost N² each
     assert g_sparse > 1 and c_sparse == c_dense
     assert abs(g_sparse - g_dense) < 1e-9
@@ -331,31 +332,31 @@ def test_a_proven_cycle_growth_is_never_more_than_the_true_growth(seed, N, k, f)
 def test_a_cycle_growth_is_proven_step_by_step_not_from_the_rounded_product(monkeypatch):
     """Planted rounding: when the long product is corrupted, the periodic proof checks the real
     modes at every step, so a growth the true product does not have is never proven."""
-    import auvform.switching as sw
+    import auvform.growth as gr  # where the proofs look these names up
 
     A = np.array([[0.9, 0.3], [0.0, 0.8]])  # ρ(A^k) = 0.9^k: never above one
-    real = sw._log_product
+    real = gr._log_product
 
     def corrupted(mats, seq, partials=None):
         real(mats, seq, partials)
         s = len(seq) * math.log(1.5)  # as if Π had grown ×1.5 per step
         return np.eye(2) / math.sqrt(2.0), s, s
 
-    monkeypatch.setattr(sw, "_log_product", corrupted)
-    assert not sw.prove_cycle_growth([A], [0] * 40, 1.001)
-    got = sw.growth_proof([A], [0] * 40)  # only the labelled fallback can be fooled
-    assert got is None or got[1] == sw.FLOAT_PRODUCT
+    monkeypatch.setattr(gr, "_log_product", corrupted)
+    assert not gr.prove_cycle_growth([A], [0] * 40, 1.001)
+    got = gr.growth_proof([A], [0] * 40)  # only the labelled fallback can be fooled
+    assert got is None or got[1] == gr.FLOAT_PRODUCT
 
 
 def test_a_growth_proof_beyond_its_work_bound_is_not_attempted(monkeypatch):
-    import auvform.switching as sw
+    import auvform.growth as gr  # where the proofs look these names up
 
     A = np.array([[1.5, 0.0], [0.0, 0.2]])
-    assert sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
-    assert sw.growth_proof([A], [0, 0, 0])[1] == "periodic"
-    monkeypatch.setattr(sw, "MAX_PROOF_WORK", 1.0)
-    assert not sw.prove_cycle_growth([A], [0, 0, 0], 1.2)
-    assert sw.growth_proof([A], [0, 0, 0])[1] == sw.FLOAT_PRODUCT  # said, not hidden
+    assert gr.prove_cycle_growth([A], [0, 0, 0], 1.2)
+    assert gr.growth_proof([A], [0, 0, 0])[1] == "periodic"
+    monkeypatch.setattr(gr, "MAX_PROOF_WORK", 1.0)
+    assert not gr.prove_cycle_growth([A], [0, 0, 0], 1.2)
+    assert gr.growth_proof([A], [0, 0, 0])[1] == gr.FLOAT_PRODUCT  # said, not hidden
 
 
 def test_over_the_target_sdp_budget_the_structured_rounds_decide(monkeypatch):
