@@ -16,7 +16,7 @@ The solver is never evidence. `graph_certificate` asks the structured interior p
 checked by `verify_graph_certificate` (`auvform.lmi.graphcert`): Cholesky of every P_k, the norm
 of every constraint with a first-order rounding margin, and a rigorous floating-point proof of
 γ²P_i − AᵀP_jA ≻ 0 for every constraint, covering every matrix within
-`auvform.switching.MODE_REL_ERROR` of A entrywise (so the exact rational modes too).
+`auvform.lmi.graphcert.MODE_REL_ERROR` of A entrywise (so the exact rational modes too).
 
 Example
 -------

@@ -70,7 +70,7 @@ def closed_loop_matrix(M: np.ndarray, alpha: float, beta: float, T: float) -> np
 
     For an integer M (0/1 links) every entry is the exact value of the decimal gains rounded
     once (`_rounded`), so the floating-point P is within one unit roundoff of the rational P,
-    entry by entry: the rounding that `auvform.switching.MODE_REL_ERROR` covers, even where
+    entry by entry: the rounding that `auvform.lmi.graphcert.MODE_REL_ERROR` covers, even where
     1 − βT m cancels (docs/theory.md §3).
     """
     n = M.shape[0]
@@ -221,7 +221,7 @@ def reduced_delay_matrix(
     With d = d_max = 0 it is P of (10). ``exact`` builds it in rational arithmetic (an object
     array of Fractions) for `auvform.exact`; otherwise every entry is that rational entry
     rounded once to the nearest double (`_Block`), which is what
-    `auvform.switching.MODE_REL_ERROR` covers.
+    `auvform.lmi.graphcert.MODE_REL_ERROR` covers.
     """
     if not 0 <= d <= d_max:
         raise ValueError("need 0 <= d <= d_max")

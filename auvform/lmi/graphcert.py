@@ -59,7 +59,7 @@ MODE_REL_ERROR = 64 * EPS
 mode of the same decimal gains: certificates cover it. The builders of `auvform.spectra` compute
 every entry exactly from the decimals and round it once (relative error at most 2⁻⁵³, tested bit
 for bit against the verifier's own builder), so this bound holds with a factor 64 to spare,
-cancellation included (αT − β, 1 − βT k). (`auvform.switching.MODE_REL_ERROR` is this one.)"""
+cancellation included (αT − β, 1 − βT k). (The growth proofs of `auvform.growth` use this one.)"""
 
 GraphEdge = tuple[int, int, np.ndarray]
 
