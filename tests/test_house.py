@@ -49,10 +49,7 @@ ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset(
 # Modules over MAX_LINES lines that other work owned when this test was written.
 ALLOWED_LARGE: frozenset[str] = frozenset(
     {
-        "auvform.certification.deciders",
-        "auvform.sweep",
         "auvform.switching",
-        "auvform.verify",
     }
 )
 

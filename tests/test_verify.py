@@ -595,16 +595,20 @@ def test_large_modes_switch_to_the_rigorous_floating_point_test():
 
 def test_the_verifier_imports_nothing_of_the_solver():
     """Independence is structural: auvform/verify.py reads the certificate format and builds its
-    own modes; it never imports the solver, the spectra or scipy."""
+    own modes (its exact and rigorous tests in auvform/exactcheck.py); neither ever imports the
+    solver, the spectra or scipy."""
     import ast
 
-    tree = ast.parse((ROOT / "auvform" / "verify.py").read_text(encoding="utf-8"))
-    imported = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            imported |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            imported.add(node.module or "")
+    def imports_of(name: str) -> set[str]:
+        tree = ast.parse((ROOT / "auvform" / name).read_text(encoding="utf-8"))
+        imported = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                imported |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                imported.add(node.module or "")
+        return imported
+
     forbidden = {
         "auvform.spectra",
         "auvform.switching",
@@ -618,9 +622,19 @@ def test_the_verifier_imports_nothing_of_the_solver():
         "scipy.linalg",
         "cvxpy",
     }
-    assert imported & forbidden == set()
-    own = {"auvform.certificate", "auvform.pathcert", "auvform.verifysparse"}
-    assert {m for m in imported if m.startswith("auvform")} == own
+    own = {
+        "verify.py": {
+            "auvform.certificate",
+            "auvform.exactcheck",
+            "auvform.pathcert",
+            "auvform.verifysparse",
+        },
+        "exactcheck.py": {"auvform.certificate"},
+    }
+    for name, allowed in own.items():
+        imported = imports_of(name)
+        assert imported & forbidden == set(), name
+        assert {m for m in imported if m.startswith("auvform")} == allowed, name
     # the path-dependent record's inequalities come from a pure-Python module
     tree = ast.parse((ROOT / "auvform" / "pathcert.py").read_text(encoding="utf-8"))
     used = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names} | {

@@ -13,6 +13,10 @@ witness → undecided. Every bound is estimated from sizes before the work, neve
 A new certificate kind is one more decider in `DECIDERS`. No decider says "certified" without a
 verified certificate or an exact proof, nor "rejected" without a proven, replayable witness
 that the file allows (docs/theory.md §3–§5).
+
+The chain's `Context` lives in `auvform.certification.context`, the switched-system deciders
+(switching, dwell, the switched witness, undecided) in `auvform.certification.switched`; both
+are re-exported here.
 """
 
 from __future__ import annotations
@@ -20,24 +24,22 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
-from typing import Any
 
 import numpy as np
 
 import auvform.certification.messages as msg
-from auvform.agemodel import AgeAnalysis, analyze_age, respects_age
-from auvform.certification.age import age_model, age_phrase
+from auvform.certification.age import age_model
+from auvform.certification.context import (  # the chain's state; re-exported
+    Context,
+    _lam,
+    accurate_rho,
+    mode_rho,
+)
 from auvform.certification.evidence import (
     CertificateEvidence,
-    CertifyOptions,
     Check,
     DelayWitness,
-    DwellWitness,
     EigenvalueWitness,
-    ModeRef,
-    Run,
-    SwitchingWitness,
     UnreachableWitness,
     Witness,
 )
@@ -46,11 +48,8 @@ from auvform.certification.modes import (
     MAX_EIG_WORK,
     MODE_MEMORY,
     Gains3,
-    Mode,
-    build_modes,
     eig_work,
     mode_memory,
-    respects_dwell,
 )
 from auvform.certification.sparse import (
     large_blocks,
@@ -59,36 +58,25 @@ from auvform.certification.sparse import (
     large_undecided,
 )
 from auvform.certification.steps import Decision, Step
-from auvform.config import FleetConfig
+from auvform.certification.switched import (  # the switched-system deciders; re-exported
+    _per_mode_ok,
+    _what,
+    dwell,
+    switched_certify,
+    switched_reject,
+    undecided,
+)
 from auvform.effort import advice, scaled
 from auvform.exact import FLINT_MAX_DIMENSION, exact_mode_stable
 from auvform.large import reachable_mask
 from auvform.spectra import (
     paper_delay_matrix,
     quadratic_root_moduli,
-    reduced_delay_matrix,
     schur_cohn_stable,
     spectral_radius,
 )
-from auvform.structure import (
-    ExactDecision,
-    certified_block_rho,
-    component_topology,
-    components,
-    exact_constant_delay,
-    exact_no_delay,
-    flint_work,
-)
-from auvform.switching import (
-    SwitchingAnalysis,
-    analyze_switching,
-    dwell_time_bound,
-    lyapunov_certificate,
-    prove_cycle_growth,
-    replay_growth,
-)
-from auvform.switching import Witness as SwitchingWitnessRaw
-from auvform.symmetry import fleet_symmetries
+from auvform.structure import certified_block_rho, components
+from auvform.switching import lyapunov_certificate, prove_cycle_growth
 from auvform.theorems import failed_inequalities, theorem1, theorem2
 from auvform.topology import Topology, eigenvalues, unreachable_followers
 
@@ -96,204 +84,6 @@ __all__ = ["COMPONENT_LIFT", "DECIDERS", "SPARSE", "Context", "Decision", "Step"
 
 COMPONENT_LIFT = 80
 """Reduced-lift dimension above which time-varying delay is decided component by component."""
-FLINT_NEAR = 1e-3
-"""Modes with |ρ − 1| at most this get exact flint decisions of their large blocks."""
-FLINT_WORK = 4 * 160.0**4
-"""Most Σ N⁴ of flint blocks per fleet (about four 160-dimensional blocks, a few seconds)."""
-
-
-@dataclass(frozen=True)
-class _Group:
-    """A set of modes analysed as one switched system (per constant delay, or all)."""
-
-    name: str
-    modes: tuple[Mode, ...]
-    analysis: SwitchingAnalysis
-
-
-class Context:
-    """The fleet, complete gains, options, and everything deciders share (computed once)."""
-
-    def __init__(self, fleet: FleetConfig, gains: Gains3, options: CertifyOptions) -> None:
-        self.fleet = fleet
-        self.g = gains
-        self.opt = options
-        self.memo: dict[str, Any] = {}  # what the deciders of large fleets share (sparse.py)
-
-    @property
-    def delay_values(self) -> tuple[int | None, ...]:
-        return self.fleet.delay.values if self.fleet.delay else (None,)
-
-    @property
-    def switches_topology(self) -> bool:
-        return len(self.fleet.topologies) > 1
-
-    @property
-    def varying_delay(self) -> bool:
-        d = self.fleet.delay
-        return d is not None and d.varying and d.max > d.min
-
-    @property
-    def dwell(self) -> int | None:
-        s = self.fleet.switching
-        return s.dwell if s is not None and self.switches_topology else None
-
-    @cached_property
-    def theorem_holds(self) -> bool:
-        """The paper's Theorem 1 or 2 holds for every mode (False for a large fleet, where it
-        is not evaluated: it needs every eigenvalue of B + L)."""
-        g = self.g
-        ok = not self.fleet.sparse
-        for top in self.fleet.topologies:
-            lam = eigenvalues(top)
-            for d in self.delay_values:
-                th = (
-                    theorem1(lam, g.alpha, g.beta, g.T)
-                    if d is None
-                    else theorem2(lam, g.alpha, g.beta, g.T, d)
-                )
-                ok &= bool(th.holds)
-        return ok
-
-    @property
-    def paper(self) -> str:
-        which = 1 if self.fleet.delay is None else 2
-        if self.fleet.sparse:
-            return f"the paper's Theorem {which} is not evaluated on a large fleet"
-        return msg.paper_clause(which, self.theorem_holds)
-
-    @cached_property
-    def exact_decisions(self) -> dict[ModeRef, ExactDecision | None]:
-        """Exact Schur decision per mode from the component structure (None: too large).
-
-        Blocks up to 24 dimensions always; flint's larger blocks (up to `FLINT_MAX_DIMENSION`)
-        for the modes whose floating-point ρ is within `FLINT_NEAR` of 1, where floating point
-        is least reliable, nearest first, while their Σ N⁴ fits `FLINT_WORK` (sizes only: the
-        same answer on any machine)."""
-        g = self.g
-        refs = [(top, d) for top in self.fleet.topologies for d in self.delay_values]
-        rho = self.rho
-        budget = scaled(FLINT_WORK)
-        use: set[int] = set()
-        for k in sorted(range(len(refs)), key=lambda k: abs(rho[k] - 1)):
-            w = flint_work(*refs[k])
-            if abs(rho[k] - 1) <= FLINT_NEAR and w <= budget:
-                use.add(k)
-                budget -= w
-        out: dict[ModeRef, ExactDecision | None] = {}
-        for k, (top, d) in enumerate(refs):
-            out[ModeRef(top.name, d)] = (
-                exact_no_delay(top, g.alpha, g.beta, g.T, flint=k in use)
-                if d is None
-                else exact_constant_delay(top, g.alpha, g.beta, g.T, d, flint=k in use)
-            )
-        return out
-
-    @property
-    def exact(self) -> dict[ModeRef, bool | None]:
-        """Exact Schur verdict per mode (None: too large)."""
-        return {k: None if v is None else v.stable for k, v in self.exact_decisions.items()}
-
-    @cached_property
-    def modes(self) -> list[Mode]:
-        return build_modes(self.fleet, self.g)
-
-    @cached_property
-    def rho(self) -> list[float]:
-        """ρ of each mode (in `build_modes` order), from its strongly connected blocks; needs no
-        dense lifted matrix."""
-        return [mode_rho(t, self.g, d) for t in self.fleet.topologies for d in self.delay_values]
-
-    @cached_property
-    def groups(self) -> list[_Group]:
-        """Switched systems: one over every mode, or one per delay when the delay is constant."""
-        delay = self.fleet.delay
-        if delay is not None and not self.varying_delay:
-            parts = [(f"delay {d}", [m for m in self.modes if m.delay == d]) for d in delay.values]
-        else:
-            parts = [("all", list(self.modes))]
-        rho = dict(zip([m.ref for m in self.modes], self.rho))
-        out = []
-        sym = fleet_symmetries(self.fleet)
-        for name, group in parts:
-            sa = analyze_switching(
-                [m.matrix for m in group],
-                [m.ref for m in group],
-                tol=self.opt.tol,
-                max_depth=self.opt.search_depth,
-                max_work=self.opt.product_work,
-                replay_matrices=[m.full() for m in group],
-                quick=self.opt.quick,
-                rhos=[rho[m.ref] for m in group],
-                hints=self.opt.hints,
-                symmetries=sym,
-            )
-            out.append(_Group(name, tuple(group), sa))
-        return out
-
-    @property
-    def age(self) -> int | None:
-        """The age model's max_increase when it constrains the delay sequences, else None."""
-        d = self.fleet.delay
-        return None if d is None else d.age
-
-    @cached_property
-    def age_analysis(self) -> AgeAnalysis | None:
-        """The switched system on the walks of the age model's transition graph (topologies
-        switching freely), or None under the arbitrary model (`auvform.agemodel`)."""
-        if self.age is None:
-            return None
-        rho = dict(zip([m.ref for m in self.modes], self.rho))
-        return analyze_age(
-            [m.matrix for m in self.modes],
-            [m.ref for m in self.modes],
-            [int(m.delay or 0) for m in self.modes],
-            self.age,
-            tol=self.opt.tol,
-            max_depth=self.opt.search_depth,
-            max_work=self.opt.product_work,
-            replay_matrices=[m.full() for m in self.modes],
-            quick=self.opt.quick,
-            rhos=[rho[m.ref] for m in self.modes],
-            symmetries=fleet_symmetries(self.fleet),
-        )
-
-
-def mode_rho(top: Topology, g: Gains3, delay: int | None) -> float:
-    """ρ of a mode from its strongly connected blocks (docs/theory.md §4): exact eigenvalues
-    for singleton blocks, and the smallest lift (d_max = d) for a delay mode."""
-    if delay is None:
-        return accurate_rho(top, g)
-    return max(
-        spectral_radius(
-            reduced_delay_matrix(component_topology(top, c), g.alpha, g.beta, g.T, delay, delay)
-        )
-        for c in components(top)
-    )
-
-
-def accurate_rho(top: Topology, g: Gains3) -> float:
-    """ρ(P) of (10) from the eigenvalues of the strongly connected blocks of B + L.
-
-    Singleton blocks give their eigenvalue K_ii exactly, so a defective M (a chain) does not
-    smear it by ε^(1/n); ρ(P) = max over λ of the root moduli of Q_λ (docs/theory.md §4).
-    """
-    M = top.M
-    lams: list[complex] = []
-    for c in components(top):
-        idx = np.array(c.followers) - 1
-        block = M[np.ix_(idx, idx)]
-        if c.size == 1:
-            lams.append(complex(block[0, 0]))
-        elif np.array_equal(block, block.T):
-            lams.extend(complex(x) for x in np.linalg.eigvalsh(block))
-        else:
-            lams.extend(complex(x) for x in np.linalg.eigvals(block))
-    return float(quadratic_root_moduli(np.array(lams), g.alpha, g.beta, g.T).max())
-
-
-def _lam(z: complex) -> list[float]:
-    return [round(float(z.real), 12), round(float(z.imag), 12)]
 
 
 # --------------------------------------------------------------------------- deciders
@@ -789,18 +579,6 @@ def per_mode(ctx: Context) -> Step:
     )
 
 
-def _delay_witness(w: SwitchingWitnessRaw) -> DelayWitness:
-    """A switched-system witness over the delay modes of one topology, as a delay sequence."""
-    return DelayWitness(
-        tuple(int(s.delay or 0) for s in w.sequence if isinstance(s, ModeRef)),
-        w.growth,
-        "lyapunov",
-        None,
-        w.proven_growth,
-        w.replayed_growth,
-    )
-
-
 def component_families(ctx: Context) -> Step:
     """Time-varying delay on one topology with several strongly connected components: the
     family {R_d} is block triangular for one follower order, so its JSR is the largest JSR of
@@ -899,255 +677,6 @@ def krasovskii(ctx: Context) -> Step:
             ),
         ),
     )
-
-
-def _what(ctx: Context) -> str:
-    if ctx.fleet.delay is None:
-        return "alterable topology"
-    if not ctx.varying_delay:
-        return "alterable topology, constant delay"
-    return "time-varying delay" if not ctx.switches_topology else "topology and delay"
-
-
-def _per_mode_ok(ctx: Context) -> str:
-    if ctx.fleet.delay is None:
-        return "every topology is stable alone"
-    return (
-        "every constant delay is stable"
-        if not ctx.switches_topology
-        else "every mode is stable alone"
-    )
-
-
-def _switching_check(ctx: Context, grp: _Group) -> Check:
-    sa = grp.analysis
-    what = _what(ctx) if grp.name == "all" else f"{_what(ctx)} {grp.name}"
-    holds = True if sa.verdict == "stable" else (False if sa.verdict == "unstable" else None)
-    if (
-        ctx.age is not None
-    ):  # the age model's question is another check's (auvform.certification.age)
-        what += " under every delay sequence (the arbitrary model, which covers the age model)"
-    if sa.verdict == "stable":
-        s = f"{what}: stable, JSR ≤ {sa.upper:.6f} ({sa.upper_method})"
-    elif sa.verdict == "unstable" and sa.witness is not None:
-        s = (
-            f"{what}: unstable, the sequence {msg.fmt_modes(sa.witness.sequence)} grows "
-            f"×{sa.witness.growth:.6f} per step"
-        )
-        seq = [int(r.delay or 0) for r in sa.witness.sequence if isinstance(r, ModeRef)]
-        if not respects_age(seq, ctx.age):
-            s += f" (it raises the delay by more than {ctx.age} per step: not an age-model signal)"
-            holds = None
-    else:
-        s = f"{what}: undecided, {sa.lower:.6f} ≤ JSR ≤ {sa.upper:.6f}"
-    return Check(
-        "switching",
-        holds,
-        s,
-        {
-            "lower": sa.lower,
-            "upper": sa.upper if math.isfinite(sa.upper) else None,
-            "gamma": sa.gamma,
-            "upper_method": sa.upper_method,
-            "rho_per_mode": list(sa.rho),
-            "search_depth": sa.search.depth,
-            "products": sa.search.products,
-            "stopped_by": sa.search.stopped_by,
-            "sdp_solves": sa.solves,
-            "notes": list(sa.notes),
-        },
-        method=(
-            sa.upper_method
-            if sa.verdict == "stable"
-            else (sa.witness.found_by if sa.witness is not None else "product search")
-        ),
-    )
-
-
-def switched_certify(ctx: Context) -> Step:
-    """Several modes: certified when every switched system has a verified common Lyapunov
-    function (or a complete product bound) below one."""
-    checks = tuple(_switching_check(ctx, grp) for grp in ctx.groups)
-    if not all(grp.analysis.verdict == "stable" for grp in ctx.groups):
-        return Step(checks)
-    upper = max(grp.analysis.upper for grp in ctx.groups)
-    certs = []
-    kappa: float | None = 0.0
-    for grp in ctx.groups:
-        c = grp.analysis.certificate
-        if c is None or not c.gamma < 1 - ctx.opt.tol:  # the bound came from products
-            kappa = None
-            continue
-        if kappa is not None:
-            kappa = max(kappa, math.sqrt(c.condition))
-        certs.append(
-            CertificateEvidence(
-                grp.name,
-                "quadratic",
-                tuple(m.ref for m in grp.modes),
-                tuple(m.matrix for m in grp.modes),
-                quadratic=c,
-            )
-        )
-    paper = ctx.paper + (" (not evidence for controller (17))" if ctx.fleet.delay else "")
-    return Step(
-        checks,
-        Decision(
-            "certified",
-            f"{_what(ctx)}: stable under every switching sequence, JSR ≤ {upper:.6f} "
-            f"({'; '.join(sorted({grp.analysis.upper_method for grp in ctx.groups}))}); {paper}",
-            "switched system",
-            rate=upper,
-            kappa=kappa,
-            gamma=upper if kappa is not None else None,
-            certificates=tuple(certs),
-        ),
-    )
-
-
-def dwell(ctx: Context) -> Step:
-    """Topologies that switch no faster than every ``switching.dwell`` samples: certified by
-    verified multiple Lyapunov functions, rejected by a proven dwell-respecting witness."""
-    tau = ctx.dwell
-    if tau is None or all(grp.analysis.verdict == "stable" for grp in ctx.groups):
-        return Step()
-    names = [t.name for t in ctx.fleet.topologies]
-    results = []
-    for grp in ctx.groups:
-        by_top = [[m for m in grp.modes if m.topology.name == nm] for nm in names]
-        mats = [[m.matrix for m in ms] for ms in by_top]
-        solves = max(1, math.ceil(scaled(ctx.opt.sdp_solves)))  # a work budget: --effort
-        dr = dwell_time_bound(mats, tau, sdp_solves=solves)
-        results.append((grp, by_top, dr))
-    certified = all(dr.certified for _, _, dr in results)
-    smallest = [dr.smallest_certified for _, _, dr in results]
-    small = None if any(s is None for s in smallest) else max(s for s in smallest if s is not None)
-    method = ", ".join(sorted({dr.method for _, _, dr in results}))
-    rejected = next(
-        (
-            (g, bt, dr)
-            for g, bt, dr in results
-            if dr.witness is not None
-            and respects_age(
-                [int(bt[gi][mi].delay or 0) for gi, mi, t in dr.witness for _ in range(t)],
-                ctx.age,
-            )
-        ),
-        None,
-    )
-    data = {
-        "dwell": tau,
-        "dwell_certified": True if certified else (False if rejected else None),
-        "smallest_certified_dwell": small,
-        "dwell_method": method,
-    }
-    summary = (
-        f"switching no faster than {msg.every(tau)}: "
-        + ("certified" if certified else ("refuted" if rejected else "undecided"))
-        + f"; {'smallest certified dwell: ' + str(small) if small else 'no dwell time certified'}"
-        + f" ({method})"
-    )
-    holds = True if certified else (False if rejected else None)
-    check = Check("dwell", holds, summary, data, method=method)
-    if certified:
-        return Step(
-            (check,),
-            Decision(
-                "certified",
-                f"{_per_mode_ok(ctx)}; arbitrary switching is not proven stable, but switching no "
-                f"faster than {msg.every(tau)} is (smallest certified dwell: {small})",
-                "dwell",
-                key="switching",
-                certificates=tuple(
-                    CertificateEvidence(
-                        g.name,
-                        "dwell",
-                        tuple(m.ref for ms in bt for m in ms),
-                        tuple(m.matrix for ms in bt for m in ms),
-                        dwell=dr.certificate,
-                    )
-                    for g, bt, dr in results
-                    if dr.certificate is not None
-                ),
-            ),
-        )
-    if rejected is not None:
-        grp, by_top, dr = rejected
-        assert dr.witness is not None and dr.witness_growth is not None
-        runs = tuple(Run(by_top[gi][mi].ref, t) for gi, mi, t in dr.witness)
-        flat = [m for ms in by_top for m in ms]
-        index = {m.ref: i for i, m in enumerate(flat)}
-        seq = [index[r.mode] for r in runs for _ in range(r.samples)]
-        replay = replay_growth([m.full() for m in flat], seq)
-        w = DwellWitness(runs, tau, dr.witness_growth, replay)
-        return Step(
-            (check,),
-            Decision(
-                "rejected",
-                msg.dwell_rejection(w, _per_mode_ok(ctx)),
-                "dwell",
-                witness=w,
-                key="switching",
-            ),
-        )
-    return Step((check,))
-
-
-def switched_reject(ctx: Context) -> Step:
-    """A proven witness of the switched system, when the file allows it (dwell respected)."""
-    for grp in ctx.groups:
-        w = grp.analysis.witness
-        if grp.analysis.verdict != "unstable" or w is None:
-            continue
-        seq = tuple(s for s in w.sequence if isinstance(s, ModeRef))
-        if ctx.dwell is not None and not respects_dwell(seq, ctx.dwell):
-            continue
-        if not respects_age([int(s.delay or 0) for s in seq], ctx.age):
-            continue  # a witness of the arbitrary model that the age model does not allow
-        if ctx.fleet.delay is None:
-            sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth)
-            text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
-            return Step(
-                decision=Decision("rejected", text, "switched system", witness=sw, key="topologies")
-            )
-        if not ctx.switches_topology:
-            dw = _delay_witness(w)
-            text = msg.delay_rejection(dw, ctx.theorem_holds, False, _per_mode_ok(ctx))
-            return Step(
-                decision=Decision("rejected", text, "switched system", witness=dw, key="delay")
-            )
-        sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth, with_delay=True)
-        text = msg.switching_rejection(sw, _per_mode_ok(ctx), ctx.paper)
-        return Step(
-            decision=Decision("rejected", text, "switched system", witness=sw, key="topologies")
-        )
-    return Step()
-
-
-def undecided(ctx: Context) -> Step:
-    """Nothing settled it: inconclusive, with the bounds and what stopped the search."""
-    upper = max(grp.analysis.upper for grp in ctx.groups)
-    lower = max(grp.analysis.lower for grp in ctx.groups)
-    notes = [n for grp in ctx.groups for n in grp.analysis.notes]
-    what = _what(ctx)
-    sa = ctx.age_analysis
-    if sa is not None:  # the age model's bounds: closed walks below, either certificate above
-        lower, upper = sa.lower, min(upper, sa.upper)
-        what += f" ({age_phrase(sa.max_increase)})"
-    text = (
-        f"{_per_mode_ok(ctx)}, but stability under {what} is not proven either way: "
-        f"{lower:.6f} ≤ JSR ≤ {upper:.6f}"
-    )
-    # the steps a budget stopped, each with the option that would run it (`auvform.effort`);
-    # otherwise what the search found, without advice that could not change the verdict
-    said = (list(sa.notes) if sa is not None else []) + notes
-    knobs = [n for n in said if "needs --" in n]
-    shown = knobs[:2] or said[:1]
-    if shown:
-        text += f" ({'; '.join(shown)})"
-    if ctx.dwell is not None:
-        text += f"; no certificate or dwell-respecting witness for dwell {ctx.dwell} was found"
-    return Step(decision=Decision("inconclusive", text, "undecided"))
 
 
 Decider = Callable[[Context], Step]
