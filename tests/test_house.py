@@ -39,13 +39,7 @@ MAX_LINES = 1000
 ALLOWED_EDGES: frozenset[tuple[str, str]] = frozenset()
 
 # Modules over MAX_LINES lines that other work owned when this test was written.
-ALLOWED_LARGE: frozenset[str] = frozenset(
-    {
-        "auvform.certification.deciders",
-        "auvform.sweep",
-        "auvform.verify",
-    }
-)
+ALLOWED_LARGE: frozenset[str] = frozenset()
 
 
 def modules(root: Path = ROOT) -> dict[str, Path]:
