@@ -47,6 +47,7 @@ from auvform.effort import scaled
 from auvform.growth import (
     FLOAT_PRODUCT,
     MAX_PROOF_WORK,
+    _log_product,
     growth_proof,
     product,
     prove_cycle_growth,
@@ -182,6 +183,11 @@ def _witness(
     proven, how = got
     with single_blas():  # a replay is thousands of matrix–vector products
         replayed = replay_growth(replay or mats, seq)
+        # the growth stated is ρ(Π)^(1/k) of this very product (a search may hand over a lower
+        # bound of it, e.g. the proof's 0.9 of its logarithm): "×g per step" must be the rate
+        logged = _log_product(mats, seq)
+    if logged is not None and math.isfinite(logged[2]):
+        growth = max(growth, proven, math.exp(logged[2] / len(seq)))
     return Witness(
         sequence=tuple(labels[i] for i in seq),
         indices=tuple(int(i) for i in seq),

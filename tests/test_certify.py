@@ -177,3 +177,22 @@ def test_fragile_defective_case_decided_exactly():
     r = certify(loads(text), FAST)
     assert r.verdict == "certified" and r.check("exact").holds
     assert 1 - 1e-5 < r.rate < 1
+
+
+def test_a_switching_witness_states_the_growth_of_its_own_product():
+    """The adversarial run's 'misreported-growth' (bench/adversarial.py, random-0-6): the text
+    said "×1.01198 per step" where the product grows ×1.01332, the 0.9-of-the-logarithm bound
+    of the proof standing in for the rate. The rate stated is ρ(Π)^(1/k) (here checked against
+    the independent replay), the proven bound below it."""
+    fleet = loads(
+        "version: 1\nname: random-0-6\nfollowers: 2\ntopologies:\n"
+        "  - name: t1\n    leader: [1, 2]\n    edges: []\n"
+        "  - name: t2\n    leader: [1, 2]\n    edges: [[2, 1]]\n"
+        "gains: {alpha: 0.030664, beta: 0.033872, T: 0.81089}\n"
+    )
+    res = certify(fleet, CertifyOptions(simulate=False))
+    assert res.verdict == "rejected"
+    w = witness_to_dict(res.witness)
+    assert abs(w["growth"] - w["replayed_growth"]) < 1e-6, w
+    assert 1 < w["proven_growth"] <= w["growth"]
+    assert f"×{w['growth']:.5f} per step" in res.message
