@@ -50,6 +50,10 @@ def baseline_module() -> Any:
     mod = importlib.util.module_from_spec(spec)
     sys.modules["margins_baseline"] = mod  # dataclasses look their module up
     spec.loader.exec_module(mod)
+    # fields added since the baseline, which today's `report.margins.statements` reads, take
+    # their "absent" value: the age model's max_increase (None: the paper's arbitrary model)
+    if not hasattr(mod.DelayMargin, "max_increase"):
+        mod.DelayMargin.max_increase = None
     return mod
 
 
