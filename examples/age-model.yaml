@@ -1,4 +1,4 @@
-# The age model of a delay (README "The age model of a delay", docs/theory.md §10). Two
+# The age model of a delay (docs/format.md "The age model of a delay", docs/theory.md §10). Two
 # followers hearing each other, the leader linked to follower 1, a delay of 1 to 4 samples.
 # Under the paper's model (any jump, delete max_increase) auvform rejects the file: the delays
 # 1, 4, 3, repeated, grow ×1.0092 per step, but that sequence jumps from 1 to 4 samples, which

@@ -15,7 +15,7 @@ PyYAML's YAML 1.1 defaults are traps for a configuration format (design notes §
   independent problem of a file is reported in one run (`_Validator`, up to `MAX_ERRORS`).
 
 The whole file is checked here, the ``simulation`` section and the resource limits included
-(`simulation_spec`, `simulation_bytes`, the ``MAX_*`` constants; README "Input limits"), so
+(`simulation_spec`, `simulation_bytes`, the ``MAX_*`` constants; docs/limits.md), so
 every command accepts or refuses a file for the same reason. Values that do not come from the
 file (command-line options, `FleetConfig.with_gains`, `FleetConfig.with_delay`) go through the
 same rules; their errors are `OptionError`, which names the option instead of a line.

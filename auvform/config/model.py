@@ -81,7 +81,7 @@ class Delay:
         [min_s, max_s] whatever the phase of the sampling clock (conservative: each bound is
         rounded outwards), and a witness inside it is a delay the vehicles can meet. Computed
         with fractions from the decimals (0.3 / 0.1 is 3, not 2.9999…); a float T is taken
-        as the shortest decimal that reads as it (`exact_decimal`). See README "Delay in
+        as the shortest decimal that reads as it (`exact_decimal`). See docs/format.md "A delay in
         seconds".
         """
         t = exact_decimal(T)
