@@ -54,17 +54,16 @@ from auvform.graphcert import (
     graph_certificate,
     graph_round_work,
 )
-from auvform.growth import _log_product, _operators
+from auvform.growth import _operators
 from auvform.products import (
     DEFAULT_PRODUCT_WORK,
-    EIG_UNITS,
     GREEDY_FACTOR,
     PRODUCT_SLACK,
     ProductSearch,
     _batched_norm,
     _batched_rho,
     _canonical,
-    _period,
+    _settled_cycle,
 )
 from auvform.quadcert import QuadraticCertificate, _pnorm_factor
 from auvform.skipnotes import search_note
@@ -312,19 +311,8 @@ def greedy_walk(
             seq.append(i)
             x = Y[i] / g[i]
             mask = ok[i]
-        p = _period(seq)
-        if p is None:
-            continue
-        cycle = tuple(seq[-p:])
-        cost = p * per_factor + EIG_UNITS * float(N) ** 3
-        if cost > budget:
-            continue
-        budget -= cost
-        got = _log_product(list(mats), cycle)
-        if got is None:
-            continue
-        growth = math.exp(got[2] / p)
-        if growth > best:
+        budget, cycle, growth = _settled_cycle(mats, seq, per_factor, N, budget)
+        if cycle is not None and growth > best:
             best, best_cycle = growth, cycle
     return best, best_cycle
 

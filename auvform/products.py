@@ -283,19 +283,8 @@ def greedy_cycle(
                 break
             seq.append(i)
             x = Y[i] / g[i]
-        p = _period(seq)
-        if p is None:
-            continue
-        cycle = tuple(seq[-p:])
-        cost = p * per_factor + EIG_UNITS * float(N) ** 3
-        if cost > budget:
-            continue
-        budget -= cost
-        got = _log_product(list(mats), cycle)
-        if got is None:
-            continue
-        growth = math.exp(got[2] / p)
-        if growth > best:
+        budget, cycle, growth = _settled_cycle(mats, seq, per_factor, N, budget)
+        if cycle is not None and growth > best:
             best, best_cycle = growth, cycle
     return best, best_cycle
 
@@ -377,3 +366,29 @@ def beam_search(
         seqs = [seqs[k] + (b,) for b in range(nb) for k in kept]
         prods = new
     return best, best_seq
+
+
+def _settled_cycle(
+    mats: np.ndarray | Sequence[np.ndarray],
+    seq: Sequence[int],
+    per_factor: float,
+    N: int,
+    budget: float,
+) -> tuple[float, tuple[int, ...] | None, float]:
+    """The cycle a greedy walk ``seq`` settled into (its last period, `_period`), priced: (the
+    budget left, the cycle, its growth ρ(Π)^(1/p)), or a None cycle when the walk did not
+    settle, the cycle's product and eigenvalues cost more than the budget left (then nothing
+    is spent), or the product vanishes or overflows. Shared by `greedy_cycle` and the age
+    model's walk search (`auvform.agemodel`)."""
+    p = _period(seq)
+    if p is None:
+        return budget, None, 0.0
+    cycle = tuple(seq[-p:])
+    cost = p * per_factor + EIG_UNITS * float(N) ** 3
+    if cost > budget:
+        return budget, None, 0.0
+    budget -= cost
+    got = _log_product(list(mats), cycle)
+    if got is None:
+        return budget, None, 0.0
+    return budget, cycle, math.exp(got[2] / p)
