@@ -70,3 +70,15 @@ def test_sweep_json_bytes_identical_twice() -> None:
     timed = subprocess.run([*args, "--timings"], capture_output=True, text=True, timeout=120)
     t = json.loads(timed.stdout)["timings"]
     assert set(t) == {"grid_seconds", "microseconds_per_point", "process_seconds"}
+
+
+def test_the_age_models_switching_check_has_no_wall_clock_field() -> None:
+    """The age model's switching check carried the analysis' ``seconds`` in its detail, so
+    two runs of examples/age-model.yaml differed; its detail is now the arbitrary model's
+    (`auvform.certification.age.analysis_detail`) plus the model's own two keys."""
+    example = CONFIGS.parent / "examples" / "age-model.yaml"
+    first, second = _certify(example), _certify(example)
+    assert '"seconds":' not in first and first == second
+    (res,) = json.loads(first)["results"]
+    sw = next(c for c in res["checks"] if c["name"] == "switching")
+    assert sw["delay_model"] == "age, max increase 1" and "lower" in sw and "notes" in sw

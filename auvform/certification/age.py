@@ -13,7 +13,7 @@ witnesses count only when the age model allows them (docs/theory.md §10).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import auvform.certification.messages as msg
 from auvform.certification.evidence import (
@@ -31,7 +31,7 @@ from auvform.graphcert import GraphCertificate
 if TYPE_CHECKING:
     from auvform.agemodel import AgeAnalysis
 
-__all__ = ["age_check", "age_model", "age_phrase"]
+__all__ = ["age_check", "age_model", "age_phrase", "analysis_detail"]
 
 
 class AgeContext(Protocol):
@@ -89,17 +89,7 @@ def age_check(ctx: AgeContext, sa: AgeAnalysis) -> Check:
         {
             "delay_model": f"age, max increase {sa.max_increase}",
             "max_increase": sa.max_increase,
-            "lower": sa.lower,
-            "upper": sa.upper if math.isfinite(sa.upper) else None,
-            "gamma": sa.gamma,
-            "upper_method": sa.upper_method,
-            "rho_per_mode": list(sa.rho),
-            "search_depth": sa.search.depth,
-            "products": sa.search.products,
-            "stopped_by": sa.search.stopped_by,
-            "sdp_solves": sa.solves,
-            "seconds": round(sa.seconds, 3),
-            "notes": list(sa.notes),
+            **analysis_detail(sa),
         },
         method=(
             sa.upper_method
@@ -186,3 +176,22 @@ def age_model(ctx: AgeContext) -> Step:
     sw = SwitchingWitness(seq, w.growth, w.proven_growth, w.replayed_growth, with_delay=True)
     text = msg.switching_rejection(sw, ok, ctx.paper) + allowed
     return Step((check,), Decision("rejected", text, "age model", witness=sw, key="delay"))
+
+
+def analysis_detail(sa: Any) -> dict[str, Any]:
+    """The detail of a switching check (JSON ``checks[].detail``) from a switching analysis,
+    arbitrary (`auvform.switching.SwitchingAnalysis`) or under the age model: bounds, method,
+    search and solve counts. No wall-clock field: identical input, identical JSON (the
+    analysis' ``seconds`` only reach the output through ``--timings``)."""
+    return {
+        "lower": sa.lower,
+        "upper": sa.upper if math.isfinite(sa.upper) else None,
+        "gamma": sa.gamma,
+        "upper_method": sa.upper_method,
+        "rho_per_mode": list(sa.rho),
+        "search_depth": sa.search.depth,
+        "products": sa.search.products,
+        "stopped_by": sa.search.stopped_by,
+        "sdp_solves": sa.solves,
+        "notes": list(sa.notes),
+    }

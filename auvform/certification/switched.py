@@ -19,7 +19,7 @@ import math
 
 import auvform.certification.messages as msg
 from auvform.agemodel import respects_age
-from auvform.certification.age import age_phrase
+from auvform.certification.age import age_phrase, analysis_detail
 from auvform.certification.context import Context, _Group
 from auvform.certification.evidence import (
     CertificateEvidence,
@@ -94,18 +94,7 @@ def _switching_check(ctx: Context, grp: _Group) -> Check:
         "switching",
         holds,
         s,
-        {
-            "lower": sa.lower,
-            "upper": sa.upper if math.isfinite(sa.upper) else None,
-            "gamma": sa.gamma,
-            "upper_method": sa.upper_method,
-            "rho_per_mode": list(sa.rho),
-            "search_depth": sa.search.depth,
-            "products": sa.search.products,
-            "stopped_by": sa.search.stopped_by,
-            "sdp_solves": sa.solves,
-            "notes": list(sa.notes),
-        },
+        analysis_detail(sa),
         method=(
             sa.upper_method
             if sa.verdict == "stable"
